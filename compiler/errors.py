@@ -1,0 +1,113 @@
+"""The one exception hierarchy of vlbc.
+
+Every failure a user can cause or meet (a bad spec, a bad demo file, an unreachable
+pose, a lost object) is a subclass of :class:`VlbcError`. Each exception builds its
+own message from the data it carries, so callers never format error text.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+
+class VlbcError(Exception):
+    """Root of all vlbc errors."""
+
+
+@dataclass(frozen=True)
+class SourceLocation:
+    """A position in a text file (1-based line and column)."""
+
+    path: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}:{self.column}"
+
+
+class SpecError(VlbcError):
+    """A task spec is invalid.
+
+    Args:
+        location: where in the spec file the problem is.
+        problem: what is wrong, in a few words.
+        expected: what was expected there.
+        choices: the valid alternatives, when there is a closed set of them.
+    """
+
+    def __init__(
+        self,
+        location: SourceLocation,
+        problem: str,
+        expected: str = "",
+        choices: Sequence[str] = (),
+    ) -> None:
+        self.location = location
+        self.problem = problem
+        self.expected = expected
+        self.choices = tuple(choices)
+        parts = [f"{location}: {problem}"]
+        if expected:
+            parts.append(f"expected {expected}")
+        if self.choices:
+            parts.append("valid choices: " + ", ".join(self.choices))
+        super().__init__("; ".join(parts))
+
+
+class DemoError(VlbcError):
+    """A demonstration file is missing, malformed or of an unknown version."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: bad demo file: {problem}")
+
+
+class DecompositionError(VlbcError):
+    """The demo cannot be split into the skills the spec declares."""
+
+    def __init__(self, arm: str, detected: int, declared: Sequence[str], detail: str = "") -> None:
+        self.arm = arm
+        self.detected = detected
+        self.declared = tuple(declared)
+        msg = (
+            f"the demo has {detected} motion segment(s) for arm '{arm}' but the spec declares "
+            f"{len(self.declared)} skill(s) for it ({', '.join(self.declared) or 'none'})"
+        )
+        if detail:
+            msg += f"; {detail}"
+        msg += "; give explicit `segment: {start_s, end_s}` overrides in the spec to refine the boundaries"
+        super().__init__(msg)
+
+
+class TreeFileError(VlbcError):
+    """A compiled tree file is missing, malformed or of an unknown version."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: bad tree file: {problem}")
+
+
+class RobotDescriptionError(VlbcError):
+    """A robot description YAML is invalid or names an unknown robot."""
+
+    def __init__(self, name: str, problem: str, choices: Sequence[str] = ()) -> None:
+        self.name = name
+        self.problem = problem
+        self.choices = tuple(choices)
+        msg = f"robot '{name}': {problem}"
+        if self.choices:
+            msg += "; valid choices: " + ", ".join(self.choices)
+        super().__init__(msg)
+
+
+class UnknownTaskError(VlbcError):
+    """No simulated task is registered under this name."""
+
+    def __init__(self, name: str, choices: Sequence[str]) -> None:
+        self.name = name
+        self.choices = tuple(choices)
+        super().__init__(f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}")

@@ -1,0 +1,107 @@
+"""Task interface (dm_control style): a scene, a placement sampler, a success predicate.
+
+Tasks are registered by factory in :mod:`vlbc.runtime.tasks.registry`; physics
+lives in :mod:`vlbc.runtime.sim`, the environment loop in :mod:`vlbc.runtime.episode`.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vlbc.compiler.geometry import Array
+from vlbc.runtime.mjcf import SceneSpec
+from vlbc.runtime.sim import Simulation
+from vlbc.runtime.tasks.demo_steps import DemoStep
+
+SETTINGS = ("id",)
+
+
+@dataclass(frozen=True)
+class ObjectPlacement:
+    """Where one object stands on the table: position (m) and yaw (rad)."""
+
+    xy_m: tuple[float, float]
+    yaw_rad: float
+
+
+Placement = Mapping[str, ObjectPlacement]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A judged episode: success, the reason in words, and the measured quantities."""
+
+    success: bool
+    reason: str
+    metrics: Mapping[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class InterferenceSpec:
+    """Which object the injector moves, with what it carries, during whose approach."""
+
+    body: str
+    carried: tuple[str, ...]
+    arm: str
+    min_offset_m: float = 0.04
+    max_offset_m: float = 0.08
+    trigger_fraction: float = 0.35
+
+
+@dataclass(frozen=True)
+class GroundingLabel:
+    """The words by which the simulated grounder recognises a scene body."""
+
+    body: str
+    words: tuple[str, ...]
+
+
+class Task(ABC):
+    """A simulated task: scene, randomisation, success predicate."""
+
+    name: str
+    time_limit_s: float
+    settle_s: float
+
+    @abstractmethod
+    def demo_placement(self) -> Placement:
+        """The canonical scene of the demonstration."""
+
+    @abstractmethod
+    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
+        """A randomised placement for one trial of ``setting``."""
+
+    @abstractmethod
+    def build_scene(self, placement: Placement) -> SceneSpec:
+        """The bodies of the scene for a placement."""
+
+    @abstractmethod
+    def evaluate(self, sim: Simulation) -> Outcome:
+        """Judge the episode from simulator state (privileged)."""
+
+    @property
+    @abstractmethod
+    def labels(self) -> tuple[GroundingLabel, ...]:
+        """What the simulated grounder can find in this scene."""
+
+    @abstractmethod
+    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+        """The scripted teacher's steps, given the objects' true poses (4, 4) by body name."""
+
+    @property
+    def interference(self) -> InterferenceSpec | None:
+        """The declared interference of ``--interference 1``, if the task has one."""
+        return None
+
+
+def jitter_placement(
+    rng: np.random.Generator, base: ObjectPlacement, radius_m: float, yaw_range_rad: float
+) -> ObjectPlacement:
+    """A placement uniformly within ``±radius_m`` in x and y and ``±yaw_range_rad`` of ``base``."""
+    dx, dy = rng.uniform(-radius_m, radius_m, size=2)
+    dyaw = rng.uniform(-yaw_range_rad, yaw_range_rad)
+    return ObjectPlacement((base.xy_m[0] + dx, base.xy_m[1] + dy), base.yaw_rad + dyaw)

@@ -1,0 +1,144 @@
+"""Pouring: the right arm pours "water" (free spheres) from a bottle into a mug the left arm holds.
+
+Success: at least :data:`SUCCESS_FRACTION` of the particles lie inside the mug
+(within its inner radius, between its floor and its rim, in the mug's frame) at
+the end of the episode.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from vlbc.compiler.geometry import Array, invert_transform, make_transform, rot_y
+from vlbc.runtime.mjcf import SceneSpec
+from vlbc.runtime.sim import Simulation
+from vlbc.runtime.tasks import objects
+from vlbc.runtime.tasks.base import (
+    GroundingLabel,
+    InterferenceSpec,
+    ObjectPlacement,
+    Outcome,
+    Placement,
+    Task,
+    jitter_placement,
+)
+from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+
+SUCCESS_FRACTION = 0.5
+N_PARTICLES = 50
+PARTICLE_RADIUS_M = 0.0055
+BOTTLE = {"radius_m": 0.033, "height_m": 0.15}
+MUG = {"radius_m": 0.042, "height_m": 0.095}
+MUG_WALL_M = 0.005
+
+
+class PouringTask(Task):
+    """Bottle of particles + mug with a handle; placements jittered ±8 cm, ±30°."""
+
+    name = "pouring"
+    time_limit_s = 40.0
+    settle_s = 2.0
+    jitter_m = 0.08
+    jitter_yaw_rad = np.deg2rad(30.0)
+
+    def demo_placement(self) -> Placement:
+        return {
+            "bottle": ObjectPlacement((0.06, -0.15), 0.0),
+            "mug": ObjectPlacement((0.06, 0.15), -np.pi / 2),
+        }
+
+    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
+        demo = self.demo_placement()
+        return {k: jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad) for k, v in demo.items()}
+
+    def build_scene(self, placement: Placement) -> SceneSpec:
+        b, m = placement["bottle"], placement["mug"]
+        inner_r = BOTTLE["radius_m"] - 0.004
+        local = objects.particle_positions(N_PARTICLES, inner_r, 0.004, PARTICLE_RADIUS_M)
+        centers = local + np.array([b.xy_m[0], b.xy_m[1], 0.0])
+        return SceneSpec(
+            bodies=(
+                objects.bottle("bottle", b.xy_m, b.yaw_rad, **BOTTLE),
+                objects.mug("mug", m.xy_m, m.yaw_rad, **MUG),
+                *objects.particles("water", centers, PARTICLE_RADIUS_M, 0.004),
+            )
+        )
+
+    @property
+    def particle_names(self) -> tuple[str, ...]:
+        """Body names of the water particles."""
+        return tuple(f"water{i}" for i in range(N_PARTICLES))
+
+    def evaluate(self, sim: Simulation) -> Outcome:
+        with sim.privileged("evaluator"):
+            T_mug_world = invert_transform(sim.object_pose("mug"))
+            points = sim.body_positions(self.particle_names)
+        local = (T_mug_world[:3, :3] @ points.T).T + T_mug_world[:3, 3]  # (n, 3)
+        radial = np.linalg.norm(local[:, :2], axis=1)
+        inside = (radial < MUG["radius_m"] - MUG_WALL_M) & (local[:, 2] > 0.0) & (local[:, 2] < MUG["height_m"])
+        fraction = float(inside.mean())
+        ok = fraction >= SUCCESS_FRACTION
+        reason = f"{inside.sum()}/{len(inside)} particles in the mug ({fraction:.0%}, need {SUCCESS_FRACTION:.0%})"
+        return Outcome(ok, reason, {"fraction_in_mug": fraction})
+
+    @property
+    def labels(self) -> tuple[GroundingLabel, ...]:
+        return (GroundingLabel("bottle", ("bottle",)), GroundingLabel("mug", ("mug", "cup")))
+
+    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+        return pouring_demo_script(poses)
+
+    @property
+    def interference(self) -> InterferenceSpec:
+        return InterferenceSpec(body="bottle", carried=self.particle_names, arm="right")
+
+
+def _tool_rotation(approach_world: Array) -> Array:
+    """Tool orientation (3, 3): z along the horizontal approach, y (finger closing) along world x."""
+    z = approach_world / np.linalg.norm(approach_world)
+    y = np.array([1.0, 0.0, 0.0])
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+GRASP_HEIGHT_BOTTLE_M = 0.075
+GRASP_HEIGHT_MUG_M = 0.05
+PREGRASP_BACKOFF_M = 0.10
+LIFT_M = 0.15
+POUR_ANGLE_RAD = np.deg2rad(-118.0)
+MUG_MEET_M = np.array([0.10, 0.0, 0.20])
+MEET_CLEARANCE_M = np.array([0.05, 0.0, 0.05])
+
+
+def pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+    """The teacher's pouring: grasp both, lift, meet above the table centre, tilt the bottle."""
+    R_right = _tool_rotation(np.array([0.0, 1.0, 0.0]))
+    R_left = _tool_rotation(np.array([0.0, -1.0, 0.0]))
+    bottle_xy = poses["bottle"][:2, 3]
+    mug_xy = poses["mug"][:2, 3]
+    grasp_r = np.array([*bottle_xy, GRASP_HEIGHT_BOTTLE_M])
+    grasp_l = np.array([*mug_xy, GRASP_HEIGHT_MUG_M])
+    back = np.array([0.0, PREGRASP_BACKOFF_M, 0.0])
+    up = np.array([0.0, 0.0, LIFT_M])
+    mouth_offset = (BOTTLE["height_m"] - GRASP_HEIGHT_BOTTLE_M) * np.array(
+        [np.sin(POUR_ANGLE_RAD), 0.0, np.cos(POUR_ANGLE_RAD)]
+    )
+    mouth_target = MUG_MEET_M + np.array([0.0, 0.0, MUG["height_m"] - GRASP_HEIGHT_MUG_M + 0.03])
+    bottle_pour = mouth_target - mouth_offset
+    bottle_meet = bottle_pour + MEET_CLEARANCE_M
+    T = make_transform
+    return [
+        Hold(0.5),
+        MoveTo({"right": T(grasp_r - back, R_right), "left": T(grasp_l + back, R_left)}, 2.2),
+        Hold(0.4),
+        MoveTo({"right": T(grasp_r, R_right), "left": T(grasp_l, R_left)}, 1.4),
+        Hold(0.3),
+        Grip({"right": True, "left": True}, 0.8),
+        MoveTo({"right": T(grasp_r + up, R_right), "left": T(grasp_l + up, R_left)}, 1.4),
+        Hold(0.4),
+        MoveTo({"right": T(bottle_meet, R_right), "left": T(MUG_MEET_M, R_left)}, 2.4),
+        Hold(0.4),
+        MoveTo({"right": T(bottle_pour, rot_y(POUR_ANGLE_RAD) @ R_right)}, 2.6),
+        Hold(2.0),
+    ]

@@ -1,0 +1,347 @@
+"""Time-optimal timing of joint-space paths with TOPP-RA.
+
+:func:`time_path` turns joint waypoints (one arm, or both arms stacked so that
+their relative motion is kept) into a :class:`TimedTrajectory` sampled at the
+control period, at rest at both ends and within the per-joint velocity and
+acceleration limits.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+import toppra.interpolator
+from scipy.interpolate import PchipInterpolator
+
+from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.geometry import Array
+
+logging.getLogger("toppra").setLevel(logging.ERROR)
+
+DUPLICATE_TOL_RAD = 1e-6  # consecutive waypoints closer than this (joint-space norm) are merged
+_OVERSHOOT_FRACTION = 0.1  # a spline leaving a segment's box by more than this fraction of it overshoots
+_OVERSHOOT_MIN_RAD = 1e-3
+_LIMIT_MARGIN = 0.98  # limits handed to toppra, which enforces them at gridpoints only
+_MIN_GRIDPOINTS = 100
+_MAX_GRIDPOINTS = 1000
+_MAX_REFINEMENTS = 3
+_MIN_CHECKED_INTERVAL_S = 1e-3
+_GRID_ERR_RAD = 1e-3  # gridpoint spacing target: local quadratic interpolation error of the path
+_GRID_PER_SEGMENT = 4  # at least this many grid intervals per waypoint segment
+
+
+class TimingError(VlbcError):
+    """A path cannot be time-parameterised.
+
+    Args:
+        n_waypoints: number of (deduplicated) waypoints of the path.
+        length_rad: joint-space length of the path.
+        reason: what failed.
+    """
+
+    def __init__(self, n_waypoints: int, length_rad: float, reason: str) -> None:
+        self.n_waypoints = n_waypoints
+        self.length_rad = float(length_rad)
+        self.reason = reason
+        super().__init__(
+            f"cannot time a path of {n_waypoints} waypoint(s), {self.length_rad:.3f} rad long in joint "
+            f"space: {reason}"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class TimedTrajectory:
+    """A joint trajectory sampled on a uniform time grid.
+
+    Attributes:
+        t_s: sample times (k,), from 0, every control period.
+        q_rad: joint positions (k, d).
+        qd_rad_s: joint velocities (k, d); zero at both ends.
+    """
+
+    t_s: Array  # (k,)
+    q_rad: Array  # (k, d)
+    qd_rad_s: Array  # (k, d)
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last sample."""
+        return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples k."""
+        return int(self.t_s.shape[0])
+
+    def sample(self, t: float) -> Array:
+        """Joint positions (d,) at time ``t`` (linear between samples, clamped to the ends)."""
+        if t <= self.t_s[0]:
+            return self.q_rad[0].copy()
+        if t >= self.t_s[-1]:
+            return self.q_rad[-1].copy()
+        i = int(np.searchsorted(self.t_s, t, side="right")) - 1
+        a = (t - self.t_s[i]) / (self.t_s[i + 1] - self.t_s[i])
+        return (1.0 - a) * self.q_rad[i] + a * self.q_rad[i + 1]
+
+
+class _PchipPath(toppra.interpolator.AbstractGeometricPath):  # type: ignore[misc]
+    """Shape-preserving (no overshoot) C1 interpolation of the waypoints, for toppra."""
+
+    def __init__(self, ss: Array, waypoints: Array) -> None:
+        self._ss = ss
+        self._waypoints = waypoints
+        self._p = PchipInterpolator(ss, waypoints, axis=0)
+        self._pd = self._p.derivative()
+        self._pdd = self._pd.derivative()
+
+    def __call__(self, path_positions: float | Array, order: int = 0) -> Array:
+        if order == 0:
+            return np.asarray(self._p(path_positions))
+        if order == 1:
+            return np.asarray(self._pd(path_positions))
+        if order == 2:
+            return np.asarray(self._pdd(path_positions))
+        raise ValueError(f"invalid order {order}")
+
+    @property
+    def dof(self) -> int:
+        return int(self._waypoints.shape[1])
+
+    @property
+    def path_interval(self) -> Array:
+        return np.array([self._ss[0], self._ss[-1]])
+
+    @property
+    def waypoints(self) -> tuple[Array, Array]:
+        return self._ss, self._waypoints
+
+
+def _dedupe(waypoints_rad: Array) -> Array:
+    """Waypoints (m', d) without consecutive near-duplicates; the first and last are kept exactly."""
+    kept = [waypoints_rad[0]]
+    for q in waypoints_rad[1:]:
+        if np.linalg.norm(q - kept[-1]) > DUPLICATE_TOL_RAD:
+            kept.append(q)
+    if len(kept) > 1 and np.linalg.norm(waypoints_rad[-1] - kept[-1]) > 0.0:
+        kept[-1] = waypoints_rad[-1]  # a merged near-duplicate tail: end on the true last waypoint
+    return np.array(kept)
+
+
+def _overshoots(path: toppra.interpolator.AbstractGeometricPath, ss: Array, waypoints_rad: Array) -> bool:
+    """Whether the interpolant leaves the per-joint box of some segment by a noticeable margin."""
+    n_sub = 8
+    a = np.linspace(0.0, 1.0, n_sub + 1)[1:-1]  # (n_sub - 1,)
+    s_dense = (ss[:-1, None] + (ss[1:] - ss[:-1])[:, None] * a[None, :]).reshape(-1)
+    q_dense = np.asarray(path(s_dense)).reshape(len(ss) - 1, n_sub - 1, -1)  # (m-1, n_sub-1, d)
+    lo = np.minimum(waypoints_rad[:-1], waypoints_rad[1:])  # (m-1, d)
+    hi = np.maximum(waypoints_rad[:-1], waypoints_rad[1:])
+    seg_len = np.linalg.norm(waypoints_rad[1:] - waypoints_rad[:-1], axis=1)  # (m-1,)
+    margin = np.maximum(_OVERSHOOT_FRACTION * seg_len, _OVERSHOOT_MIN_RAD)[:, None, None]
+    return bool(np.any(q_dense < lo[:, None, :] - margin) or np.any(q_dense > hi[:, None, :] + margin))
+
+
+def _gridpoints(path: toppra.interpolator.AbstractGeometricPath, ss: Array) -> Array:
+    """Gridpoints (N,) on [0, 1] sized to the path: every waypoint's ``s`` plus a per-segment subdivision.
+
+    Each segment gets enough intervals that the quadratic interpolation error
+    ``0.5 |q''(s)| ds^2`` stays below ``_GRID_ERR_RAD`` (the criterion of
+    ``toppra.interpolator.propose_gridpoints``, evaluated vectorised), with at least
+    ``_GRID_PER_SEGMENT`` intervals per segment and ``_MIN_GRIDPOINTS`` in all.
+    """
+    seg = np.diff(ss)  # (m-1,)
+    a = np.linspace(0.0, 1.0, 9)
+    s_dense = (ss[:-1, None] + seg[:, None] * a[None, :]).reshape(-1)
+    qdd = np.abs(np.asarray(path(s_dense, 2))).reshape(len(seg), len(a), -1)  # (m-1, 9, d)
+    curvature = qdd.max(axis=(1, 2))  # (m-1,)
+    err_rad = _GRID_ERR_RAD
+    while True:
+        n_sub = np.maximum(np.ceil(seg * np.sqrt(0.5 * curvature / err_rad)), _GRID_PER_SEGMENT)
+        n_sub = np.maximum(n_sub, np.ceil(seg * _MIN_GRIDPOINTS))
+        if n_sub.sum() <= _MAX_GRIDPOINTS or err_rad > 1.0:
+            break
+        err_rad *= 2.0
+    parts = [s0 + (s1 - s0) * np.arange(n) / n for s0, s1, n in zip(ss[:-1], ss[1:], n_sub.astype(int))]
+    return np.concatenate([*parts, [1.0]])
+
+
+def _limit_ratios(
+    path: toppra.interpolator.AbstractGeometricPath,
+    grid: Array,
+    sd: Array,
+    velocity_limits: Array,
+    accel_limits: Array,
+) -> tuple[Array, Array]:
+    """Peak |qd| / limit and |qdd| / limit (N-1,) inside each grid interval of a const-accel profile."""
+    ds = np.diff(grid)  # (N-1,)
+    x0, x1 = sd[:-1] ** 2, sd[1:] ** 2
+    u = (x1 - x0) / (2.0 * ds)  # path acceleration, constant per interval
+    a = np.array([1e-9, 0.25, 0.5, 0.75, 1.0 - 1e-9])
+    s = grid[:-1, None] + ds[:, None] * a[None, :]  # (N-1, 5)
+    x = x0[:, None] + (x1 - x0)[:, None] * a[None, :]  # sd^2, linear in s
+    qs = np.asarray(path(s.reshape(-1), 1)).reshape(*s.shape, -1)  # (N-1, 5, d)
+    qss = np.asarray(path(s.reshape(-1), 2)).reshape(*s.shape, -1)
+    qd = qs * np.sqrt(x)[..., None]
+    qdd = qss * x[..., None] + qs * u[:, None, None]
+    return (
+        (np.abs(qd) / velocity_limits).max(axis=(1, 2)),
+        (np.abs(qdd) / accel_limits).max(axis=(1, 2)),
+    )
+
+
+def _toppra(
+    path: toppra.interpolator.AbstractGeometricPath,
+    grid: Array,
+    velocity_limits: Array,
+    accel_limits: Array,
+) -> Array:
+    """Path velocities sd (N,) of TOPP-RA on ``grid``, rest to rest; RuntimeError on failure."""
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(np.column_stack([-velocity_limits, velocity_limits])),
+        toppra.constraint.JointAccelerationConstraint(np.column_stack([-accel_limits, accel_limits])),
+    ]
+    instance = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid, solver_wrapper="seidel")
+    _, sd_vec, _ = instance.compute_parameterization(0.0, 0.0)
+    if sd_vec is None or np.isnan(sd_vec).any():
+        code = instance.problem_data.return_code
+        raise RuntimeError(f"toppra found no parameterisation on {len(grid)} gridpoints ({code})")
+    sd = np.maximum(np.asarray(sd_vec, dtype=float), 0.0)  # (N,)
+    if not np.all(np.isfinite(sd)) or np.any((sd[:-1] + sd[1:]) <= 0.0):
+        raise RuntimeError("toppra returned a path velocity profile that stalls")
+    return sd
+
+
+def _parameterize(
+    path: toppra.interpolator.AbstractGeometricPath,
+    ss: Array,
+    velocity_limits: Array,
+    accel_limits: Array,
+) -> tuple[Array, Array]:
+    """Gridpoints (N,) and path velocities sd (N,) within the limits everywhere, not only at gridpoints.
+
+    TOPP-RA enforces the (slightly tightened) limits at the gridpoints; intervals
+    where the continuous profile still exceeds them are subdivided and the problem
+    re-solved, and any remaining excess is removed by a uniform slow-down.
+    """
+    vmax = _LIMIT_MARGIN * velocity_limits
+    amax = _LIMIT_MARGIN * accel_limits
+    grid = _gridpoints(path, ss)
+    if isinstance(path, _PchipPath):
+        # q'' jumps at the knots: constrain both sides of every interior knot.
+        seg = np.diff(ss)
+        before = ss[1:-1] - 1e-3 * np.minimum(seg[:-1], seg[1:])
+        grid = np.unique(np.concatenate([grid, before]))
+    refinements = 0
+    while True:
+        sd = _toppra(path, grid, vmax, amax)
+        v_ratio, a_ratio = _limit_ratios(path, grid, sd, velocity_limits, accel_limits)
+        # Intervals lasting under a millisecond (the one just before a PCHIP knot where q' = 0)
+        # cannot change any joint velocity noticeably: their peaks are not held against the profile.
+        brief = 2.0 * np.diff(grid) / (sd[:-1] + sd[1:]) < _MIN_CHECKED_INTERVAL_S
+        v_ratio[brief], a_ratio[brief] = 0.0, 0.0
+        bad = (v_ratio > 1.0) | (a_ratio > 1.0)
+        if not bad.any() or refinements == _MAX_REFINEMENTS or len(grid) > 2 * _MAX_GRIDPOINTS:
+            break
+        mids = [grid[:-1][bad] + f * np.diff(grid)[bad] for f in (0.25, 0.5, 0.75)]
+        grid = np.unique(np.concatenate([grid, *mids]))
+        refinements += 1
+    scale = max(1.0, float(v_ratio.max()), float(np.sqrt(a_ratio.max())))
+    return grid, sd / scale
+
+
+def _sample(
+    path: toppra.interpolator.AbstractGeometricPath, grid: Array, sd: Array, dt_s: float
+) -> tuple[Array, Array, Array]:
+    """Sample a constant-path-acceleration profile every ``dt_s``: t (k,), q (k, d), qd (k, d)."""
+    ds = np.diff(grid)  # (N-1,)
+    t_grid = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])  # (N,)
+    sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)  # (N-1,), constant per interval
+    duration_s = float(t_grid[-1])
+    k = int(math.ceil(duration_s / dt_s - 1e-9)) + 1
+    t_s = np.arange(k) * dt_s  # (k,)
+    t_eval = np.minimum(t_s, duration_s)
+    idx = np.clip(np.searchsorted(t_grid, t_eval, side="right") - 1, 0, len(ds) - 1)
+    tau = t_eval - t_grid[idx]
+    s = np.clip(grid[idx] + sd[idx] * tau + 0.5 * sdd[idx] * tau**2, 0.0, 1.0)
+    s_dot = np.maximum(sd[idx] + sdd[idx] * tau, 0.0)
+    q = np.asarray(path(s))  # (k, d)
+    qd = np.asarray(path(s, 1)) * s_dot[:, None]  # (k, d)
+    return t_s, q, qd
+
+
+def time_path(
+    waypoints_rad: Array,
+    velocity_limits: Array,
+    accel_limits: Array,
+    dt_s: float,
+) -> TimedTrajectory:
+    """Time-optimal, rest-to-rest timing of a joint-space path.
+
+    The waypoints are interpolated by a cubic spline over a path parameter
+    proportional to the cumulative joint-space distance (a shape-preserving PCHIP
+    interpolant when the spline overshoots, e.g. around very close waypoints),
+    timed by TOPP-RA under per-joint velocity and acceleration limits, and sampled
+    every ``dt_s``. Consecutive duplicate waypoints are merged.
+
+    Args:
+        waypoints_rad: joint waypoints (m, d), m >= 1; d = 6 (one arm) or 12 (two arms).
+        velocity_limits: per-joint velocity limits (d,), rad/s.
+        accel_limits: per-joint acceleration limits (d,), rad/s^2.
+        dt_s: sample period, e.g. the control period.
+
+    Returns:
+        The trajectory; its first and last samples are exactly the first and last
+        waypoints, at zero velocity. A path with a single distinct waypoint gives a
+        one-sample trajectory.
+
+    Raises:
+        ValueError: inconsistent shapes or non-positive limits / period.
+        TimingError: toppra cannot parameterise the path.
+    """
+    W = np.atleast_2d(np.asarray(waypoints_rad, dtype=float))  # (m, d)
+    if W.ndim != 2 or W.shape[0] == 0:
+        raise ValueError(f"waypoints must be (m, d) with m >= 1, got shape {np.shape(waypoints_rad)}")
+    d = W.shape[1]
+    vmax = np.asarray(velocity_limits, dtype=float).reshape(-1)  # (d,)
+    amax = np.asarray(accel_limits, dtype=float).reshape(-1)  # (d,)
+    if vmax.shape != (d,) or amax.shape != (d,):
+        raise ValueError(f"limits must have shape ({d},), got {vmax.shape} and {amax.shape}")
+    if np.any(vmax <= 0) or np.any(amax <= 0) or dt_s <= 0:
+        raise ValueError("velocity / acceleration limits and dt_s must be positive")
+    if not np.all(np.isfinite(W)):
+        raise ValueError("waypoints must be finite")
+
+    W = _dedupe(W)
+    if W.shape[0] == 1:
+        return TimedTrajectory(t_s=np.zeros(1), q_rad=W.copy(), qd_rad_s=np.zeros((1, d)))
+
+    seg_rad = np.linalg.norm(np.diff(W, axis=0), axis=1)  # (m-1,)
+    length_rad = float(seg_rad.sum())
+    ss = np.concatenate([[0.0], np.cumsum(seg_rad)]) / length_rad  # (m,)
+    ss[-1] = 1.0
+
+    paths: list[toppra.interpolator.AbstractGeometricPath] = []
+    spline = toppra.interpolator.SplineInterpolator(ss, W)
+    if not _overshoots(spline, ss, W):
+        paths.append(spline)
+    paths.append(_PchipPath(ss, W))
+    reasons: list[str] = []
+    for path in paths:
+        try:
+            grid, sd = _parameterize(path, ss, vmax, amax)
+        except (RuntimeError, ValueError, toppra.exceptions.ToppraError) as exc:
+            reasons.append(f"{type(path).__name__.strip('_')}: {exc}")
+            continue
+        t_s, q, qd = _sample(path, grid, sd, dt_s)
+        q[0], q[-1] = W[0], W[-1]
+        qd[0], qd[-1] = 0.0, 0.0
+        return TimedTrajectory(t_s=t_s, q_rad=q, qd_rad_s=qd)
+    raise TimingError(W.shape[0], length_rad, "; ".join(reasons))
+
+
+__all__ = ["DUPLICATE_TOL_RAD", "TimedTrajectory", "TimingError", "time_path"]
