@@ -23,6 +23,7 @@ from vlbc.compiler.demo import ARMS, Demo
 from vlbc.compiler.errors import DecompositionError
 from vlbc.compiler.spec import Arm, SegmentOverride, SkillSpec, SkillType, TaskSpec
 
+# Why a frame is a keypose; also the order of keyposes sharing a frame.
 KEYPOSE_REASONS: tuple[str, ...] = (
     "motion_start",
     "velocity_minimum",
@@ -34,9 +35,11 @@ KEYPOSE_REASONS: tuple[str, ...] = (
 MIN_RUN_FRAMES = 3  # moving runs shorter than this are noise
 MIN_PIECE_STEPS = 2  # a split must leave at least this many frame steps on each side
 VALLEY_RATIO = 0.35  # an interior minimum splits when below this fraction of its lower neighbouring peak
+VALLEY_MIN_PEAK = 2.0  # ... and when that peak is a clear motion (activity), not a noise bump
 REST_FLOOR = 0.1  # activity under which a frame step counts as rest when refining boundaries
-IMPULSE_RATIO = 3.0  # acceleration spike over its neighbours two frames away
-IMPULSE_DV_RATIO = 0.5  # velocity change of a spike, relative to the local speed
+IMPULSE_RATIO = 3.0  # acceleration spike over its neighbours two frames away and the motion's median
+IMPULSE_DV_RATIO = 0.75  # velocity change of a spike, relative to the local speed (a ~45 deg corner)
+IMPULSE_DV_MIN = 3.0  # velocity change of a spike, relative to the speed threshold (rejects noise)
 
 Array = NDArray[np.float64]
 
@@ -60,7 +63,13 @@ class Keypose:
 
 @dataclass(frozen=True)
 class MotionInterval:
-    """A maximal motion of one arm between two keyposes (both frames inclusive)."""
+    """A motion of one arm between two keyposes.
+
+    Attributes:
+        arm: ``left`` or ``right``.
+        start_index: the rest (or split) frame where the motion starts.
+        end_index: the rest (or split) frame where it ends (inclusive).
+    """
 
     arm: str
     start_index: int
@@ -214,7 +223,7 @@ def _valley_splits(frame_act: Array, start: int, end: int) -> list[int]:
     for m in range(start + 1, end):
         if frame_act[m - 1] > frame_act[m] <= frame_act[m + 1]:
             left, right = _side_peak(frame_act, m, start, -1), _side_peak(frame_act, m, end, 1)
-            if frame_act[m] < VALLEY_RATIO * min(left, right):
+            if min(left, right) >= VALLEY_MIN_PEAK and frame_act[m] < VALLEY_RATIO * min(left, right):
                 splits.append(m)
     return splits
 
@@ -228,13 +237,15 @@ def _side_peak(frame_act: Array, m: int, stop: int, step: int) -> float:
     return peak
 
 
-def _impulse_splits(jump: Array, speed: Array, start: int, end: int) -> list[int]:
+def _impulse_splits(jump: Array, speed: Array, thr_m_s: float, start: int, end: int) -> list[int]:
     """Interior frames with an acceleration spike: a sudden change of velocity such as a path corner."""
     splits = []
+    floor_m_s = max(IMPULSE_DV_MIN * thr_m_s, IMPULSE_RATIO * float(np.median(jump[start : end + 1])))
     for k in range(start + 2, end - 1):
         local_max = jump[k] >= max(jump[k - 1], jump[k + 1])
         spike = jump[k] > IMPULSE_RATIO * max(jump[k - 2], jump[k + 2])
-        if local_max and spike and jump[k] > IMPULSE_DV_RATIO * speed[k]:
+        large = jump[k] > max(IMPULSE_DV_RATIO * speed[k], floor_m_s)
+        if local_max and spike and large:
             splits.append(k)
     return splits
 
@@ -270,7 +281,7 @@ def _analyse(demo: Demo, arm: str, speed_threshold_m_s: float, angular_threshold
     intervals: list[MotionInterval] = []
     keyposes = [_keypose(demo, arm, i, f"gripper_{event}") for i, event in grips]
     for start, end in _resolve_overlaps(runs, frame_act):
-        splits = _run_splits(demo, arm, frame_act, grips, start, end)
+        splits = _run_splits(demo, arm, thr, frame_act, grips, start, end)
         cuts = [start, *(i for i, _ in splits), end]
         intervals += [MotionInterval(arm, a, b) for a, b in itertools.pairwise(cuts)]
         keyposes += [_keypose(demo, arm, start, "motion_start"), _keypose(demo, arm, end, "motion_end")]
@@ -279,13 +290,15 @@ def _analyse(demo: Demo, arm: str, speed_threshold_m_s: float, angular_threshold
 
 
 def _run_splits(
-    demo: Demo, arm: str, frame_act: Array, grips: list[tuple[int, str]], start: int, end: int
+    demo: Demo, arm: str, thr: Array, frame_act: Array, grips: list[tuple[int, str]], start: int, end: int
 ) -> list[tuple[int, str]]:
     """Accepted interior split frames ``(index, reason)`` of the motion ``[start, end]``."""
     jump, speed = _velocity_jumps_m_s(demo, arm)
     candidates = [(i, f"gripper_{e}") for i, e in grips if start < i < end]
     candidates += [(i, "velocity_minimum") for i in _valley_splits(frame_act, start, end)]
-    candidates += [(i, "acceleration_discontinuity") for i in _impulse_splits(jump, speed, start, end)]
+    candidates += [
+        (i, "acceleration_discontinuity") for i in _impulse_splits(jump, speed, thr[0], start, end)
+    ]
     return _accept_splits(candidates, start, end)
 
 

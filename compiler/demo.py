@@ -31,6 +31,7 @@ DEMO_FORMAT_VERSION = 1
 SUPPORTED_DEMO_VERSIONS: tuple[int, ...] = (1,)
 ARMS: tuple[str, ...] = ("left", "right")
 QUAT_NORM_TOLERANCE = 1e-3
+FPS_TOLERANCE = 0.1  # relative disagreement allowed between fps and the median frame step
 RIGID_TOLERANCE = 1e-3
 MASK_KEY_PREFIX = "frame0_mask__"
 
@@ -381,6 +382,7 @@ def _check_values(path: str, arrays: Mapping[str, np.ndarray]) -> None:
     _check_positive(path, "fps", arrays["fps"], strict=True)
     _check_positive(path, "frame0_depth_m", arrays["frame0_depth_m"], strict=False)
     _check_time(path, arrays["t_s"])
+    _check_fps(path, float(arrays["fps"]), arrays["t_s"])
     for arm in ARMS:
         _check_quaternions(path, f"{arm}_ee_quat_wxyz", arrays[f"{arm}_ee_quat_wxyz"])
     _check_rigid(path, "frame0_T_world_cam", arrays["frame0_T_world_cam"])
@@ -400,6 +402,17 @@ def _check_time(path: str, t_s: np.ndarray) -> None:
         i = int(np.argmax(steps <= 0)) + 1
         raise DemoError(
             path, f"t_s is not strictly increasing: t_s[{i}] = {t_s[i]} follows t_s[{i - 1}] = {t_s[i - 1]}"
+        )
+
+
+def _check_fps(path: str, fps: float, t_s: np.ndarray) -> None:
+    """Raise when ``fps`` disagrees with the frame times (T,), e.g. times not in seconds."""
+    step_s = float(np.median(np.diff(t_s)))
+    if abs(fps * step_s - 1.0) > FPS_TOLERANCE:
+        raise DemoError(
+            path,
+            f"fps {fps:g} disagrees with t_s (median frame step {step_s:g} s, i.e. {1.0 / step_s:g} FPS); "
+            "t_s must be in seconds",
         )
 
 

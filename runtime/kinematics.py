@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import (
     Array,
@@ -136,6 +135,8 @@ def _joint_model(axis: Sequence[float]) -> pin.JointModel:
 class ArmKinematics:
     """Kinematics of one arm of a platform, in the world frame.
 
+    Holds one pinocchio ``Data`` workspace: use one instance per thread.
+
     Args:
         description: the platform description (``load_robot("p1")``).
         arm: which arm, a key of ``description.arms``.
@@ -146,7 +147,9 @@ class ArmKinematics:
 
     def __init__(self, description: RobotDescription, arm: str) -> None:
         if arm not in description.arms:
-            raise KeyError(f"robot '{description.name}' has no arm '{arm}' (arms: {sorted(description.arms)})")
+            raise KeyError(
+                f"robot '{description.name}' has no arm '{arm}' (arms: {sorted(description.arms)})"
+            )
         self.arm = arm
         self.description = description
         mount = description.arms[arm]
@@ -188,7 +191,9 @@ class ArmKinematics:
                 np.array([spec.limit_rad[0]]),
                 np.array([spec.limit_rad[1]]),
             )
-            model.appendBodyToJoint(joint_id, pin.Inertia.FromSphere(spec.mass_kg, radius_m), pin.SE3.Identity())
+            model.appendBodyToJoint(
+                joint_id, pin.Inertia.FromSphere(spec.mass_kg, radius_m), pin.SE3.Identity()
+            )
             joint_frame = model.addJointFrame(joint_id, parent_frame)
             parent_frame = model.addBodyFrame(f"{spec.name}_link", joint_id, pin.SE3.Identity(), joint_frame)
             parent_joint = joint_id
@@ -375,7 +380,10 @@ class ArmKinematics:
                 best, best_cost = (q, pos_err, rot_err, iters), cost
         assert best is not None
         if beyond_reach:
-            reason = f"the target is {dist_m:.3f} m from the shoulder, beyond the arm's {self._reach_m:.3f} m reach"
+            reason = (
+                f"the target is {dist_m:.3f} m from the shoulder, beyond the arm's "
+                f"{self._reach_m:.3f} m reach"
+            )
         else:
             reason = f"no seed of {restarts + 1} converged within {pos_tol_m:g} m / {rot_tol_rad:g} rad"
         raise UnreachablePoseError(self.arm, p_goal_m, best[1], best[2], total_iters, reason)

@@ -16,9 +16,9 @@ import numpy as np
 import toppra
 import toppra.algorithm
 import toppra.constraint
+import toppra.exceptions
 import toppra.interpolator
 from scipy.interpolate import PchipInterpolator
-
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 
@@ -90,7 +90,7 @@ class TimedTrajectory:
         return (1.0 - a) * self.q_rad[i] + a * self.q_rad[i + 1]
 
 
-class _PchipPath(toppra.interpolator.AbstractGeometricPath):  # type: ignore[misc]
+class _PchipPath(toppra.interpolator.AbstractGeometricPath):
     """Shape-preserving (no overshoot) C1 interpolation of the waypoints, for toppra."""
 
     def __init__(self, ss: Array, waypoints: Array) -> None:
@@ -166,7 +166,8 @@ def _gridpoints(path: toppra.interpolator.AbstractGeometricPath, ss: Array) -> A
         if n_sub.sum() <= _MAX_GRIDPOINTS or err_rad > 1.0:
             break
         err_rad *= 2.0
-    parts = [s0 + (s1 - s0) * np.arange(n) / n for s0, s1, n in zip(ss[:-1], ss[1:], n_sub.astype(int))]
+    counts = n_sub.astype(int)
+    parts = [s0 + (s1 - s0) * np.arange(n) / n for s0, s1, n in zip(ss[:-1], ss[1:], counts, strict=True)]
     return np.concatenate([*parts, [1.0]])
 
 
@@ -262,7 +263,7 @@ def _sample(
     t_grid = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])  # (N,)
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)  # (N-1,), constant per interval
     duration_s = float(t_grid[-1])
-    k = int(math.ceil(duration_s / dt_s - 1e-9)) + 1
+    k = math.ceil(duration_s / dt_s - 1e-9) + 1
     t_s = np.arange(k) * dt_s  # (k,)
     t_eval = np.minimum(t_s, duration_s)
     idx = np.clip(np.searchsorted(t_grid, t_eval, side="right") - 1, 0, len(ds) - 1)

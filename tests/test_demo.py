@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from vlbc.compiler.demo import (
     ARMS,
     DEMO_FORMAT_VERSION,
@@ -35,7 +34,7 @@ def track(start_m: np.ndarray, moves: list[tuple[float, float, np.ndarray]], n_f
     t_s = np.arange(n_frames) / FPS
     pos = np.tile(start_m, (n_frames, 1))  # (T, 3)
     for t0_s, t1_s, target_m in moves:
-        i0 = int(round(t0_s * FPS))
+        i0 = round(t0_s * FPS)
         from_m = pos[i0].copy()
         s = np.clip((t_s[i0:] - t0_s) / (t1_s - t0_s), 0.0, 1.0)[:, None]
         pos[i0:] = from_m + min_jerk(s) * (target_m - from_m)
@@ -44,7 +43,7 @@ def track(start_m: np.ndarray, moves: list[tuple[float, float, np.ndarray]], n_f
 
 def make_demo(duration_s: float = 6.0) -> Demo:
     """Two arms reach (pause, gripper closes) and lift; small 32x24 first frame."""
-    n = int(round(duration_s * FPS)) + 1
+    n = round(duration_s * FPS) + 1
     t_s = np.arange(n) / FPS
     pos, grip = {}, {}
     for arm, y in (("left", 0.3), ("right", -0.3)):
@@ -70,7 +69,7 @@ def make_frame0() -> DemoObservation:
 
 def write_arrays(path: Path, arrays: Arrays) -> Path:
     """Write raw arrays as an npz (what another writer might produce)."""
-    np.savez_compressed(path, **arrays)
+    np.savez_compressed(path, **arrays)  # type: ignore[arg-type]
     return path
 
 
@@ -214,6 +213,7 @@ BAD_FILES = {
         ["t_s is not strictly increasing", "t_s[10]"],
     ),
     "single frame": (_shorten, ["1 frame", "at least 2"]),
+    "time in milliseconds": (_set("t_s", lambda a: 1000.0 * a["t_s"]), ["fps 10", "t_s must be in seconds"]),
     "mask shape": (
         _set("frame0_mask__mug", lambda a: np.zeros((H, W - 1), bool)),
         ["'frame0_mask__mug'", "depth image", "(24, 31)", "(H=24, W=32)"],
@@ -255,7 +255,9 @@ def test_save_refuses_an_invalid_demo(tmp_path: Path) -> None:
     demo = make_demo()
     quat = dict(demo.ee_quat_wxyz)
     quat["left"] = 2.0 * quat["left"]
-    bad = Demo(demo.task, demo.robot, demo.fps, demo.t_s, demo.ee_pos_m, quat, demo.gripper_closed, demo.frame0)
+    bad = Demo(
+        demo.task, demo.robot, demo.fps, demo.t_s, demo.ee_pos_m, quat, demo.gripper_closed, demo.frame0
+    )
     with pytest.raises(DemoError, match="non-unit"):
         save_demo(tmp_path / "demo.npz", bad)
     assert not (tmp_path / "demo.npz").exists()
@@ -264,4 +266,4 @@ def test_save_refuses_an_invalid_demo(tmp_path: Path) -> None:
 def test_demo_mappings_are_read_only() -> None:
     demo = make_demo()
     with pytest.raises(TypeError):
-        demo.ee_pos_m["left"] = np.zeros((61, 3))  # type: ignore[index]
+        demo.ee_pos_m["left"] = np.zeros((61, 3))

@@ -6,7 +6,6 @@ import time
 
 import numpy as np
 import pytest
-
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array, invert_transform, make_transform, rot_x, rotation_angle_rad
 from vlbc.runtime.kinematics import (
@@ -209,7 +208,8 @@ def test_progressive_ik_names_the_failing_waypoint(kin: ArmKinematics) -> None:
 def test_ik_path_follows_a_pose_sequence_without_joint_flips(kin: ArmKinematics) -> None:
     rng = np.random.default_rng(4)
     q = kin.home_rad
-    q_path = [q + s * rng.normal(0.0, 0.4, 6) for s in np.linspace(0.05, 1.0, 12)]
+    direction = rng.normal(0.0, 0.5, 6)
+    q_path = [q + s * direction for s in np.linspace(0.1, 1.0, 12)]
     poses = [kin.fk(np.clip(qi, kin.lower_rad, kin.upper_rad)) for qi in q_path]
     Q = ik_path(kin, poses, q)
     assert Q.shape == (12, 6)

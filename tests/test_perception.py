@@ -21,6 +21,7 @@ from vlbc.runtime.perception.anchors import (
     linear_quantiles,
     orientation_from_mask,
     rectangle_corners,
+    skeletonize,
     yaw_from_points,
 )
 from vlbc.runtime.perception.errors import ObjectLostError
@@ -101,12 +102,10 @@ def render(objects: dict[int, list[Box | Cylinder]], eye_m: Array = EYE_M) -> tu
 
 
 def mug(center_xy_m: tuple[float, float], yaw_rad: float) -> list[Box | Cylinder]:
-    """A cylinder body (r 4 cm, h 10 cm) with a box handle 3 cm long, 1.2 cm wide, pointing at yaw."""
-    cx, cy = center_xy_m
-    reach = 0.04 + 0.015 - 0.003
-    handle = Box(
-        (cx + reach * np.cos(yaw_rad), cy + reach * np.sin(yaw_rad), 0.06), (0.018, 0.006, 0.03), yaw_rad
-    )
+    """A cylinder body (r 4 cm, h 10 cm) with a box handle (1.2 cm wide, 3 cm beyond the body) at yaw."""
+    reach_m = 0.052  # handle centre from the body axis
+    handle_xy = np.array(center_xy_m) + reach_m * np.array([np.cos(yaw_rad), np.sin(yaw_rad)])
+    handle = Box((handle_xy[0], handle_xy[1], 0.06), (0.018, 0.006, 0.03), yaw_rad)
     return [Cylinder(center_xy_m, 0.04, (0.0, 0.10)), handle]
 
 
@@ -320,6 +319,20 @@ def test_extent_m_measures_a_box_size_along_x_y_z_within_5_mm() -> None:
     assert size[2] == pytest.approx(0.12, abs=8e-3)
 
 
+def test_compute_anchor_measures_a_resting_objects_height_from_the_table_within_1_mm() -> None:
+    obs, ids = render({1: [Box((0.0, 0.0, 0.06), (0.08, 0.04, 0.06))]})
+    anchor = compute_anchor(ids == 1, obs, "centroid", orientation=False)
+    assert anchor.extent_m[2] == pytest.approx(0.12, abs=1e-3)
+    assert anchor.position_m[2] == pytest.approx(0.06, abs=1e-3)
+
+
+def test_compute_anchor_measures_a_lifted_objects_height_from_its_visible_points() -> None:
+    obs, ids = render({1: [Box((0.0, 0.0, 0.10), (0.08, 0.04, 0.04))]})  # 6 cm above the table
+    anchor = compute_anchor(ids == 1, obs, "centroid", orientation=False)
+    assert anchor.extent_m[2] == pytest.approx(0.08, abs=8e-3)
+    assert anchor.extent_m[2] < 0.08 + 1e-6
+
+
 def test_extent_m_ignores_isolated_outlier_points() -> None:
     obs, ids = render({1: [Box((0.0, 0.0, 0.06), (0.08, 0.04, 0.06))]})
     points = lift_mask(ids == 1, obs)
@@ -342,6 +355,37 @@ def test_compute_anchor_without_orientation_leaves_yaw_none_and_contact_point_on
     anchor = compute_anchor(ids == 1, obs, "contact_point", orientation=False, toward_xy=(0.0, -1.0))
     assert anchor.yaw_rad is None
     assert np.abs(anchor.position_m - [0.0, 0.07, 0.0]).max() < 3e-3
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 135.0, 270.0])
+def test_compute_anchor_under_1_px_mask_noise_keeps_yaw_within_4_deg_and_contact_within_3_mm(
+    yaw_deg: float,
+) -> None:
+    obs, ids = render({1: mug((0.03, 0.05), np.radians(yaw_deg))})
+    rng = np.random.default_rng(7)
+    for _ in range(6):
+        mask = perturb_mask(ids == 1, rng, 1)
+        oriented = compute_anchor(mask, obs, "centroid", orientation=True)
+        contact = compute_anchor(mask, obs, "contact_point", orientation=False)
+        assert oriented.yaw_rad is not None
+        assert abs(angle_diff_deg(np.degrees(oriented.yaw_rad), yaw_deg)) < 4.0
+        assert np.abs(contact.position_m - [0.03, 0.05 - 0.04, 0.0]).max() < 3e-3
+
+
+def test_contact_point_ignores_table_pixels_bled_into_a_dilated_mask() -> None:
+    obs, ids = render({1: [Cylinder((0.0, 0.05), 0.04, (0.0, 0.10))]})
+    dilated = cv2.dilate((ids == 1).astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+    anchor = compute_anchor(dilated, obs, "contact_point", orientation=False)
+    exact = compute_anchor(ids == 1, obs, "contact_point", orientation=False)
+    assert np.abs(anchor.position_m - [0.0, 0.01, 0.0]).max() < 3e-3
+    assert np.abs(anchor.extent_m - exact.extent_m).max() < 1e-3  # the table ring is not counted
+
+
+def test_contact_point_of_a_mug_is_under_its_body_not_under_a_handle_pointing_forward() -> None:
+    obs, ids = render({1: mug((0.03, 0.05), np.radians(270.0))})
+    dilated = cv2.dilate((ids == 1).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    anchor = compute_anchor(dilated, obs, "contact_point", orientation=False)
+    assert np.abs(anchor.position_m - [0.03, 0.01, 0.0]).max() < 3e-3
 
 
 def test_compute_anchor_ignores_points_below_the_table() -> None:
@@ -466,6 +510,25 @@ def test_linear_quantiles_ignore_short_skeleton_spurs() -> None:
     points = linear_quantiles(img.astype(bool), 5, endpoint=True)
     assert np.abs(points[:, 1] - 240).max() < 3.0
     assert np.abs(np.diff(points[:, 0]) - 135.0).max() < 6.0
+
+
+def test_linear_quantiles_ignore_a_separate_noise_blob() -> None:
+    img = np.zeros((H, W), np.uint8)
+    cv2.line(img, (100, 100), (500, 100), 1, thickness=7)
+    cv2.circle(img, (300, 350), 12, 1, -1)
+    points = linear_quantiles(img.astype(bool), 3, endpoint=True)
+    assert np.abs(points[:, 1] - 100).max() < 2.0
+    assert np.abs(points[:, 0] - [100, 300, 500]).max() < 5.0
+
+
+def test_skeletonize_thins_a_thick_bar_to_a_one_pixel_line_along_its_axis() -> None:
+    mask = np.zeros((60, 200), bool)
+    mask[20:31, 10:190] = True
+    skeleton = skeletonize(mask)
+    cols = np.nonzero(skeleton.any(axis=0))[0]
+    assert skeleton[:, 40:160].sum(axis=0).max() == 1
+    assert np.abs(np.nonzero(skeleton[:, 100])[0] - 25).max() <= 1
+    assert cols.min() < 20 and cols.max() > 180
 
 
 def test_linear_quantiles_raise_object_lost_on_an_empty_mask() -> None:

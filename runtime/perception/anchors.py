@@ -29,6 +29,7 @@ ANCHOR_KINDS = ("centroid", "contact_point")
 BELOW_TABLE_TOLERANCE_M = 0.005
 TABLE_CLEARANCE_M = 0.004  # points this close to the table may be table pixels in a dilated mask
 MIN_FOOTPRINT_POINTS = 10
+RESTING_BAND_M = 0.01  # an object seen this close to the table rests on it
 OUTLIER_GAP_M = 0.03  # an empty slab this wide separates outliers from the object (> point spacing)
 
 # ---------------------------------------------------------------------------------------------
@@ -165,6 +166,20 @@ def raised_points(points: Array, table_z_m: float, clearance_m: float = TABLE_CL
     return raised if len(raised) >= MIN_FOOTPRINT_POINTS else points
 
 
+def height_range(points: Array, table_z_m: float | None = None) -> tuple[float, float]:
+    """Robust lowest and highest z of points (N, 3) (see :func:`robust_range`).
+
+    With ``table_z_m``, an object whose lowest visible point is within
+    :data:`RESTING_BAND_M` of the table is taken to rest on it, so its bottom is the table
+    height itself rather than its lowest visible pixel row (which lies up to one pixel
+    footprint higher, depending on the view).
+    """
+    z_lo, z_hi = robust_range(points[:, 2])
+    if table_z_m is not None and z_lo <= table_z_m + RESTING_BAND_M:
+        z_lo = table_z_m
+    return z_lo, z_hi
+
+
 def yaw_from_points(
     points_world: Array,
     resolution_m: float = 0.002,
@@ -192,14 +207,14 @@ def centroid_anchor(points: Array, resolution_m: float = 0.002, table_z_m: float
     (x, y) is the centroid of the object's bird's-eye footprint (the top-down analogue of the
     paper's 2-D mask centroid: the visible sides project onto the footprint's rim, so the
     point does not drift towards the camera as a median of the points would); z is the
-    middle of the robust height range (see :func:`robust_range`). With ``table_z_m`` the
+    middle of the robust height range (see :func:`height_range`). With ``table_z_m`` the
     footprint leaves out points on the table (see :func:`raised_points`).
     """
     footprint = points if table_z_m is None else raised_points(points, table_z_m)
     bev = birdseye_mask(footprint, resolution_m)
     m = cv2.moments(bev.mask.astype(np.uint8), binaryImage=True)
     xy_m = bev.pixel_to_world_xy(np.array([[m["m10"] / m["m00"], m["m01"] / m["m00"]]]))[0]  # (2,)
-    z_lo, z_hi = robust_range(points[:, 2])
+    z_lo, z_hi = height_range(points, table_z_m)
     return np.array([xy_m[0], xy_m[1], 0.5 * (z_lo + z_hi)])
 
 
@@ -220,28 +235,41 @@ def _under_footprint(band: Array, above: Array, resolution_m: float) -> Array:
     return band[inside] if inside.any() else band
 
 
+def _foremost_xy(xy_m: Array, direction: Array, tolerance_m: float) -> Array:
+    """Foremost (x, y) (2,) of points (M, 2) along a unit direction (2,).
+
+    The points within ``tolerance_m`` of the most advanced one form the front set: its mean
+    advance, and the middle of its sideways range (insensitive to uneven point density).
+    """
+    sideways = np.array([-direction[1], direction[0]])  # (2,)
+    advance = xy_m @ direction  # (M,)
+    front = advance >= advance.max() - tolerance_m  # (M,)
+    across = xy_m[front] @ sideways  # (F,)
+    return advance[front].mean() * direction + 0.5 * (across.min() + across.max()) * sideways
+
+
 def contact_point_anchor(
     points: Array,
     toward_xy: Array,
     table_z_m: float = 0.0,
     band_m: float = 0.01,
-    top_fraction: float = 0.03,
+    front_tolerance_m: float = 0.002,
     resolution_m: float = 0.002,
 ) -> Array:
     """Foremost object–table contact point (3,), on the table plane.
 
-    Among points (N, 3) near the table (within ``band_m`` above it, else the lowest 5%) that
-    lie under the footprint of the object's higher points (which drops table pixels that bled
-    into the mask), the mean (x, y) of the ``top_fraction`` most advanced along ``toward_xy``
-    (2,), at ``z = table_z_m``.
+    Takes the points (N, 3) near the table (within ``band_m`` above it, else the lowest 5%)
+    that lie under the footprint of the object's body just above that band (which drops table
+    pixels that bled into the mask, but not those under an overhang such as a mug's handle),
+    and returns their foremost point along ``toward_xy`` (2,) (see :func:`_foremost_xy`) at
+    ``z = table_z_m``.
     """
     band = _table_band(points, table_z_m, band_m)  # (M, 3)
-    band = _under_footprint(band, points[points[:, 2] > band[:, 2].max()], resolution_m)
+    band_top_m = band[:, 2].max()
+    lower_body = points[(points[:, 2] > band_top_m) & (points[:, 2] <= band_top_m + 2 * band_m)]  # (K, 3)
+    band = _under_footprint(band, lower_body, resolution_m)
     direction = np.asarray(toward_xy, float) / np.linalg.norm(toward_xy)  # (2,)
-    advance = band[:, :2] @ direction  # (M,)
-    n_top = max(1, int(np.ceil(top_fraction * len(band))))
-    front = band[np.argsort(advance)[-n_top:], :2]  # (n_top, 2)
-    return np.array([*front.mean(axis=0), table_z_m])
+    return np.array([*_foremost_xy(band[:, :2], direction, front_tolerance_m), table_z_m])
 
 
 def robust_range(values_m: Array, gap_m: float = OUTLIER_GAP_M) -> tuple[float, float]:
@@ -261,11 +289,13 @@ def robust_range(values_m: Array, gap_m: float = OUTLIER_GAP_M) -> tuple[float, 
 def extent_m(points: Array, gap_m: float = OUTLIER_GAP_M, table_z_m: float | None = None) -> Array:
     """Robust size (3,) in metres of points (N, 3) along world x, y, z (see :func:`robust_range`).
 
-    With ``table_z_m`` the x and y sizes leave out points on the table (see :func:`raised_points`).
+    With ``table_z_m`` the x and y sizes leave out points on the table (see
+    :func:`raised_points`) and the height of a resting object starts at the table (see
+    :func:`height_range`).
     """
     footprint = points if table_z_m is None else raised_points(points, table_z_m)
     ranges = [robust_range(footprint[:, 0], gap_m), robust_range(footprint[:, 1], gap_m)]
-    ranges.append(robust_range(points[:, 2], gap_m))
+    ranges.append(height_range(points, table_z_m))
     return np.array([hi - lo for lo, hi in ranges])
 
 
@@ -404,9 +434,8 @@ def _thinning_pass(img: NDArray[np.uint8], first: bool) -> NDArray[np.bool_]:
     return (img == 1) & (b >= 2) & (b <= 6) & (a == 1) & c
 
 
-def skeletonize(mask: Mask) -> Mask:
-    """Zhang–Suen thinning of a bool mask (H, W) to a one-pixel-wide skeleton."""
-    img = mask.astype(np.uint8)
+def _zhang_suen(img: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """Thin a 0/1 image in place until no Zhang–Suen sub-iteration deletes a pixel."""
     while True:
         changed = False
         for first in (True, False):
@@ -415,7 +444,26 @@ def skeletonize(mask: Mask) -> Mask:
                 img[delete] = 0
                 changed = True
         if not changed:
-            return img.astype(bool)
+            return img
+
+
+def skeletonize(mask: Mask) -> Mask:
+    """Zhang–Suen thinning of a bool mask (H, W) to a one-pixel-wide skeleton (on its bounding box)."""
+    skeleton = np.zeros(mask.shape, bool)
+    rows, cols = np.nonzero(mask)
+    if len(rows) == 0:
+        return skeleton
+    box = (slice(rows.min(), rows.max() + 1), slice(cols.min(), cols.max() + 1))
+    skeleton[box] = _zhang_suen(mask[box].astype(np.uint8)).astype(bool)
+    return skeleton
+
+
+def largest_component(mask: Mask) -> Mask:
+    """The largest 8-connected component (H, W) of a bool mask (the mask itself when empty)."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return mask.copy()
+    return np.asarray(labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA])))
 
 
 def _skeleton_graph(skeleton: Mask) -> tuple[Array, list[list[tuple[int, float]]]]:
@@ -499,16 +547,17 @@ def arc_length_quantiles(path_xy: Array, k: int, endpoint: bool = False) -> Arra
 def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
     """Alg. 2 (linear prior): K ordered anchors (K, 2) ``(x, y)`` along a cable-like mask.
 
-    Smooth the mask, thin it (Zhang–Suen), take the skeleton graph's diameter path (starting
-    at the end nearer the image origin), densify and smooth it, and sample it at arc-length
-    fractions ``(k - 1) / K`` as in the paper — the first anchor is an endpoint, the far
-    endpoint is not sampled. With ``endpoint=True`` the fractions are ``(k - 1) / (K - 1)``,
-    so both endpoints are returned. Crossing decoupling at junctions is not implemented.
+    Smooth the mask, keep its largest component, thin it (Zhang–Suen), take the skeleton
+    graph's diameter path (starting at the end nearer the image origin), densify and smooth
+    it, and sample it at arc-length fractions ``(k - 1) / K`` as in the paper — the first
+    anchor is an endpoint, the far endpoint is not sampled. With ``endpoint=True`` the
+    fractions are ``(k - 1) / (K - 1)``, so both endpoints are returned. Crossing decoupling
+    at junctions is not implemented: a self-crossing cable gives its longest simple path.
 
     Raises:
         ObjectLostError: when the mask is empty.
     """
     if k < 1:
         raise ValueError(f"k must be at least 1, got {k}")
-    path = smooth_path(principal_path(skeletonize(smooth_mask(mask))))
+    path = smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)))))
     return arc_length_quantiles(path, k, endpoint)

@@ -1,0 +1,194 @@
+"""Spec + demo -> behaviour-tree IR (the ``vlbc compile`` step).
+
+The tree is a sequence of stages in demo order. Consecutive single-arm skills
+form a stage run as a parallel of the two arms' sequences; a both-arm skill is
+a stage of its own, so its two arms are planned and timed together. Each skill
+expands into leaves: state-conditioned (SC) skills ground, adapt, compensate,
+plan the progressive approach, time and follow; state-invariant (SI) skills
+replay their demo segment bridged from the actual pose. SC skills whose arm
+holds nothing are wrapped in a re-observation decorator (the closed loop).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Sequence
+
+from vlbc.compiler.decompose import Decomposition, SkillSegment, decompose
+from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.errors import SourceLocation, SpecError
+from vlbc.compiler.spec import SkillType
+from vlbc.compiler.spec_loader import LoadedSpec
+from vlbc.compiler.tree_ir import NodeIR, ObjectIR, PoseSample, Settings, SkillIR, TreeIR
+
+ARMS = ("left", "right")
+
+
+def compile_spec(loaded: LoadedSpec) -> TreeIR:
+    """Compile a loaded spec and its demo into a tree.
+
+    Raises:
+        DemoError: the demo file is missing or malformed.
+        DecompositionError: the demo does not split into the declared skills.
+        SpecError: the spec and the demo disagree (task or robot).
+    """
+    demo = load_demo(loaded.demo_path)
+    _check_demo_matches(loaded, demo)
+    decomposition = decompose(loaded.spec, demo)
+    skills = _skills(loaded, demo, decomposition)
+    spec = loaded.spec
+    return TreeIR(
+        source_hash=source_hash(loaded),
+        task=spec.task,
+        description=spec.description,
+        robot=spec.robot,
+        spec_path=str(loaded.path),
+        demo_path=str(loaded.demo_path.resolve()),
+        settings=Settings(
+            reobserve_m=spec.tolerances.reobserve_m,
+            geometry_m=spec.tolerances.geometry_m,
+            interpolation_n=spec.interpolation_n,
+            compensation_base_m=spec.compensation.base_m,
+            compensation_z_m=spec.compensation.z_m,
+        ),
+        objects=[ObjectIR(**o.model_dump(mode="json")) for o in spec.objects],
+        skills=skills,
+        root=build_root(spec.task, skills, spec.interpolation_n, spec.tolerances.reobserve_m),
+        warnings=list(decomposition.warnings),
+    )
+
+
+def source_hash(loaded: LoadedSpec) -> str:
+    """sha256 over the spec file's bytes and the demo file's bytes."""
+    digest = hashlib.sha256(loaded.path.read_bytes())
+    digest.update(loaded.demo_path.read_bytes())
+    return digest.hexdigest()
+
+
+def _check_demo_matches(loaded: LoadedSpec, demo: Demo) -> None:
+    spec = loaded.spec
+    if demo.robot != spec.robot:
+        raise SpecError(_at(loaded, ("robot",)), f"the demo was recorded on robot '{demo.robot}'",
+                        f"robot: {demo.robot}", [demo.robot])
+    if demo.task != spec.task:
+        raise SpecError(_at(loaded, ("task",)), f"the demo records task '{demo.task}'", f"task: {demo.task}",
+                        [demo.task])
+
+
+def _at(loaded: LoadedSpec, loc: tuple[str | int, ...]) -> SourceLocation:
+    return loaded.locate(loc)
+
+
+def _poses(demo: Demo, arm: str, segment: SkillSegment) -> list[PoseSample]:
+    idx = range(segment.start_index, segment.end_index + 1)
+    return [
+        PoseSample(
+            t_s=float(demo.t_s[i]),
+            pos_m=tuple(float(v) for v in demo.ee_pos_m[arm][i]),  # type: ignore[arg-type]
+            quat_wxyz=tuple(float(v) for v in demo.ee_quat_wxyz[arm][i]),  # type: ignore[arg-type]
+        )
+        for i in idx
+    ]
+
+
+def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> list[SkillIR]:
+    segments = decomposition.segments
+    out = []
+    for i, seg in enumerate(segments):
+        sc = seg.skill_type is SkillType.STATE_CONDITIONED
+        holds_nothing = all(seg.bound_objects.get(a) is None for a in seg.arms)
+        out.append(
+            SkillIR(
+                name=seg.skill,
+                type="SC" if sc else "SI",
+                arms=seg.arms,
+                object=seg.object,
+                start_s=seg.start_s,
+                end_s=seg.end_s,
+                poses={a: _poses(demo, a, seg) for a in seg.arms},
+                gripper_events=dict(seg.gripper_events),  # type: ignore[arg-type]
+                bound_objects={a: seg.bound_objects.get(a) for a in seg.arms},
+                pregrasp=sc and not seg.gripper_events and _next_grasps(segments, i),
+                monitored=sc and holds_nothing,
+            )
+        )
+    return out
+
+
+def _next_grasps(segments: Sequence[SkillSegment], index: int) -> bool:
+    """Whether the next skill of the same single arm ends by closing its gripper."""
+    seg = segments[index]
+    if len(seg.arms) != 1:
+        return False
+    for later in segments[index + 1 :]:
+        if seg.arms[0] in later.arms:
+            return later.gripper_events.get(seg.arms[0]) == "close"
+    return False
+
+
+def build_root(task: str, skills: Sequence[SkillIR], n: int, epsilon_m: float) -> NodeIR:
+    """The tree: a sequence of stages, each a skill or a parallel of the two arms."""
+    stages: list[NodeIR] = []
+    pending: list[SkillIR] = []
+    for skill in skills:
+        if len(skill.arms) == 1:
+            pending.append(skill)
+            continue
+        stages.extend(_single_arm_stage(pending, n, epsilon_m))
+        pending = []
+        stages.append(skill_node(skill, n, epsilon_m))
+    stages.extend(_single_arm_stage(pending, n, epsilon_m))
+    return NodeIR(kind="sequence", name=f"perform {task}", children=stages)
+
+
+def _single_arm_stage(skills: Sequence[SkillIR], n: int, epsilon_m: float) -> list[NodeIR]:
+    if not skills:
+        return []
+    lanes = [
+        NodeIR(kind="sequence", name=f"{arm} arm", arms=(arm,), children=[skill_node(s, n, epsilon_m) for s in mine])
+        for arm in ARMS
+        if (mine := [s for s in skills if s.arms == (arm,)])
+    ]
+    if len(lanes) == 1:
+        return lanes
+    names = " & ".join(s.name for s in skills[:2]) + (" ..." if len(skills) > 2 else "")
+    return [NodeIR(kind="parallel", name=f"both arms: {names}", children=lanes)]
+
+
+def skill_node(skill: SkillIR, n: int, epsilon_m: float) -> NodeIR:
+    """The subtree of one skill (wrapped in re-observation when monitored)."""
+    leaves = _sc_leaves(skill, n) if skill.type == "SC" else _si_leaves(skill, n)
+    leaves += [
+        NodeIR(kind="gripper", name=f"{event} {arm} gripper", skill=skill.name, arms=(arm,))
+        for arm, event in sorted(skill.gripper_events.items())
+    ]
+    body = NodeIR(kind="sequence", name=f"{skill.name} ({skill.type})", skill=skill.name, arms=skill.arms,
+                  children=leaves)
+    if not skill.monitored:
+        return body
+    name = f"re-observe {skill.object} (eps {epsilon_m * 1000:.0f} mm)"
+    return NodeIR(kind="reobserve", name=name, skill=skill.name, arms=skill.arms, children=[body])
+
+
+def _sc_leaves(skill: SkillIR, n: int) -> list[NodeIR]:
+    s, a = skill.name, skill.arms
+    leaves = [
+        NodeIR(kind="ground", name=f"ground {skill.object}", skill=s, arms=a),
+        NodeIR(kind="adapt", name=f"adapt to {skill.object}", skill=s, arms=a),
+    ]
+    if skill.pregrasp:
+        leaves.append(NodeIR(kind="compensate", name="compensate pre-grasp clearance", skill=s, arms=a))
+    return leaves + [
+        NodeIR(kind="plan_approach", name=f"plan approach (n={n})", skill=s, arms=a),
+        NodeIR(kind="time", name="time with TOPP-RA", skill=s, arms=a),
+        NodeIR(kind="follow", name="follow trajectory", skill=s, arms=a),
+    ]
+
+
+def _si_leaves(skill: SkillIR, n: int) -> list[NodeIR]:
+    s, a = skill.name, skill.arms
+    return [
+        NodeIR(kind="plan_replay", name=f"plan demo replay (bridge n={n})", skill=s, arms=a),
+        NodeIR(kind="time", name="time with TOPP-RA" + (" (arms together)" if len(a) > 1 else ""), skill=s, arms=a),
+        NodeIR(kind="follow", name="follow trajectory", skill=s, arms=a),
+    ]

@@ -1,0 +1,74 @@
+"""State-aware adaptation (Eq. 7) and dynamic collision compensation (Eq. 9)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vlbc.compiler.geometry import Array, make_transform, rot_z, wrap_angle_rad
+from vlbc.runtime.perception.anchors import ObjectAnchor
+
+
+@dataclass(frozen=True)
+class StateChange:
+    """The object-state change Δs between the demo and now.
+
+    Attributes:
+        delta_pos_m: anchor displacement Δx (3,).
+        delta_yaw_rad: principal-axis rotation Δθ (0 when orientation is not estimated).
+        height_ratio: new / demo object height (1 when within the geometry tolerance).
+        T_delta: the rigid change (4, 4): rotate by Δθ about the demo anchor, then translate by Δx.
+    """
+
+    delta_pos_m: Array
+    delta_yaw_rad: float
+    height_ratio: float
+    T_delta: Array
+
+    @property
+    def magnitude_m(self) -> float:
+        """Horizontal displacement of the anchor."""
+        return float(np.linalg.norm(self.delta_pos_m[:2]))
+
+
+def state_change(demo: ObjectAnchor, new: ObjectAnchor, geometry_tol_m: float, use_yaw: bool = True) -> StateChange:
+    """Δs = s_new − s_demo for a rigid object from its two anchors.
+
+    Args:
+        demo: the anchor in the demo's first frame.
+        new: the anchor observed now.
+        geometry_tol_m: ε_g; a height change below it counts as the same geometry.
+        use_yaw: apply Δθ when both anchors carry an orientation.
+    """
+    dyaw = 0.0
+    if use_yaw and demo.yaw_rad is not None and new.yaw_rad is not None:
+        dyaw = wrap_angle_rad(new.yaw_rad - demo.yaw_rad)
+    dpos = new.position_m - demo.position_m  # (3,)
+    dh = float(new.extent_m[2] - demo.extent_m[2])
+    ratio = float(new.extent_m[2] / demo.extent_m[2]) if abs(dh) > geometry_tol_m else 1.0
+    T_about = make_transform(demo.position_m, rot_z(dyaw)) @ make_transform(-demo.position_m, np.eye(3))
+    T_delta = make_transform(dpos, np.eye(3)) @ T_about
+    return StateChange(dpos, dyaw, ratio, T_delta)
+
+
+def adapt_pose(change: StateChange, T_world_tcp_demo: Array, table_z_m: float = 0.0) -> Array:
+    """A demonstrated TCP pose moved with the object (Eq. 7), heights scaled with its size."""
+    T = change.T_delta @ T_world_tcp_demo
+    T[2, 3] = table_z_m + (T[2, 3] - table_z_m) * change.height_ratio
+    return T
+
+
+def compensate(T_world_goal: Array, base_m: float, z_m: float) -> Array:
+    """Eq. 9: pull a pre-grasp goal back along its horizontal approach and lift it.
+
+    The approach direction is the tool z axis projected on the table plane; the
+    goal moves ``base_m`` against it (towards the robot) and ``z_m`` up.
+    """
+    approach = T_world_goal[:3, 2].copy()
+    approach[2] = 0.0
+    norm = float(np.linalg.norm(approach))
+    u_parallel = -approach / norm if norm > 1e-6 else np.zeros(3)
+    T = T_world_goal.copy()
+    T[:3, 3] += base_m * u_parallel + z_m * np.array([0.0, 0.0, 1.0])
+    return T

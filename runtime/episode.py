@@ -1,0 +1,167 @@
+"""One episode: a scene for a seed, the tree ticking at the control rate, a judged outcome."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.tree_ir import TreeIR
+from vlbc.runtime.context import Repair, RunOptions, RuntimeContext, demo_anchors
+from vlbc.runtime.interference import InterferenceEvent, Injector
+from vlbc.runtime.kinematics import ArmKinematics
+from vlbc.runtime.replay import ReplayDemo
+from vlbc.runtime.robot_description import RobotDescription, load_robot
+from vlbc.runtime.robot_io import RobotIO
+from vlbc.runtime.sim import Simulation
+from vlbc.runtime.sim_grounder import SimGrounder
+from vlbc.runtime.tasks.base import Task
+from vlbc.runtime.tasks.registry import make_task
+from vlbc.runtime.tree_builder import build_tree
+
+METHODS = ("vlbiman", "replay")
+CAMERA = "scene"
+SETTLE_BEFORE_S = 0.3
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Everything that decides an episode besides the tree."""
+
+    seed: int = 0
+    setting: str = "id"
+    interference: int = 0
+    method: str = "vlbiman"
+    options: RunOptions = field(default_factory=RunOptions)
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The judged outcome of one episode."""
+
+    seed: int
+    success: bool
+    reason: str
+    repairs: int
+    wall_s: float
+    sim_time_s: float
+    tree_status: str
+    failure: str | None
+    repair_log: tuple[Repair, ...]
+    interference_log: tuple[InterferenceEvent, ...]
+
+    def summary(self) -> dict[str, object]:
+        """The JSON record of ``vlbc eval``."""
+        return {
+            "seed": self.seed,
+            "success": self.success,
+            "reason": self.reason,
+            "repairs": self.repairs,
+            "wall_s": round(self.wall_s, 2),
+            "sim_time_s": round(self.sim_time_s, 2),
+            "tree_status": self.tree_status,
+            "failure": self.failure,
+            "repair_log": [asdict(r) for r in self.repair_log],
+            "interference_log": [asdict(e) for e in self.interference_log],
+        }
+
+
+FrameHook = Callable[[Simulation, py_trees.trees.BehaviourTree], None]
+
+
+@dataclass
+class _Episode:
+    tree_ir: TreeIR
+    demo: Demo
+    task: Task
+    description: RobotDescription
+    config: EpisodeConfig
+    sim: Simulation
+    ctx: RuntimeContext
+    tree: py_trees.trees.BehaviourTree
+    injector: Injector | None
+
+
+def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episode:
+    task = make_task(tree_ir.task)
+    description = load_robot(tree_ir.robot)
+    demo = demo if demo is not None else load_demo(Path(tree_ir.demo_path))
+    rng = np.random.default_rng(config.seed)
+    placement = task.sample_placement(rng, config.setting)
+    sim = Simulation(description, task.build_scene(placement))
+    grounder = SimGrounder(sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32)))
+    ctx = RuntimeContext(
+        io=RobotIO(sim, grounder, CAMERA),
+        tree=tree_ir,
+        description=description,
+        kinematics={a: ArmKinematics(description, a) for a in description.arms},
+        demo_anchors=demo_anchors(tree_ir, demo),
+        options=config.options,
+    )
+    if config.method == "replay":
+        py_trees.blackboard.Blackboard.clear()
+        tree = py_trees.trees.BehaviourTree(ReplayDemo(ctx, demo))
+    else:
+        tree = build_tree(ctx)
+    spec = task.interference
+    injector = Injector(spec, np.random.default_rng(rng.integers(2**32)), config.interference) if (
+        config.interference > 0 and spec is not None) else None
+    return _Episode(tree_ir, demo, task, description, config, sim, ctx, tree, injector)
+
+
+def run_episode(
+    tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None = None, on_frame: FrameHook | None = None
+) -> EpisodeResult:
+    """Run one episode in simulation and judge it from the final sim state.
+
+    Args:
+        tree_ir: the compiled tree.
+        config: seed, setting, interference, method and options.
+        demo: the demo (loaded from the tree's demo path when None).
+        on_frame: called every control period (for video recording).
+    """
+    wall0 = time.perf_counter()
+    ep = _setup(tree_ir, config, demo)
+    ep.sim.step(SETTLE_BEFORE_S)
+    status = _tick_until_done(ep, on_frame)
+    _settle(ep, on_frame)
+    outcome = ep.task.evaluate(ep.sim)
+    failure = ep.ctx.failures[0] if ep.ctx.failures else None
+    if status == Status.RUNNING:
+        failure = failure or f"time limit: the tree was still running after {ep.task.time_limit_s:.0f} s"
+    reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
+    ep.sim.close()
+    return EpisodeResult(
+        seed=config.seed, success=outcome.success, reason=reason, repairs=len(ep.ctx.repairs),
+        wall_s=time.perf_counter() - wall0, sim_time_s=ep.sim.time_s, tree_status=status.name, failure=failure,
+        repair_log=tuple(ep.ctx.repairs), interference_log=tuple(ep.injector.events) if ep.injector else (),
+    )
+
+
+def _tick_until_done(ep: _Episode, on_frame: FrameHook | None) -> Status:
+    period = ep.description.control_period_s
+    while ep.sim.time_s < ep.task.time_limit_s:
+        ep.tree.tick()
+        status = ep.tree.root.status
+        if status in (Status.SUCCESS, Status.FAILURE):
+            return status
+        if ep.injector is not None:
+            ep.injector.update(ep.sim)
+        if on_frame is not None:
+            on_frame(ep.sim, ep.tree)
+        ep.sim.step(period)
+    return Status.RUNNING
+
+
+def _settle(ep: _Episode, on_frame: FrameHook | None) -> None:
+    period = ep.description.control_period_s
+    for _ in range(round(ep.task.settle_s / period)):
+        if on_frame is not None:
+            on_frame(ep.sim, ep.tree)
+        ep.sim.step(period)
