@@ -110,6 +110,7 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
                 bound_objects={a: seg.bound_objects.get(a) for a in seg.arms},
                 pregrasp=sc and not seg.gripper_events and _next_grasps(segments, i),
                 monitored=sc and holds_nothing,
+                holds_object=seg.object in seg.bound_objects.values(),
             )
         )
     return out
@@ -172,10 +173,13 @@ def skill_node(skill: SkillIR, n: int, epsilon_m: float) -> NodeIR:
 
 def _sc_leaves(skill: SkillIR, n: int) -> list[NodeIR]:
     s, a = skill.name, skill.arms
-    leaves = [
-        NodeIR(kind="ground", name=f"ground {skill.object}", skill=s, arms=a),
-        NodeIR(kind="adapt", name=f"adapt to {skill.object}", skill=s, arms=a),
-    ]
+    if skill.holds_object:
+        leaves = [NodeIR(kind="adapt", name=f"adapt to {skill.object} as grasped", skill=s, arms=a)]
+    else:
+        leaves = [
+            NodeIR(kind="ground", name=f"ground {skill.object}", skill=s, arms=a),
+            NodeIR(kind="adapt", name=f"adapt to {skill.object}", skill=s, arms=a),
+        ]
     if skill.pregrasp:
         leaves.append(NodeIR(kind="compensate", name="compensate pre-grasp clearance", skill=s, arms=a))
     return leaves + [

@@ -71,6 +71,8 @@ class SkillIR(_Model):
         bound_objects: per arm, the object held throughout the skill (bind = 1).
         pregrasp: whether collision compensation (Eq. 9) applies to its goal.
         monitored: whether the closed loop re-observes its object (Eq. 10).
+        holds_object: whether its arm already holds the reference object; its
+            state change is then the one measured before the grasp.
     """
 
     name: str
@@ -84,6 +86,7 @@ class SkillIR(_Model):
     bound_objects: dict[str, str | None] = Field(default_factory=dict)
     pregrasp: bool = False
     monitored: bool = False
+    holds_object: bool = False
 
 
 class NodeIR(_Model):

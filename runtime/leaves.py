@@ -15,7 +15,7 @@ from py_trees.common import Access, Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
-from vlbc.runtime.adaptation import adapt_pose, compensate, state_change
+from vlbc.runtime.adaptation import StateChange, adapt_pose, compensate, state_change
 from vlbc.runtime.context import RuntimeContext, skill_pose
 from vlbc.runtime.kinematics import ik_path, progressive_ik
 from vlbc.runtime.perception.anchors import compute_anchor
@@ -87,17 +87,33 @@ class Ground(SkillLeaf):
 
 
 class Adapt(SkillLeaf):
-    """Eq. 7: move the demo goal with the object's state change."""
+    """Eq. 7: move the demo goal with the object's state change.
+
+    A skill whose arm already holds its object reuses the change measured before
+    the grasp (the object moves with the gripper since), so it needs no grounding.
+    """
 
     reads = ("anchor",)
     writes = ("goal", "change")
 
-    def act(self) -> Status:
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name, ctx, skill)
+        self._object_key = f"/objects/{skill.object}/change"
+        self.bb.register_key(key=self._object_key, access=Access.WRITE)
+
+    def _change(self) -> StateChange:
+        if self.skill.holds_object:
+            change: StateChange = self.bb.get(self._object_key)
+            return change
         demo = self.ctx.demo_anchors[self.skill.object]
-        change = state_change(demo, self.bb.anchor, self.ctx.tree.settings.geometry_m,
-                              use_yaw=self.ctx.options.state_aware)
-        if not self.ctx.options.state_aware:
-            change = state_change(demo, self.bb.anchor, np.inf, use_yaw=False)
+        aware = self.ctx.options.state_aware
+        tol = self.ctx.tree.settings.geometry_m if aware else np.inf
+        change = state_change(demo, self.bb.anchor, tol, use_yaw=aware)
+        self.bb.set(self._object_key, change)
+        return change
+
+    def act(self) -> Status:
+        change = self._change()
         self.bb.change = change
         self.bb.goal = {a: adapt_pose(change, skill_pose(self.skill, a, -1)) for a in self.skill.arms}
         self.feedback_message = (

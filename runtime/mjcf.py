@@ -42,13 +42,14 @@ class GeomSpec:
     friction: float = 1.0
     condim: int = 4
     priority: int = 0
+    solref_s: float = 0.005
 
     def xml(self, name: str) -> str:
         """The ``<geom>`` element."""
         return (
             f'<geom name="{name}" type="{self.type}" size="{_vec(self.size)}" pos="{_vec(self.pos)}" '
             f'quat="{_quat_attr(rot_z(self.yaw_rad))}" mass="{self.mass_kg:.6g}" rgba="{_vec(self.rgba)}" '
-            f'friction="{self.friction:.3g} 0.01 0.001" condim="{self.condim}" priority="{self.priority}" solref="0.005 1" '
+            f'friction="{self.friction:.3g} 0.01 0.001" condim="{self.condim}" priority="{self.priority}" solref="{self.solref_s:.4g} 1" '
             f"{WORLD_CONTACT}/>"
         )
 
@@ -61,13 +62,14 @@ class BodySpec:
     geoms: tuple[GeomSpec, ...]
     pos: tuple[float, float, float]
     yaw_rad: float = 0.0
+    damping: float = 0.0
 
     def xml(self) -> str:
         """The ``<body>`` element with a free joint."""
         geoms = "\n".join(g.xml(f"{self.name}/g{i}") for i, g in enumerate(self.geoms))
         return (
             f'<body name="{self.name}" pos="{_vec(self.pos)}" quat="{_quat_attr(rot_z(self.yaw_rad))}">\n'
-            f'<freejoint name="{self.name}/free"/>\n{geoms}\n</body>'
+            f'<joint type="free" name="{self.name}/free" damping="{self.damping:.4g}"/>\n{geoms}\n</body>'
         )
 
 

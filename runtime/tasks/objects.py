@@ -74,7 +74,7 @@ def particle_positions(count: int, inner_radius_m: float, floor_z_m: float, radi
     spacing = 2 * radius_m + 0.001
     rings = [(0.0, 1)]
     r = spacing
-    while r + radius_m < inner_radius_m - 0.0005:
+    while r + radius_m < inner_radius_m - 0.002:
         rings.append((r, int(2 * np.pi * r / spacing)))
         r += spacing
     layer = [(rr * np.cos(a), rr * np.sin(a)) for rr, k in rings for a in np.linspace(0, 2 * np.pi, k, endpoint=False)]
@@ -86,7 +86,11 @@ def particle_positions(count: int, inner_radius_m: float, floor_z_m: float, radi
     return np.array(points[:count])
 
 
-def particles(prefix: str, centers_m: np.ndarray, radius_m: float, mass_kg: float) -> tuple[BodySpec, ...]:
+def particles(
+    prefix: str, centers_m: np.ndarray, radius_m: float, mass_kg: float, damping: float = 0.002,
+    solref_s: float = 0.02
+) -> tuple[BodySpec, ...]:
     """Free spheres of "water" at the given world positions (n, 3)."""
-    geom = GeomSpec("sphere", (radius_m,), mass_kg=mass_kg, rgba=WATER_RGBA, friction=0.0, condim=1, priority=1)
-    return tuple(BodySpec(f"{prefix}{i}", (geom,), tuple(c)) for i, c in enumerate(centers_m))
+    geom = GeomSpec("sphere", (radius_m,), mass_kg=mass_kg, rgba=WATER_RGBA, friction=0.0, condim=1, priority=1,
+                    solref_s=solref_s)
+    return tuple(BodySpec(f"{prefix}{i}", (geom,), tuple(c), damping=damping) for i, c in enumerate(centers_m))

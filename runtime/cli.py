@@ -1,0 +1,195 @@
+"""The ``vlbc`` command line: compile, run, eval, show, schema, demo record.
+
+Exit codes: 0 the task succeeded (eval: it ran), 1 the task failed, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from vlbc.compiler.errors import VlbcError
+
+STATE_DIR = Path(".vlbc")
+LAST_TREE = STATE_DIR / "last_tree"
+EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from vlbc.compiler.compile import compile_spec
+    from vlbc.compiler.display import render_unicode
+    from vlbc.compiler.spec_loader import load_spec
+    from vlbc.compiler.tree_ir import save_tree
+
+    tree = compile_spec(load_spec(args.spec))
+    out = Path(args.output) if args.output else STATE_DIR / f"{tree.task}.tree.json"
+    save_tree(tree, out)
+    STATE_DIR.mkdir(exist_ok=True)
+    LAST_TREE.write_text(str(out.resolve()))
+    for warning in tree.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    print(render_unicode(tree))
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+def _tree_path(arg: str | None) -> Path:
+    if arg:
+        return Path(arg)
+    if not LAST_TREE.is_file():
+        from vlbc.compiler.errors import TreeFileError
+
+        raise TreeFileError(str(LAST_TREE), "no tree compiled in this directory yet (run `vlbc compile SPEC`)")
+    return Path(LAST_TREE.read_text().strip())
+
+
+def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    from vlbc.runtime.context import RunOptions
+
+    return RunOptions(
+        closed_loop=not args.no_closed_loop,
+        interpolation_n=args.n,
+        collision_compensation=not args.no_collision_compensation,
+        state_aware=not args.no_state_aware,
+        mask_noise_px=args.mask_noise,
+    )
+
+
+def _config(args: argparse.Namespace, seed: int):  # type: ignore[no-untyped-def]
+    from vlbc.runtime.episode import EpisodeConfig
+
+    return EpisodeConfig(seed=seed, setting=args.setting, interference=args.interference, method=args.method,
+                         options=_options(args))
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from vlbc.compiler.tree_ir import load_tree
+    from vlbc.runtime.episode import run_episode
+    from vlbc.runtime.video import VideoRecorder
+
+    tree = load_tree(_tree_path(args.tree))
+    video = VideoRecorder(Path(args.video)) if args.video else None
+    print(f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...", flush=True)
+    result = run_episode(tree, _config(args, args.seed), on_frame=video)
+    for event in result.interference_log:
+        print(f"interference at {event.time_s:.2f} s: object moved by {[round(v, 3) for v in event.offset_m]} m")
+    for rep in result.repair_log:
+        print(f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt, anchor moved {rep.deviation_m * 1000:.0f} mm")
+    if video is not None:
+        print(f"wrote {video.path} ({video.write()} frames)")
+    verdict = "SUCCESS" if result.success else "FAILURE"
+    print(f"{verdict}: {result.reason} [{result.sim_time_s:.1f} s simulated, {result.wall_s:.1f} s wall]")
+    return EXIT_OK if result.success else EXIT_TASK_FAILED
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from vlbc.compiler.compile import compile_spec
+    from vlbc.compiler.spec_loader import load_spec
+    from vlbc.runtime.evaluate import evaluate
+
+    tree = compile_spec(load_spec(args.spec))
+    report = evaluate(tree, _config(args, args.seed), args.trials, workers=args.workers)
+    for ep in report.episodes:
+        mark = "ok  " if ep.success else "FAIL"
+        print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
+    print(f"{report.task} {args.setting} {args.method} interference={args.interference}: "
+          f"{report.successes}/{len(report.episodes)} succeeded")
+    if args.json:
+        Path(args.json).write_text(json.dumps(report.to_json(), indent=1))
+        print(f"wrote {args.json}")
+    return EXIT_OK
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from vlbc.compiler.display import render_unicode
+    from vlbc.compiler.tree_ir import load_tree
+
+    print(render_unicode(load_tree(_tree_path(args.tree))))
+    return EXIT_OK
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from vlbc.compiler.spec_loader import spec_json_schema
+
+    print(json.dumps(spec_json_schema(), indent=1))
+    return EXIT_OK
+
+
+def _cmd_demo_record(args: argparse.Namespace) -> int:
+    from vlbc.compiler.demo import save_demo
+    from vlbc.runtime.demo_recorder import record_demo
+    from vlbc.runtime.robot_description import load_robot
+    from vlbc.runtime.tasks.registry import make_task
+
+    task = make_task(args.task)
+    demo = record_demo(task, load_robot(args.robot), task.demo_script)
+    save_demo(Path(args.output), demo)
+    print(f"wrote {args.output}: {demo.n_frames} frames, {demo.duration_s:.1f} s at {demo.fps:g} FPS")
+    return EXIT_OK
+
+
+def _add_episode_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seed", type=int, default=0, help="episode seed (eval: first seed)")
+    p.add_argument("--setting", default="id", choices=["id"], help="placement distribution")
+    p.add_argument("--interference", type=int, default=0, metavar="K", help="move the object K times mid-approach")
+    p.add_argument("--method", default="vlbiman", choices=["vlbiman", "replay"], help="replay: open-loop demo replay")
+    p.add_argument("--no-closed-loop", action="store_true", help="ablation: no re-observation (Eq. 10)")
+    p.add_argument("--n", type=int, default=None, help="override the interpolation density n (Eq. 8)")
+    p.add_argument("--no-collision-compensation", action="store_true", help="ablation: no Eq. 9")
+    p.add_argument("--no-state-aware", action="store_true", help="ablation: position-only rigid transform")
+    p.add_argument("--mask-noise", type=int, default=0, metavar="PX", help="grounder mask noise in pixels")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``vlbc``."""
+    parser = argparse.ArgumentParser(prog="vlbc", description=__doc__)
+    parser.add_argument("-v", "--verbose", action="store_true", help="log repairs and leaf activity")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("compile", help="spec + demo -> behaviour-tree JSON")
+    p.add_argument("spec")
+    p.add_argument("-o", "--output", help="tree file (default .vlbc/<task>.tree.json)")
+    p.set_defaults(func=_cmd_compile)
+    p = sub.add_parser("run", help="run a compiled tree in simulation")
+    p.add_argument("tree", nargs="?", help="tree file (default: the last one compiled here)")
+    p.add_argument("--video", help="write an MP4 of the scene camera")
+    _add_episode_flags(p)
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("eval", help="evaluate a spec over many seeded trials")
+    p.add_argument("spec")
+    p.add_argument("--trials", type=int, default=25)
+    p.add_argument("--workers", type=int, default=1, help="parallel processes (results do not depend on it)")
+    p.add_argument("--json", help="write the per-episode results as JSON")
+    _add_episode_flags(p)
+    p.set_defaults(func=_cmd_eval)
+    p = sub.add_parser("show", help="draw a compiled tree")
+    p.add_argument("tree", nargs="?")
+    p.set_defaults(func=_cmd_show)
+    p = sub.add_parser("schema", help="print the spec JSON Schema")
+    p.set_defaults(func=_cmd_schema)
+    p = sub.add_parser("demo", help="demo tools")
+    demo_sub = p.add_subparsers(dest="demo_command", required=True)
+    p = demo_sub.add_parser("record", help="record the scripted teacher's demo of a simulated task")
+    p.add_argument("task")
+    p.add_argument("-o", "--output", required=True)
+    p.add_argument("--robot", default="p1")
+    p.set_defaults(func=_cmd_demo_record)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``vlbc`` console script."""
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
+    try:
+        return int(args.func(args))
+    except VlbcError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())
