@@ -70,6 +70,10 @@ def _check_demo_matches(loaded: LoadedSpec, demo: Demo) -> None:
     if demo.robot != spec.robot:
         raise SpecError(_at(loaded, ("robot",)), f"the demo was recorded on robot '{demo.robot}'",
                         f"robot: {demo.robot}", [demo.robot])
+    for i, obj in enumerate(spec.objects):
+        if obj.name not in demo.frame0.masks:
+            raise SpecError(_at(loaded, ("objects", i, "name")), f"the demo has no mask for object '{obj.name}'",
+                            "an object the demo's first frame shows", sorted(demo.frame0.masks))
     if demo.task != spec.task:
         raise SpecError(_at(loaded, ("task",)), f"the demo records task '{demo.task}'", f"task: {demo.task}",
                         [demo.task])

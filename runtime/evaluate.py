@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -61,7 +62,9 @@ def evaluate(tree: TreeIR, base: EpisodeConfig, trials: int, workers: int = 1, p
             results.append(_run(job))
             _tick(bar, results)
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # spawn, not fork: a forked child would inherit the parent's GL contexts and threads.
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
             for result in pool.map(_run, jobs):
                 results.append(result)
                 _tick(bar, results)

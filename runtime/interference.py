@@ -41,8 +41,8 @@ class Injector:
         self._start_dist_m: float | None = None
 
     def _distance_m(self, sim: Simulation) -> float:
-        p_obj = sim.object_pose(self.spec.body)[:2, 3]
-        return float(np.linalg.norm(sim.tcp_pose(self.spec.arm)[:2, 3] - p_obj))
+        p_obj = sim.object_pose(self.spec.body)[:3, 3]
+        return float(np.linalg.norm(sim.tcp_pose(self.spec.arm)[:3, 3] - p_obj))
 
     def update(self, sim: Simulation) -> None:
         """Check the trigger and strike (called by the episode loop every control period)."""

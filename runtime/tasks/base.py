@@ -42,14 +42,18 @@ class Outcome:
 
 @dataclass(frozen=True)
 class InterferenceSpec:
-    """Which object the injector moves, with what it carries, during whose approach."""
+    """Which object the injector moves, with what it carries, during whose approach.
+
+    The injector strikes once the arm's TCP has covered ``trigger_fraction`` of its
+    initial 3-D distance to the object.
+    """
 
     body: str
     carried: tuple[str, ...]
     arm: str
     min_offset_m: float = 0.04
     max_offset_m: float = 0.08
-    trigger_fraction: float = 0.35
+    trigger_fraction: float = 0.25
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,35 @@
+"""Shared fixtures: the shipped pouring spec, its demo and its compiled tree."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.spec_loader import LoadedSpec, load_spec
+from vlbc.compiler.tree_ir import TreeIR
+
+REPO = Path(__file__).resolve().parents[1]
+POURING_SPEC = REPO / "specs" / "pouring.yaml"
+
+
+@pytest.fixture(scope="session")
+def pouring_spec_path() -> Path:
+    return POURING_SPEC
+
+
+@pytest.fixture(scope="session")
+def pouring_spec() -> LoadedSpec:
+    return load_spec(POURING_SPEC)
+
+
+@pytest.fixture(scope="session")
+def pouring_demo(pouring_spec: LoadedSpec) -> Demo:
+    return load_demo(pouring_spec.demo_path)
+
+
+@pytest.fixture(scope="session")
+def pouring_tree(pouring_spec: LoadedSpec) -> TreeIR:
+    return compile_spec(pouring_spec)

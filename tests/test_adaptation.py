@@ -1,0 +1,49 @@
+"""State-aware adaptation (Eq. 7) and collision compensation (Eq. 9)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vlbc.compiler.geometry import make_transform, rot_z
+from vlbc.runtime.adaptation import adapt_pose, compensate, state_change
+from vlbc.runtime.perception.anchors import ObjectAnchor
+
+
+def _anchor(x: float, y: float, yaw: float | None, height: float = 0.1) -> ObjectAnchor:
+    return ObjectAnchor(np.array([x, y, 0.05]), yaw, np.array([0.08, 0.08, height]), 500)
+
+
+def test_translation_moves_the_demo_goal_by_the_anchor_displacement() -> None:
+    change = state_change(_anchor(0.0, 0.0, None), _anchor(0.05, -0.03, None), 0.01)
+    T_demo = make_transform(np.array([0.0, -0.1, 0.08]), np.eye(3))
+    T_new = adapt_pose(change, T_demo)
+    np.testing.assert_allclose(T_new[:3, 3], [0.05, -0.13, 0.08], atol=1e-12)
+    np.testing.assert_allclose(T_new[:3, :3], np.eye(3), atol=1e-12)
+
+
+def test_rotation_turns_the_goal_about_the_demo_anchor() -> None:
+    change = state_change(_anchor(0.1, 0.0, 0.0), _anchor(0.1, 0.0, np.pi / 2), 0.01)
+    T_demo = make_transform(np.array([0.1, -0.1, 0.05]), np.eye(3))
+    T_new = adapt_pose(change, T_demo)
+    np.testing.assert_allclose(T_new[:3, 3], [0.2, 0.0, 0.05], atol=1e-12)
+    np.testing.assert_allclose(T_new[:3, :3], rot_z(np.pi / 2), atol=1e-12)
+    assert np.isclose(change.delta_yaw_rad, np.pi / 2)
+
+
+def test_yaw_is_ignored_when_orientation_is_not_estimated() -> None:
+    change = state_change(_anchor(0.0, 0.0, 0.3), _anchor(0.0, 0.0, None), 0.01)
+    assert change.delta_yaw_rad == 0.0
+
+
+def test_height_change_beyond_epsilon_g_scales_goal_heights() -> None:
+    change = state_change(_anchor(0.0, 0.0, None, 0.10), _anchor(0.0, 0.0, None, 0.15), 0.01)
+    T_new = adapt_pose(change, make_transform(np.array([0.0, 0.0, 0.06]), np.eye(3)))
+    assert np.isclose(T_new[2, 3], 0.09)
+    same = state_change(_anchor(0.0, 0.0, None, 0.10), _anchor(0.0, 0.0, None, 0.105), 0.01)
+    assert same.height_ratio == 1.0
+
+
+def test_compensation_backs_off_along_the_horizontal_approach_and_lifts() -> None:
+    R = np.column_stack([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # tool z along world +y
+    T = compensate(make_transform(np.array([0.1, -0.2, 0.07]), R), base_m=0.02, z_m=0.01)
+    np.testing.assert_allclose(T[:3, 3], [0.1, -0.22, 0.08], atol=1e-12)
