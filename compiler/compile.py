@@ -68,15 +68,24 @@ def source_hash(loaded: LoadedSpec) -> str:
 def _check_demo_matches(loaded: LoadedSpec, demo: Demo) -> None:
     spec = loaded.spec
     if demo.robot != spec.robot:
-        raise SpecError(_at(loaded, ("robot",)), f"the demo was recorded on robot '{demo.robot}'",
-                        f"robot: {demo.robot}", [demo.robot])
+        raise SpecError(
+            _at(loaded, ("robot",)),
+            f"the demo was recorded on robot '{demo.robot}'",
+            f"robot: {demo.robot}",
+            [demo.robot],
+        )
     for i, obj in enumerate(spec.objects):
         if obj.name not in demo.frame0.masks:
-            raise SpecError(_at(loaded, ("objects", i, "name")), f"the demo has no mask for object '{obj.name}'",
-                            "an object the demo's first frame shows", sorted(demo.frame0.masks))
+            raise SpecError(
+                _at(loaded, ("objects", i, "name")),
+                f"the demo has no mask for object '{obj.name}'",
+                "an object the demo's first frame shows",
+                sorted(demo.frame0.masks),
+            )
     if demo.task != spec.task:
-        raise SpecError(_at(loaded, ("task",)), f"the demo records task '{demo.task}'", f"task: {demo.task}",
-                        [demo.task])
+        raise SpecError(
+            _at(loaded, ("task",)), f"the demo records task '{demo.task}'", f"task: {demo.task}", [demo.task]
+        )
 
 
 def _at(loaded: LoadedSpec, loc: tuple[str | int, ...]) -> SourceLocation:
@@ -88,8 +97,8 @@ def _poses(demo: Demo, arm: str, segment: SkillSegment) -> list[PoseSample]:
     return [
         PoseSample(
             t_s=float(demo.t_s[i]),
-            pos_m=tuple(float(v) for v in demo.ee_pos_m[arm][i]),  # type: ignore[arg-type]
-            quat_wxyz=tuple(float(v) for v in demo.ee_quat_wxyz[arm][i]),  # type: ignore[arg-type]
+            pos_m=tuple(float(v) for v in demo.ee_pos_m[arm][i]),
+            quat_wxyz=tuple(float(v) for v in demo.ee_quat_wxyz[arm][i]),
         )
         for i in idx
     ]
@@ -110,7 +119,7 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
                 start_s=seg.start_s,
                 end_s=seg.end_s,
                 poses={a: _poses(demo, a, seg) for a in seg.arms},
-                gripper_events=dict(seg.gripper_events),  # type: ignore[arg-type]
+                gripper_events=dict(seg.gripper_events),
                 bound_objects={a: seg.bound_objects.get(a) for a in seg.arms},
                 pregrasp=sc and not seg.gripper_events and _next_grasps(segments, i),
                 monitored=sc and holds_nothing,
@@ -150,7 +159,12 @@ def _single_arm_stage(skills: Sequence[SkillIR], n: int, epsilon_m: float) -> li
     if not skills:
         return []
     lanes = [
-        NodeIR(kind="sequence", name=f"{arm} arm", arms=(arm,), children=[skill_node(s, n, epsilon_m) for s in mine])
+        NodeIR(
+            kind="sequence",
+            name=f"{arm} arm",
+            arms=(arm,),
+            children=[skill_node(s, n, epsilon_m) for s in mine],
+        )
         for arm in ARMS
         if (mine := [s for s in skills if s.arms == (arm,)])
     ]
@@ -167,8 +181,13 @@ def skill_node(skill: SkillIR, n: int, epsilon_m: float) -> NodeIR:
         NodeIR(kind="gripper", name=f"{event} {arm} gripper", skill=skill.name, arms=(arm,))
         for arm, event in sorted(skill.gripper_events.items())
     ]
-    body = NodeIR(kind="sequence", name=f"{skill.name} ({skill.type})", skill=skill.name, arms=skill.arms,
-                  children=leaves)
+    body = NodeIR(
+        kind="sequence",
+        name=f"{skill.name} ({skill.type})",
+        skill=skill.name,
+        arms=skill.arms,
+        children=leaves,
+    )
     if not skill.monitored:
         return body
     name = f"re-observe {skill.object} (eps {epsilon_m * 1000:.0f} mm)"
@@ -186,7 +205,8 @@ def _sc_leaves(skill: SkillIR, n: int) -> list[NodeIR]:
         ]
     if skill.pregrasp:
         leaves.append(NodeIR(kind="compensate", name="compensate pre-grasp clearance", skill=s, arms=a))
-    return leaves + [
+    return [
+        *leaves,
         NodeIR(kind="plan_approach", name=f"plan approach (n={n})", skill=s, arms=a),
         NodeIR(kind="time", name="time with TOPP-RA", skill=s, arms=a),
         NodeIR(kind="follow", name="follow trajectory", skill=s, arms=a),
@@ -197,6 +217,11 @@ def _si_leaves(skill: SkillIR, n: int) -> list[NodeIR]:
     s, a = skill.name, skill.arms
     return [
         NodeIR(kind="plan_replay", name=f"plan demo replay (bridge n={n})", skill=s, arms=a),
-        NodeIR(kind="time", name="time with TOPP-RA" + (" (arms together)" if len(a) > 1 else ""), skill=s, arms=a),
+        NodeIR(
+            kind="time",
+            name="time with TOPP-RA" + (" (arms together)" if len(a) > 1 else ""),
+            skill=s,
+            arms=a,
+        ),
         NodeIR(kind="follow", name="follow trajectory", skill=s, arms=a),
     ]

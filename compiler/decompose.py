@@ -19,6 +19,7 @@ from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import NDArray
+
 from vlbc.compiler.demo import ARMS, Demo
 from vlbc.compiler.errors import DecompositionError
 from vlbc.compiler.spec import Arm, SegmentOverride, SkillSpec, SkillType, TaskSpec

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
 from vlbc.compiler.errors import DemoError
 from vlbc.compiler.geometry import pose_to_transform
 

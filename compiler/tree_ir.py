@@ -128,8 +128,8 @@ class TreeIR(_Model):
         warnings: decomposition warnings.
     """
 
-    format: Literal["vlbc-tree"] = TREE_FORMAT
-    version: Literal[1] = TREE_VERSION
+    format: Literal["vlbc-tree"] = "vlbc-tree"
+    version: Literal[1] = 1
     source_hash: str
     task: str
     description: str

@@ -32,7 +32,9 @@ class StateChange:
         return float(np.linalg.norm(self.delta_pos_m[:2]))
 
 
-def state_change(demo: ObjectAnchor, new: ObjectAnchor, geometry_tol_m: float, use_yaw: bool = True) -> StateChange:
+def state_change(
+    demo: ObjectAnchor, new: ObjectAnchor, geometry_tol_m: float, use_yaw: bool = True
+) -> StateChange:
     """Δs = s_new − s_demo for a rigid object from its two anchors.
 
     Args:

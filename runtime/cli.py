@@ -11,8 +11,13 @@ import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from vlbc.compiler.errors import VlbcError
+
+if TYPE_CHECKING:
+    from vlbc.runtime.context import RunOptions
+    from vlbc.runtime.episode import EpisodeConfig
 
 STATE_DIR = Path(".vlbc")
 LAST_TREE = STATE_DIR / "last_tree"
@@ -43,11 +48,13 @@ def _tree_path(arg: str | None) -> Path:
     if not LAST_TREE.is_file():
         from vlbc.compiler.errors import TreeFileError
 
-        raise TreeFileError(str(LAST_TREE), "no tree compiled in this directory yet (run `vlbc compile SPEC`)")
+        raise TreeFileError(
+            str(LAST_TREE), "no tree compiled in this directory yet (run `vlbc compile SPEC`)"
+        )
     return Path(LAST_TREE.read_text().strip())
 
 
-def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+def _options(args: argparse.Namespace) -> RunOptions:
     from vlbc.runtime.context import RunOptions
 
     return RunOptions(
@@ -59,11 +66,16 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     )
 
 
-def _config(args: argparse.Namespace, seed: int):  # type: ignore[no-untyped-def]
+def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
     from vlbc.runtime.episode import EpisodeConfig
 
-    return EpisodeConfig(seed=seed, setting=args.setting, interference=args.interference, method=args.method,
-                         options=_options(args))
+    return EpisodeConfig(
+        seed=seed,
+        setting=args.setting,
+        interference=args.interference,
+        method=args.method,
+        options=_options(args),
+    )
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -73,12 +85,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     tree = load_tree(_tree_path(args.tree))
     video = VideoRecorder(Path(args.video)) if args.video else None
-    print(f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...", flush=True)
+    print(
+        f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
+        flush=True,
+    )
     result = run_episode(tree, _config(args, args.seed), on_frame=video)
     for event in result.interference_log:
-        print(f"interference at {event.time_s:.2f} s: object moved by {[round(v, 3) for v in event.offset_m]} m")
+        print(
+            f"interference at {event.time_s:.2f} s: object moved by {[round(v, 3) for v in event.offset_m]} m"
+        )
     for rep in result.repair_log:
-        print(f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt, anchor moved {rep.deviation_m * 1000:.0f} mm")
+        print(
+            f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt, anchor moved {rep.deviation_m * 1000:.0f} mm"
+        )
     if video is not None:
         print(f"wrote {video.path} ({video.write()} frames)")
     verdict = "SUCCESS" if result.success else "FAILURE"
@@ -96,8 +115,10 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     for ep in report.episodes:
         mark = "ok  " if ep.success else "FAIL"
         print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
-    print(f"{report.task} {args.setting} {args.method} interference={args.interference}: "
-          f"{report.successes}/{len(report.episodes)} succeeded")
+    print(
+        f"{report.task} {args.setting} {args.method} interference={args.interference}: "
+        f"{report.successes}/{len(report.episodes)} succeeded"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(report.to_json(), indent=1))
         print(f"wrote {args.json}")
@@ -135,8 +156,12 @@ def _cmd_demo_record(args: argparse.Namespace) -> int:
 def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="episode seed (eval: first seed)")
     p.add_argument("--setting", default="id", choices=["id"], help="placement distribution")
-    p.add_argument("--interference", type=int, default=0, metavar="K", help="move the object K times mid-approach")
-    p.add_argument("--method", default="vlbiman", choices=["vlbiman", "replay"], help="replay: open-loop demo replay")
+    p.add_argument(
+        "--interference", type=int, default=0, metavar="K", help="move the object K times mid-approach"
+    )
+    p.add_argument(
+        "--method", default="vlbiman", choices=["vlbiman", "replay"], help="replay: open-loop demo replay"
+    )
     p.add_argument("--no-closed-loop", action="store_true", help="ablation: no re-observation (Eq. 10)")
     p.add_argument("--n", type=int, default=None, help="override the interpolation density n (Eq. 8)")
     p.add_argument("--no-collision-compensation", action="store_true", help="ablation: no Eq. 9")
@@ -183,7 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``vlbc`` console script."""
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s"
+    )
     try:
         return int(args.func(args))
     except VlbcError as exc:

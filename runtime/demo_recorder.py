@@ -112,7 +112,9 @@ def _first_frame(sim: Simulation, task: Task, camera: str) -> DemoObservation:
     grounder = SimGrounder(sim, task.labels, camera)
     masks = {lab.body: grounder.ground(lab.words[0], obs) for lab in task.labels}
     assert obs.rgb is not None
-    return DemoObservation(rgb=obs.rgb, depth_m=obs.depth_m, masks=masks, K=obs.K, T_world_cam=obs.T_world_cam)
+    return DemoObservation(
+        rgb=obs.rgb, depth_m=obs.depth_m, masks=masks, K=obs.K, T_world_cam=obs.T_world_cam
+    )
 
 
 def _to_demo(task: Task, description: RobotDescription, rec: _Recorder, frame0: DemoObservation) -> Demo:

@@ -14,7 +14,7 @@ from py_trees.common import Status
 from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.context import Repair, RunOptions, RuntimeContext, demo_anchors
-from vlbc.runtime.interference import InterferenceEvent, Injector
+from vlbc.runtime.interference import Injector, InterferenceEvent
 from vlbc.runtime.kinematics import ArmKinematics
 from vlbc.runtime.replay import ReplayDemo
 from vlbc.runtime.robot_description import RobotDescription, load_robot
@@ -95,7 +95,9 @@ def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episod
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
-    grounder = SimGrounder(sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32)))
+    grounder = SimGrounder(
+        sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32))
+    )
     ctx = RuntimeContext(
         io=RobotIO(sim, grounder, CAMERA),
         tree=tree_ir,
@@ -110,8 +112,11 @@ def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episod
     else:
         tree = build_tree(ctx)
     spec = task.interference
-    injector = Injector(spec, np.random.default_rng(rng.integers(2**32)), config.interference) if (
-        config.interference > 0 and spec is not None) else None
+    injector = (
+        Injector(spec, np.random.default_rng(rng.integers(2**32)), config.interference)
+        if (config.interference > 0 and spec is not None)
+        else None
+    )
     return _Episode(tree_ir, demo, task, description, config, sim, ctx, tree, injector)
 
 
@@ -138,9 +143,16 @@ def run_episode(
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
     ep.sim.close()
     return EpisodeResult(
-        seed=config.seed, success=outcome.success, reason=reason, repairs=len(ep.ctx.repairs),
-        wall_s=time.perf_counter() - wall0, sim_time_s=ep.sim.time_s, tree_status=status.name, failure=failure,
-        repair_log=tuple(ep.ctx.repairs), interference_log=tuple(ep.injector.events) if ep.injector else (),
+        seed=config.seed,
+        success=outcome.success,
+        reason=reason,
+        repairs=len(ep.ctx.repairs),
+        wall_s=time.perf_counter() - wall0,
+        sim_time_s=ep.sim.time_s,
+        tree_status=status.name,
+        failure=failure,
+        repair_log=tuple(ep.ctx.repairs),
+        interference_log=tuple(ep.injector.events) if ep.injector else (),
     )
 
 

@@ -46,7 +46,9 @@ def _run(args: tuple[TreeIR, EpisodeConfig]) -> EpisodeResult:
     return run_episode(tree, config)
 
 
-def evaluate(tree: TreeIR, base: EpisodeConfig, trials: int, workers: int = 1, progress: bool = True) -> EvalReport:
+def evaluate(
+    tree: TreeIR, base: EpisodeConfig, trials: int, workers: int = 1, progress: bool = True
+) -> EvalReport:
     """Run ``trials`` episodes with seeds ``base.seed, base.seed + 1, ...``.
 
     Each episode depends only on its own seed, so results are identical for any
@@ -54,8 +56,13 @@ def evaluate(tree: TreeIR, base: EpisodeConfig, trials: int, workers: int = 1, p
     """
     configs = [replace(base, seed=base.seed + i) for i in range(trials)]
     jobs = [(tree, c) for c in configs]
-    bar = tqdm(total=trials, desc=f"{tree.task} {base.setting} {base.method}", unit="ep", file=sys.stderr,
-               disable=not progress)
+    bar = tqdm(
+        total=trials,
+        desc=f"{tree.task} {base.setting} {base.method}",
+        unit="ep",
+        file=sys.stderr,
+        disable=not progress,
+    )
     results: list[EpisodeResult] = []
     if workers <= 1:
         for job in jobs:

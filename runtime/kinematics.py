@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import (
     Array,

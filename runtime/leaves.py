@@ -116,9 +116,8 @@ class Adapt(SkillLeaf):
         change = self._change()
         self.bb.change = change
         self.bb.goal = {a: adapt_pose(change, skill_pose(self.skill, a, -1)) for a in self.skill.arms}
-        self.feedback_message = (
-            f"dx={np.round(change.delta_pos_m, 3).tolist()} m, dtheta={np.rad2deg(change.delta_yaw_rad):.1f} deg"
-        )
+        dx = np.round(change.delta_pos_m, 3).tolist()
+        self.feedback_message = f"dx={dx} m, dtheta={np.rad2deg(change.delta_yaw_rad):.1f} deg"
         return Status.SUCCESS
 
 
@@ -131,8 +130,12 @@ class Compensate(SkillLeaf):
     def act(self) -> Status:
         if self.ctx.options.collision_compensation:
             s = self.ctx.tree.settings
-            self.bb.goal = {a: compensate(T, s.compensation_base_m, s.compensation_z_m) for a, T in self.bb.goal.items()}
-            self.feedback_message = f"+{s.compensation_base_m * 1000:.0f} mm back, +{s.compensation_z_m * 1000:.0f} mm up"
+            self.bb.goal = {
+                a: compensate(T, s.compensation_base_m, s.compensation_z_m) for a, T in self.bb.goal.items()
+            }
+            self.feedback_message = (
+                f"+{s.compensation_base_m * 1000:.0f} mm back, +{s.compensation_z_m * 1000:.0f} mm up"
+            )
         return Status.SUCCESS
 
 

@@ -102,12 +102,17 @@ class ReObserve(py_trees.decorators.Decorator):
             skill=self.skill.name,
             time_s=self.ctx.io.time_s,
             deviation_m=deviation,
-            planned_m=tuple(float(v) for v in planned.position_m),  # type: ignore[arg-type]
-            observed_m=tuple(float(v) for v in observed.position_m),  # type: ignore[arg-type]
+            planned_m=tuple(float(v) for v in planned.position_m),
+            observed_m=tuple(float(v) for v in observed.position_m),
         )
         self.ctx.repairs.append(repair)
-        log.info("repair %s at %.2f s: %s moved %.1f mm", self.skill.name, repair.time_s, self.skill.object,
-                 deviation * 1000)
+        log.info(
+            "repair %s at %.2f s: %s moved %.1f mm",
+            self.skill.name,
+            repair.time_s,
+            self.skill.object,
+            deviation * 1000,
+        )
         old = self.holder.children[0]
         self.holder.replace_child(old, self.rebuild())
         self.holder.stop(Status.INVALID)

@@ -15,15 +15,15 @@ from contextlib import contextmanager
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
 
-from vlbc.compiler.errors import VlbcError  # noqa: E402
-from vlbc.compiler.geometry import Array, make_transform  # noqa: E402
-from vlbc.runtime.mjcf import SceneSpec, build_mjcf  # noqa: E402
-from vlbc.runtime.perception.observation import CameraObservation  # noqa: E402
-from vlbc.runtime.robot_description import RobotDescription  # noqa: E402
+from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.geometry import Array, make_transform
+from vlbc.runtime.mjcf import SceneSpec, build_mjcf
+from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.robot_description import RobotDescription
 
 PRIVILEGED_ROLES = ("evaluator", "interference", "demo_recorder")
 
@@ -57,7 +57,9 @@ class Simulation:
         self._arm_qadr = {a: self._qpos_adr(description.arm_joint_names(a)) for a in description.arms}
         self._arm_act = {a: self._actuator_ids(description.arm_joint_names(a)) for a in description.arms}
         self._finger_qadr = {a: self._qpos_adr([f"{a}/finger_a", f"{a}/finger_b"]) for a in description.arms}
-        self._finger_act = {a: self._actuator_ids([f"{a}/finger_a", f"{a}/finger_b"]) for a in description.arms}
+        self._finger_act = {
+            a: self._actuator_ids([f"{a}/finger_a", f"{a}/finger_b"]) for a in description.arms
+        }
         self.reset_robot()
 
     # --- construction helpers -------------------------------------------------
@@ -152,8 +154,11 @@ class Simulation:
         cam = self.description.camera(camera)
         rgb = self.render_rgb(camera) if with_rgb else None
         return CameraObservation(
-            depth_m=self.render_depth(camera), K=cam.intrinsics, T_world_cam=cam.T_world_cam,
-            time_s=self.time_s, rgb=rgb,
+            depth_m=self.render_depth(camera),
+            K=cam.intrinsics,
+            T_world_cam=cam.T_world_cam,
+            time_s=self.time_s,
+            rgb=rgb,
         )
 
     def body_id(self, name: str) -> int:

@@ -19,6 +19,7 @@ import toppra.constraint
 import toppra.exceptions
 import toppra.interpolator
 from scipy.interpolate import PchipInterpolator
+
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 

@@ -45,10 +45,14 @@ LEAF_FACTORIES: dict[str, LeafFactory] = {
 def build_behaviour(node: NodeIR, ctx: RuntimeContext) -> Behaviour:
     """The py_trees behaviour of an IR node and everything below it."""
     if node.kind == "sequence":
-        return py_trees.composites.Sequence(node.name, memory=True, children=[build_behaviour(c, ctx) for c in node.children])
+        return py_trees.composites.Sequence(
+            node.name, memory=True, children=[build_behaviour(c, ctx) for c in node.children]
+        )
     if node.kind == "parallel":
         policy = py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True)
-        return py_trees.composites.Parallel(node.name, policy=policy, children=[build_behaviour(c, ctx) for c in node.children])
+        return py_trees.composites.Parallel(
+            node.name, policy=policy, children=[build_behaviour(c, ctx) for c in node.children]
+        )
     if node.kind == "reobserve":
         return _reobserve(node, ctx)
     return LEAF_FACTORIES[node.kind](node, ctx)

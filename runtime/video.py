@@ -35,7 +35,11 @@ class VideoRecorder:
         rgb = np.ascontiguousarray(sim.render_rgb(self.camera)[:, :, ::-1])
         tip = tree.root.tip()
         skill = getattr(getattr(tip, "skill", None), "name", "")
-        text = f"t={sim.time_s:5.1f}s  {skill} > {tip.name}" if tip else f"t={sim.time_s:5.1f}s  {tree.root.status.name}"
+        text = (
+            f"t={sim.time_s:5.1f}s  {skill} > {tip.name}"
+            if tip
+            else f"t={sim.time_s:5.1f}s  {tree.root.status.name}"
+        )
         cv2.putText(rgb, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
         self._frames.append(rgb)
 

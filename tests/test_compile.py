@@ -19,8 +19,16 @@ def _kinds(node: NodeIR) -> list[str]:
 
 def test_pouring_compiles_to_eight_skills_in_demo_order(pouring_tree: TreeIR) -> None:
     names = [s.name for s in pouring_tree.skills]
-    assert names == ["approach_bottle", "approach_mug", "grasp_bottle", "grasp_mug", "lift_bottle", "lift_mug",
-                     "bring_together", "pour"]
+    assert names == [
+        "approach_bottle",
+        "approach_mug",
+        "grasp_bottle",
+        "grasp_mug",
+        "lift_bottle",
+        "lift_mug",
+        "bring_together",
+        "pour",
+    ]
     assert [s.type for s in pouring_tree.skills] == ["SC"] * 6 + ["SI"] * 2
     starts = [s.start_s for s in pouring_tree.skills]
     assert starts == sorted(starts)
@@ -36,8 +44,12 @@ def test_only_unbound_sc_skills_are_reobserved_and_only_pregrasps_compensated(po
     monitored = {s.name for s in pouring_tree.skills if s.monitored}
     assert monitored == {"approach_bottle", "approach_mug", "grasp_bottle", "grasp_mug"}
     assert {s.name for s in pouring_tree.skills if s.pregrasp} == {"approach_bottle", "approach_mug"}
-    assert {s.name for s in pouring_tree.skills if s.holds_object} == {"lift_bottle", "lift_mug", "bring_together",
-                                                                         "pour"}
+    assert {s.name for s in pouring_tree.skills if s.holds_object} == {
+        "lift_bottle",
+        "lift_mug",
+        "bring_together",
+        "pour",
+    }
 
 
 def test_tree_runs_both_arms_in_parallel_then_both_arm_skills_in_sequence(pouring_tree: TreeIR) -> None:
@@ -57,7 +69,13 @@ def test_sc_skill_expands_into_ground_adapt_compensate_plan_time_follow(pouring_
     approach = right.children[0]
     assert approach.kind == "reobserve"
     assert [leaf.kind for leaf in approach.children[0].children] == [
-        "ground", "adapt", "compensate", "plan_approach", "time", "follow"]
+        "ground",
+        "adapt",
+        "compensate",
+        "plan_approach",
+        "time",
+        "follow",
+    ]
 
 
 def test_tree_file_round_trips_and_carries_the_source_hash(pouring_tree: TreeIR, tmp_path: Path) -> None:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from vlbc.compiler.demo import (
     ARMS,
     DEMO_FORMAT_VERSION,

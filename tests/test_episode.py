@@ -15,8 +15,18 @@ from vlbc.runtime.sim import PrivilegedAccessError, Simulation
 
 RUNTIME = Path(__file__).resolve().parents[1] / "runtime"
 # Modules that make up the robot's mind: leaves, adaptation, planning, perception.
-RUNTIME_MIND = ["leaves.py", "reobserve.py", "adaptation.py", "context.py", "tree_builder.py", "kinematics.py",
-                "timing.py", "replay.py", "robot_io.py", "perception"]
+RUNTIME_MIND = [
+    "leaves.py",
+    "reobserve.py",
+    "adaptation.py",
+    "context.py",
+    "tree_builder.py",
+    "kinematics.py",
+    "timing.py",
+    "replay.py",
+    "robot_io.py",
+    "perception",
+]
 
 
 def test_vlbiman_pours_most_water_into_the_mug_at_a_new_placement(pouring_tree: TreeIR) -> None:
@@ -51,7 +61,9 @@ def test_runtime_modules_do_not_touch_simulator_state(module: str) -> None:
     paths = sorted((RUNTIME / module).glob("*.py")) if (RUNTIME / module).is_dir() else [RUNTIME / module]
     for path in paths:
         text = path.read_text()
-        assert not re.search(r"\.(qpos|qvel|xpos|xquat|xmat)\b|object_pose|body_positions|import mujoco", text), path
+        assert not re.search(
+            r"\.(qpos|qvel|xpos|xquat|xmat)\b|object_pose|body_positions|import mujoco", text
+        ), path
 
 
 def test_interference_triggers_a_repair_and_the_pour_still_succeeds(pouring_tree: TreeIR) -> None:

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 import pytest
+
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array, invert_transform, make_transform, rot_x, rotation_angle_rad
 from vlbc.runtime.kinematics import (

@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from numpy.typing import NDArray
+
 from vlbc.runtime.perception.anchors import (
     birdseye_mask,
     centroid_anchor,

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.robot_description import load_robot
 from vlbc.runtime.sim import PrivilegedAccessError, Simulation
 from vlbc.runtime.sim_grounder import SimGrounder
-from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.tasks.registry import make_task
 
 

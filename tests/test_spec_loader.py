@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+
 from vlbc.compiler.errors import SpecError
 from vlbc.compiler.spec import AnchorType, Arm, ObjectKind, SegmentOverride, SkillType
 from vlbc.compiler.spec_loader import LoadedSpec, load_spec, parse_spec_text, spec_json_schema

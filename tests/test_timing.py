@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 import vlbc.runtime.timing as timing
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.perception.pointcloud import lift_mask

@@ -7,6 +7,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.observation import CameraObservation
 

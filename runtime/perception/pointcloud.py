@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+
 from vlbc.runtime.perception.observation import CameraObservation
 
 Array = NDArray[np.float64]

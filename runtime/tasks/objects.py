@@ -48,24 +48,41 @@ def container_geoms(
         )
         for phi in np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
     )
-    bottom = GeomSpec("cylinder", (radius_m, wall_m / 2), pos=(0.0, 0.0, wall_m / 2), mass_kg=mass_kg / n, rgba=rgba)
+    bottom = GeomSpec(
+        "cylinder", (radius_m, wall_m / 2), pos=(0.0, 0.0, wall_m / 2), mass_kg=mass_kg / n, rgba=rgba
+    )
     return (bottom, *walls)
 
 
-def bottle(name: str, xy_m: tuple[float, float], yaw_rad: float, radius_m: float = 0.033,
-           height_m: float = 0.15) -> BodySpec:
+def bottle(
+    name: str, xy_m: tuple[float, float], yaw_rad: float, radius_m: float = 0.033, height_m: float = 0.15
+) -> BodySpec:
     """A hollow, open-mouthed bottle standing upright."""
     geoms = container_geoms(radius_m, height_m, 0.004, 0.08, (0.85, 0.9, 0.95, 1.0))
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), yaw_rad)
 
 
-def mug(name: str, xy_m: tuple[float, float], yaw_rad: float, radius_m: float = 0.042,
-        height_m: float = 0.095, handle: bool = True) -> BodySpec:
+def mug(
+    name: str,
+    xy_m: tuple[float, float],
+    yaw_rad: float,
+    radius_m: float = 0.042,
+    height_m: float = 0.095,
+    handle: bool = True,
+) -> BodySpec:
     """A hollow mug; its handle points along the body's +x."""
     geoms = container_geoms(radius_m, height_m, 0.005, 0.15, (0.85, 0.25, 0.2, 1.0))
     if handle:
-        geoms = (*geoms, GeomSpec("box", (0.016, 0.007, 0.028), pos=(radius_m + 0.014, 0.0, height_m * 0.55),
-                                  mass_kg=0.02, rgba=(0.85, 0.25, 0.2, 1.0)))
+        geoms = (
+            *geoms,
+            GeomSpec(
+                "box",
+                (0.016, 0.007, 0.028),
+                pos=(radius_m + 0.014, 0.0, height_m * 0.55),
+                mass_kg=0.02,
+                rgba=(0.85, 0.25, 0.2, 1.0),
+            ),
+        )
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), yaw_rad)
 
 
@@ -77,7 +94,11 @@ def particle_positions(count: int, inner_radius_m: float, floor_z_m: float, radi
     while r + radius_m < inner_radius_m - 0.002:
         rings.append((r, int(2 * np.pi * r / spacing)))
         r += spacing
-    layer = [(rr * np.cos(a), rr * np.sin(a)) for rr, k in rings for a in np.linspace(0, 2 * np.pi, k, endpoint=False)]
+    layer = [
+        (rr * np.cos(a), rr * np.sin(a))
+        for rr, k in rings
+        for a in np.linspace(0, 2 * np.pi, k, endpoint=False)
+    ]
     points = [
         (x, y, floor_z_m + radius_m + 0.0005 + level * spacing)
         for level in range(count // len(layer) + 1)
@@ -87,10 +108,24 @@ def particle_positions(count: int, inner_radius_m: float, floor_z_m: float, radi
 
 
 def particles(
-    prefix: str, centers_m: np.ndarray, radius_m: float, mass_kg: float, damping: float = 0.002,
-    solref_s: float = 0.02
+    prefix: str,
+    centers_m: np.ndarray,
+    radius_m: float,
+    mass_kg: float,
+    damping: float = 0.002,
+    solref_s: float = 0.02,
 ) -> tuple[BodySpec, ...]:
     """Free spheres of "water" at the given world positions (n, 3)."""
-    geom = GeomSpec("sphere", (radius_m,), mass_kg=mass_kg, rgba=WATER_RGBA, friction=0.0, condim=1, priority=1,
-                    solref_s=solref_s)
-    return tuple(BodySpec(f"{prefix}{i}", (geom,), tuple(c), damping=damping) for i, c in enumerate(centers_m))
+    geom = GeomSpec(
+        "sphere",
+        (radius_m,),
+        mass_kg=mass_kg,
+        rgba=WATER_RGBA,
+        friction=0.0,
+        condim=1,
+        priority=1,
+        solref_s=solref_s,
+    )
+    return tuple(
+        BodySpec(f"{prefix}{i}", (geom,), tuple(c), damping=damping) for i, c in enumerate(centers_m)
+    )

@@ -77,10 +77,14 @@ class PouringTask(Task):
             points = sim.body_positions(self.particle_names)
         local = (T_mug_world[:3, :3] @ points.T).T + T_mug_world[:3, 3]  # (n, 3)
         radial = np.linalg.norm(local[:, :2], axis=1)
-        inside = (radial < MUG["radius_m"] - MUG_WALL_M) & (local[:, 2] > 0.0) & (local[:, 2] < MUG["height_m"])
+        inside = (
+            (radial < MUG["radius_m"] - MUG_WALL_M) & (local[:, 2] > 0.0) & (local[:, 2] < MUG["height_m"])
+        )
         fraction = float(inside.mean())
         ok = fraction >= SUCCESS_FRACTION
-        reason = f"{inside.sum()}/{len(inside)} particles in the mug ({fraction:.0%}, need {SUCCESS_FRACTION:.0%})"
+        reason = (
+            f"{inside.sum()}/{len(inside)} particles in the mug ({fraction:.0%}, need {SUCCESS_FRACTION:.0%})"
+        )
         return Outcome(ok, reason, {"fraction_in_mug": fraction})
 
     @property
