@@ -1,0 +1,128 @@
+"""Speed of the pipeline: one SC skill at n = 6, and an episode against raw MuJoCo stepping.
+
+Run: ``python benchmarks/bench_pipeline.py [--repeats R] [--seed S]``. Prints, in
+milliseconds (median over repeats), anchor extraction from a mask, adaptation
+(Eq. 7 + Eq. 9), progressive IK over all waypoints (Eq. 8) and TOPP-RA timing for
+the ``approach_bottle`` skill; then one full episode's wall time against the
+wall time of stepping the same scene for the same number of physics steps.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
+
+import argparse
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import mujoco
+
+from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.demo import load_demo
+from vlbc.compiler.spec_loader import load_spec
+from vlbc.runtime.adaptation import adapt_pose, compensate, state_change
+from vlbc.runtime.context import demo_anchors, skill_pose
+from vlbc.runtime.episode import EpisodeConfig, run_episode
+from vlbc.runtime.kinematics import ArmKinematics, progressive_ik
+from vlbc.runtime.perception.anchors import compute_anchor
+from vlbc.runtime.robot_description import load_robot
+from vlbc.runtime.sim import Simulation
+from vlbc.runtime.sim_grounder import SimGrounder
+from vlbc.runtime.tasks.registry import make_task
+from vlbc.runtime.timing import time_path
+
+SPEC = Path(__file__).resolve().parents[1] / "specs" / "pouring.yaml"
+
+
+def _median_ms(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append((time.perf_counter() - t0) * 1000)
+    return statistics.median(times), out
+
+
+def bench_skill(repeats: int, seed: int) -> None:
+    """Stage timings of the approach_bottle SC skill."""
+    import numpy as np
+
+    tree = compile_spec(load_spec(SPEC))
+    skill = tree.skill("approach_bottle")
+    obj = tree.object(skill.object)
+    desc = load_robot(tree.robot)
+    task = make_task(tree.task)
+    sim = Simulation(desc, task.build_scene(task.sample_placement(np.random.default_rng(seed), "id")))
+    sim.step(0.3)
+    obs = sim.observe("scene")
+    mask = SimGrounder(sim, task.labels, "scene").ground(obj.prompt, obs)
+    demo = demo_anchors(tree, load_demo(Path(tree.demo_path)))[obj.name]
+    kin = ArmKinematics(desc, "right")
+    q0 = sim.arm_q("right")
+    s = tree.settings
+
+    t_anchor, anchor = _median_ms(lambda: compute_anchor(mask, obs, obj.anchor, obj.orientation), repeats)
+
+    def adapt() -> Any:
+        change = state_change(demo, anchor, s.geometry_m)
+        return compensate(
+            adapt_pose(change, skill_pose(skill, "right", -1)), s.compensation_base_m, s.compensation_z_m
+        )
+
+    t_adapt, goal = _median_ms(adapt, repeats)
+    n = s.interpolation_n
+    t_ik, path = _median_ms(lambda: progressive_ik(kin, kin.fk(q0), goal, n, q0), repeats)
+    waypoints = np.vstack([q0, path])
+    vel, acc = desc.velocity_limits_rad_s * 0.5, desc.accel_limits_rad_s2 * 0.5
+    t_topp, traj = _median_ms(lambda: time_path(waypoints, vel, acc, desc.control_period_s), repeats)
+    sim.close()
+    print(f"SC skill approach_bottle, n = {n}, median of {repeats}:")
+    print(f"  anchors from mask     {t_anchor:8.2f} ms  ({anchor.n_points} points)")
+    print(f"  adaptation (Eq. 7, 9) {t_adapt:8.3f} ms")
+    print(f"  IK over {n} waypoints   {t_ik:8.2f} ms")
+    print(f"  TOPP-RA               {t_topp:8.2f} ms  (trajectory {traj.duration_s:.2f} s)")
+    print(f"  total                 {t_anchor + t_adapt + t_ik + t_topp:8.2f} ms")
+
+
+def bench_episode(seed: int) -> None:
+    """One episode's wall time against raw MuJoCo stepping of the same number of steps."""
+    import numpy as np
+
+    tree = compile_spec(load_spec(SPEC))
+    result = run_episode(tree, EpisodeConfig(seed=seed))
+    desc = load_robot(tree.robot)
+    task = make_task(tree.task)
+    sim = Simulation(desc, task.build_scene(task.sample_placement(np.random.default_rng(seed), "id")))
+    steps = round(result.sim_time_s / sim.model.opt.timestep)
+    t0 = time.perf_counter()
+    mujoco.mj_step(sim.model, sim.data, nstep=steps)
+    raw_s = time.perf_counter() - t0
+    sim.close()
+    verdict = "success" if result.success else "failure"
+    print(f"episode seed {seed}: {verdict}, {result.sim_time_s:.2f} s simulated")
+    print(f"  episode wall time     {result.wall_s:8.2f} s")
+    print(f"  raw mj_step x {steps:<6d}  {raw_s:8.2f} s (robot at rest)")
+    print(f"  ratio episode / raw   {result.wall_s / raw_s:8.2f}")
+
+
+def main() -> None:
+    """Parse arguments and run both benchmarks."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    cpu = platform.processor() or "cpu"
+    py = platform.python_version()
+    print(f"machine: {platform.machine()}, {cpu}, python {py}, mujoco {mujoco.__version__}")
+    bench_skill(args.repeats, args.seed)
+    bench_episode(args.seed)
+
+
+if __name__ == "__main__":
+    main()
