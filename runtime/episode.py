@@ -21,7 +21,7 @@ from vlbc.runtime.robot_description import RobotDescription, load_robot
 from vlbc.runtime.robot_io import RobotIO
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.sim_grounder import SimGrounder
-from vlbc.runtime.tasks.base import Task
+from vlbc.runtime.tasks.base import Placement, Task
 from vlbc.runtime.tasks.registry import make_task
 from vlbc.runtime.tree_builder import build_tree
 
@@ -86,6 +86,7 @@ class _Episode:
     ctx: RuntimeContext
     tree: py_trees.trees.BehaviourTree
     injector: Injector | None
+    placement: Placement
 
 
 def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episode:
@@ -117,7 +118,7 @@ def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episod
         if (config.interference > 0 and spec is not None)
         else None
     )
-    return _Episode(tree_ir, demo, task, description, config, sim, ctx, tree, injector)
+    return _Episode(tree_ir, demo, task, description, config, sim, ctx, tree, injector, placement)
 
 
 def run_episode(
@@ -136,7 +137,7 @@ def run_episode(
     ep.sim.step(SETTLE_BEFORE_S)
     status = _tick_until_done(ep, on_frame)
     _settle(ep, on_frame)
-    outcome = ep.task.evaluate(ep.sim)
+    outcome = ep.task.evaluate(ep.sim, ep.placement)
     failure = ep.ctx.failures[0] if ep.ctx.failures else None
     if status == Status.RUNNING:
         failure = failure or f"time limit: the tree was still running after {ep.task.time_limit_s:.0f} s"

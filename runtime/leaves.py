@@ -71,17 +71,31 @@ class SkillLeaf(py_trees.behaviour.Behaviour):
 
 
 class Ground(SkillLeaf):
-    """Observe, ground the skill's object by its prompt, and extract its anchor."""
+    """Observe, ground the skill's object by its prompt, and extract its anchor.
+
+    Without the closed loop (ablation) the object is perceived once, at its first
+    Ground, and every later skill reuses that anchor.
+    """
 
     writes = ("anchor",)
     failure_class = "perception"
 
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name, ctx, skill)
+        self._object_key = f"/objects/{skill.object}/anchor"
+        self.bb.register_key(key=self._object_key, access=Access.WRITE)
+
     def act(self) -> Status:
         obj = self.ctx.tree.object(self.skill.object)
+        if not self.ctx.options.closed_loop and self.bb.exists(self._object_key):
+            self.bb.anchor = self.bb.get(self._object_key)
+            self.feedback_message = f"{obj.name}: first observation reused (open loop)"
+            return Status.SUCCESS
         obs = self.ctx.io.observe()
         mask = self.ctx.io.ground(obj.prompt, obs)
         anchor = compute_anchor(mask, obs, obj.anchor, obj.orientation, prompt=obj.prompt)
         self.bb.anchor = anchor
+        self.bb.set(self._object_key, anchor)
         self.feedback_message = f"{obj.name} at {np.round(anchor.position_m, 3).tolist()}"
         return Status.SUCCESS
 

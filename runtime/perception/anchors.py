@@ -32,6 +32,7 @@ TABLE_CLEARANCE_M = 0.004  # points this close to the table may be table pixels 
 MIN_FOOTPRINT_POINTS = 10
 RESTING_BAND_M = 0.01  # an object seen this close to the table rests on it
 OUTLIER_GAP_M = 0.03  # an empty slab this wide separates outliers from the object (> point spacing)
+MIN_ELONGATION = 1.15  # below it a footprint is round: its principal axis (Alg. 1) is noise
 
 # ---------------------------------------------------------------------------------------------
 # Alg. 1: orientation from image moments with front/back disambiguation
@@ -202,6 +203,16 @@ def yaw_from_points(
     return float(np.pi - (np.pi - theta_rad) % (2 * np.pi))
 
 
+def footprint_elongation(points_world: Array, table_z_m: float | None = None) -> float:
+    """Ratio of the footprint's principal second moments (>= 1; 1 for a round object)."""
+    footprint = points_world if table_z_m is None else raised_points(points_world, table_z_m)
+    bev = birdseye_mask(footprint)
+    rows, cols = np.nonzero(bev.mask)
+    d = np.column_stack([cols, rows]).astype(float)  # (N, 2)
+    eig = np.linalg.eigvalsh(np.cov(d.T))
+    return float(eig[1] / max(eig[0], 1e-12))
+
+
 def centroid_anchor(points: Array, resolution_m: float = 0.002, table_z_m: float | None = None) -> Array:
     """Robust, viewpoint-stable centroid (3,) of an object's visible points (N, 3).
 
@@ -363,7 +374,9 @@ def compute_anchor(
         position_m = centroid_anchor(points, table_z_m=table_z_m)
     else:
         position_m = contact_point_anchor(points, np.asarray(toward_xy, float), table_z_m)
-    yaw_rad = yaw_from_points(points, table_z_m=table_z_m) if orientation else None
+    yaw_rad = None
+    if orientation and footprint_elongation(points, table_z_m) >= MIN_ELONGATION:
+        yaw_rad = yaw_from_points(points, table_z_m=table_z_m)
     return ObjectAnchor(position_m, yaw_rad, extent_m(points, table_z_m=table_z_m), len(points))
 
 

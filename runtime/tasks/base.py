@@ -17,15 +17,17 @@ from vlbc.runtime.mjcf import SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks.demo_steps import DemoStep
 
-SETTINGS = ("id",)
+SETTINGS = ("id", "ood")
+"""ID: the demo's objects at new placements; OOD: novel object instances at new placements."""
 
 
 @dataclass(frozen=True)
 class ObjectPlacement:
-    """Where one object stands on the table: position (m) and yaw (rad)."""
+    """Where one object stands on the table: position (m), yaw (rad) and which instance it is."""
 
     xy_m: tuple[float, float]
     yaw_rad: float
+    variant: str = "demo"
 
 
 Placement = Mapping[str, ObjectPlacement]
@@ -84,8 +86,8 @@ class Task(ABC):
         """The bodies of the scene for a placement."""
 
     @abstractmethod
-    def evaluate(self, sim: Simulation) -> Outcome:
-        """Judge the episode from simulator state (privileged)."""
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        """Judge the episode of ``placement`` from simulator state (privileged)."""
 
     @property
     @abstractmethod
@@ -108,4 +110,12 @@ def jitter_placement(
     """A placement uniformly within ``±radius_m`` in x and y and ``±yaw_range_rad`` of ``base``."""
     dx, dy = rng.uniform(-radius_m, radius_m, size=2)
     dyaw = rng.uniform(-yaw_range_rad, yaw_range_rad)
-    return ObjectPlacement((base.xy_m[0] + dx, base.xy_m[1] + dy), base.yaw_rad + dyaw)
+    return ObjectPlacement((base.xy_m[0] + dx, base.xy_m[1] + dy), base.yaw_rad + dyaw, base.variant)
+
+
+def pick_variant(rng: np.random.Generator, setting: str, variants: Mapping[str, object]) -> str:
+    """``demo`` in the ID setting; a uniformly drawn novel instance in the OOD setting."""
+    if setting == "id":
+        return "demo"
+    novel = sorted(k for k in variants if k != "demo")
+    return novel[int(rng.integers(len(novel)))]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from vlbc.runtime.mjcf import BodySpec, GeomSpec
+from vlbc.runtime.tasks.library import ContainerShape
 
 WATER_RGBA = (0.2, 0.45, 0.95, 1.0)
 
@@ -54,35 +55,20 @@ def container_geoms(
     return (bottom, *walls)
 
 
-def bottle(
-    name: str, xy_m: tuple[float, float], yaw_rad: float, radius_m: float = 0.033, height_m: float = 0.15
-) -> BodySpec:
+def bottle(name: str, xy_m: tuple[float, float], yaw_rad: float, shape: ContainerShape) -> BodySpec:
     """A hollow, open-mouthed bottle standing upright."""
-    geoms = container_geoms(radius_m, height_m, 0.004, 0.08, (0.85, 0.9, 0.95, 1.0))
+    geoms = container_geoms(shape.radius_m, shape.height_m, 0.004, 0.08, (0.85, 0.9, 0.95, 1.0), shape.sides)
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), yaw_rad)
 
 
-def mug(
-    name: str,
-    xy_m: tuple[float, float],
-    yaw_rad: float,
-    radius_m: float = 0.042,
-    height_m: float = 0.095,
-    handle: bool = True,
-) -> BodySpec:
-    """A hollow mug; its handle points along the body's +x."""
-    geoms = container_geoms(radius_m, height_m, 0.005, 0.15, (0.85, 0.25, 0.2, 1.0))
-    if handle:
-        geoms = (
-            *geoms,
-            GeomSpec(
-                "box",
-                (0.016, 0.007, 0.028),
-                pos=(radius_m + 0.014, 0.0, height_m * 0.55),
-                mass_kg=0.02,
-                rgba=(0.85, 0.25, 0.2, 1.0),
-            ),
-        )
+def mug(name: str, xy_m: tuple[float, float], yaw_rad: float, shape: ContainerShape) -> BodySpec:
+    """A hollow mug; its handle (if any) points along the body's +x."""
+    red = (0.85, 0.25, 0.2, 1.0)
+    geoms = container_geoms(shape.radius_m, shape.height_m, 0.005, 0.15, red, shape.sides)
+    if shape.handle:
+        handle = GeomSpec("box", (0.016, 0.007, 0.028), pos=(shape.radius_m + 0.014, 0.0, shape.height_m * 0.55),
+                          mass_kg=0.02, rgba=red)
+        geoms = (*geoms, handle)
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), yaw_rad)
 
 

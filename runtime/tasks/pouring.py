@@ -8,6 +8,7 @@ the end of the episode.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -23,19 +24,24 @@ from vlbc.runtime.tasks.base import (
     Placement,
     Task,
     jitter_placement,
+    pick_variant,
 )
+from vlbc.runtime.tasks.library import BOTTLES, MUGS
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
 SUCCESS_FRACTION = 0.5
 N_PARTICLES = 50
 PARTICLE_RADIUS_M = 0.0055
-BOTTLE = {"radius_m": 0.033, "height_m": 0.15}
-MUG = {"radius_m": 0.042, "height_m": 0.095}
 MUG_WALL_M = 0.005
+BOTTLE_WALL_M = 0.004
 
 
 class PouringTask(Task):
-    """Bottle of particles + mug with a handle; placements jittered ±8 cm, ±30°."""
+    """Bottle of particles + mug with a handle; placements jittered ±8 cm, ±30°.
+
+    OOD episodes draw a novel bottle (tall, short, square) and a novel mug (no handle,
+    tall, short) from :mod:`vlbc.runtime.tasks.library`.
+    """
 
     name = "pouring"
     time_limit_s = 40.0
@@ -51,17 +57,23 @@ class PouringTask(Task):
 
     def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
         demo = self.demo_placement()
-        return {k: jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad) for k, v in demo.items()}
+        variants = {"bottle": BOTTLES, "mug": MUGS}
+        return {
+            k: replace(jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad),
+                       variant=pick_variant(rng, setting, variants[k]))
+            for k, v in demo.items()
+        }
 
     def build_scene(self, placement: Placement) -> SceneSpec:
         b, m = placement["bottle"], placement["mug"]
-        inner_r = BOTTLE["radius_m"] - 0.004
-        local = objects.particle_positions(N_PARTICLES, inner_r, 0.004, PARTICLE_RADIUS_M)
+        bottle_shape = BOTTLES[b.variant]
+        inner_r = bottle_shape.radius_m - BOTTLE_WALL_M
+        local = objects.particle_positions(N_PARTICLES, inner_r, BOTTLE_WALL_M, PARTICLE_RADIUS_M)
         centers = local + np.array([b.xy_m[0], b.xy_m[1], 0.0])
         return SceneSpec(
             bodies=(
-                objects.bottle("bottle", b.xy_m, b.yaw_rad, **BOTTLE),
-                objects.mug("mug", m.xy_m, m.yaw_rad, **MUG),
+                objects.bottle("bottle", b.xy_m, b.yaw_rad, bottle_shape),
+                objects.mug("mug", m.xy_m, m.yaw_rad, MUGS[m.variant]),
                 *objects.particles("water", centers, PARTICLE_RADIUS_M, 0.004),
             )
         )
@@ -71,15 +83,14 @@ class PouringTask(Task):
         """Body names of the water particles."""
         return tuple(f"water{i}" for i in range(N_PARTICLES))
 
-    def evaluate(self, sim: Simulation) -> Outcome:
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         with sim.privileged("evaluator"):
             T_mug_world = invert_transform(sim.object_pose("mug"))
             points = sim.body_positions(self.particle_names)
         local = (T_mug_world[:3, :3] @ points.T).T + T_mug_world[:3, 3]  # (n, 3)
         radial = np.linalg.norm(local[:, :2], axis=1)
-        inside = (
-            (radial < MUG["radius_m"] - MUG_WALL_M) & (local[:, 2] > 0.0) & (local[:, 2] < MUG["height_m"])
-        )
+        shape = MUGS[placement["mug"].variant]
+        inside = (radial < shape.radius_m - MUG_WALL_M) & (local[:, 2] > 0.0) & (local[:, 2] < shape.height_m)
         fraction = float(inside.mean())
         ok = fraction >= SUCCESS_FRACTION
         reason = (
@@ -125,10 +136,10 @@ def pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     grasp_l = np.array([*mug_xy, GRASP_HEIGHT_MUG_M])
     back = np.array([0.0, PREGRASP_BACKOFF_M, 0.0])
     up = np.array([0.0, 0.0, LIFT_M])
-    mouth_offset = (BOTTLE["height_m"] - GRASP_HEIGHT_BOTTLE_M) * np.array(
+    mouth_offset = (BOTTLES["demo"].height_m - GRASP_HEIGHT_BOTTLE_M) * np.array(
         [np.sin(POUR_ANGLE_RAD), 0.0, np.cos(POUR_ANGLE_RAD)]
     )
-    mouth_target = MUG_MEET_M + np.array([0.0, 0.0, MUG["height_m"] - GRASP_HEIGHT_MUG_M + 0.03])
+    mouth_target = MUG_MEET_M + np.array([0.0, 0.0, MUGS["demo"].height_m - GRASP_HEIGHT_MUG_M + 0.03])
     bottle_pour = mouth_target - mouth_offset
     bottle_meet = bottle_pour + MEET_CLEARANCE_M
     T = make_transform
@@ -146,3 +157,4 @@ def pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         MoveTo({"right": T(bottle_pour, rot_y(POUR_ANGLE_RAD) @ R_right)}, 2.6),
         Hold(2.0),
     ]
+TASK = PouringTask
