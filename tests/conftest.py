@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+import os
 
-import pytest
+os.environ.setdefault("MUJOCO_GL", "egl")  # before any test module imports mujoco
 
-from vlbc.compiler.compile import compile_spec
-from vlbc.compiler.demo import Demo, load_demo
-from vlbc.compiler.spec_loader import LoadedSpec, load_spec
-from vlbc.compiler.tree_ir import TreeIR
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+
+from vlbc.compiler.compile import compile_spec  # noqa: E402
+from vlbc.compiler.demo import Demo, load_demo  # noqa: E402
+from vlbc.compiler.spec_loader import LoadedSpec, load_spec  # noqa: E402
+from vlbc.compiler.tree_ir import TreeIR  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 POURING_SPEC = REPO / "specs" / "pouring.yaml"
