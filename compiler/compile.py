@@ -179,7 +179,8 @@ def skill_node(skill: SkillIR, n: int, epsilon_m: float) -> NodeIR:
     leaves = _sc_leaves(skill, n) if skill.type == "SC" else _si_leaves(skill, n)
     leaves += [
         NodeIR(kind="gripper", name=f"{event} {arm} gripper", skill=skill.name, arms=(arm,))
-        for arm, event in sorted(skill.gripper_events.items())
+        # receivers close before givers open (a handover never drops the object)
+        for arm, event in sorted(skill.gripper_events.items(), key=lambda item: (item[1] != "close", item[0]))
     ]
     body = NodeIR(
         kind="sequence",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -73,11 +74,29 @@ class BodySpec:
         )
 
 
+class SceneElement(Protocol):
+    """Anything that renders itself as a ``<body>`` of the world (free object, articulated object)."""
+
+    name: str
+
+    def xml(self) -> str:
+        """The element's MJCF text."""
+        ...
+
+
 @dataclass(frozen=True)
 class SceneSpec:
-    """What stands on the table besides the robot."""
+    """What stands on the table besides the robot.
 
-    bodies: tuple[BodySpec, ...] = field(default_factory=tuple)
+    Attributes:
+        bodies: world bodies (objects, particles), each with a free joint named ``<name>/free``.
+        equalities: extra ``<equality>`` children, e.g. a ``<joint>`` coupling of a thread
+            (never ``weld``/``connect``: nothing may attach a held object to a gripper).
+        timestep_s: physics timestep.
+    """
+
+    bodies: tuple[SceneElement, ...] = field(default_factory=tuple)
+    equalities: tuple[str, ...] = ()
     timestep_s: float = 0.002
 
 
@@ -201,6 +220,9 @@ def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] = (
 {chr(10).join(_arm_body_xml(desc, a) for a in arms)}
 {bodies}
 </worldbody>
+<equality>
+{chr(10).join(scene.equalities)}
+</equality>
 <actuator>
 {chr(10).join(_actuators_xml(desc, a) for a in arms)}
 </actuator>
