@@ -40,6 +40,7 @@ def interpolate_pose(T_a: Array, T_b: Array, s: float) -> Array:
 @dataclass
 class _Recorder:
     sim: Simulation
+    task: Task
     kinematics: Mapping[str, ArmKinematics]
     period_s: float
     frames: list[tuple[float, dict[str, Array], dict[str, bool]]] = field(default_factory=list)
@@ -48,6 +49,7 @@ class _Recorder:
     next_frame_s: float = 0.0
 
     def tick(self) -> None:
+        self.task.physics_hook(self.sim)
         self.sim.step(self.period_s)
         if self.sim.time_s + 1e-9 >= self.next_frame_s:
             poses = {a: k.fk(self.sim.arm_q(a)) for a, k in self.kinematics.items()}
@@ -99,7 +101,7 @@ def record_demo(task: Task, description: RobotDescription, script: DemoScript, c
     frame0 = _first_frame(sim, task, camera)
     with sim.privileged("demo_recorder"):
         poses = {label.body: sim.object_pose(label.body) for label in task.labels}
-    rec = _Recorder(sim, kin, description.control_period_s, next_frame_s=sim.time_s)
+    rec = _Recorder(sim, task, kin, description.control_period_s, next_frame_s=sim.time_s)
     rec.q_cmd = {a: sim.arm_q(a) for a in kin}
     for step in script(poses):
         rec.run(step)

@@ -166,6 +166,7 @@ def _tick_until_done(ep: _Episode, on_frame: FrameHook | None) -> Status:
             return status
         if ep.injector is not None:
             ep.injector.update(ep.sim)
+        ep.task.physics_hook(ep.sim)
         if on_frame is not None:
             on_frame(ep.sim, ep.tree)
         ep.sim.step(period)
@@ -175,6 +176,7 @@ def _tick_until_done(ep: _Episode, on_frame: FrameHook | None) -> Status:
 def _settle(ep: _Episode, on_frame: FrameHook | None) -> None:
     period = ep.description.control_period_s
     for _ in range(round(ep.task.settle_s / period)):
+        ep.task.physics_hook(ep.sim)
         if on_frame is not None:
             on_frame(ep.sim, ep.tree)
         ep.sim.step(period)

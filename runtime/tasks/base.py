@@ -98,6 +98,13 @@ class Task(ABC):
     def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         """The scripted teacher's steps, given the objects' true poses (4, 4) by body name."""
 
+    def physics_hook(self, sim: Simulation) -> None:
+        """Called every control period with the simulation, for object physics that
+        MuJoCo cannot express statically (e.g. a thread that disengages after enough
+        turns: toggling ``sim.data.eq_active``). It is part of the simulated world, never
+        of the runtime, and must not move objects. Default: nothing."""
+        return None
+
     @property
     def interference(self) -> InterferenceSpec | None:
         """The declared interference of ``--interference 1``, if the task has one."""
