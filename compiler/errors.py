@@ -111,3 +111,15 @@ class UnknownTaskError(VlbcError):
         self.name = name
         self.choices = tuple(choices)
         super().__init__(f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}")
+
+
+class UsageError(VlbcError):
+    """A command-line option has a value outside its choices."""
+
+    def __init__(self, option: str, value: str, choices: Sequence[str]) -> None:
+        self.option = option
+        self.value = value
+        self.choices = tuple(choices)
+        super().__init__(
+            f"{option} {value!r}: valid choices: {', '.join(self.choices)} (comma-separated in eval)"
+        )

@@ -22,6 +22,8 @@ if TYPE_CHECKING:
 STATE_DIR = Path(".vlbc")
 LAST_TREE = STATE_DIR / "last_tree"
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+METHODS = ("vlbiman", "replay")
+SETTINGS = ("id", "ood")
 
 
 def _cmd_compile(args: argparse.Namespace) -> int:
@@ -84,6 +86,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.runtime.video import VideoRecorder
 
     tree = load_tree(_tree_path(args.tree))
+    _choices(args.setting, SETTINGS, "--setting")
+    _choices(args.method, METHODS, "--method")
     video = VideoRecorder(Path(args.video)) if args.video else None
     print(
         f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
@@ -105,24 +109,64 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK if result.success else EXIT_TASK_FAILED
 
 
+def _spec_files(target: str) -> list[Path]:
+    path = Path(target)
+    return sorted(path.glob("*.yaml")) if path.is_dir() else [path]
+
+
 def _cmd_eval(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
-    from vlbc.runtime.evaluate import evaluate
+    from vlbc.runtime import report
+    from vlbc.runtime.evaluate import evaluate_many
 
-    tree = compile_spec(load_spec(args.spec))
-    report = evaluate(tree, _config(args, args.seed), args.trials, workers=args.workers)
-    for ep in report.episodes:
-        mark = "ok  " if ep.success else "FAIL"
-        print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
-    print(
-        f"{report.task} {args.setting} {args.method} interference={args.interference}: "
-        f"{report.successes}/{len(report.episodes)} succeeded"
+    trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
+    base = _config(args, args.seed)
+    groups = [
+        (tree, replace(base, setting=setting, method=method))
+        for tree in trees
+        for method in _choices(args.method, METHODS, "--method")
+        for setting in _choices(args.setting, SETTINGS, "--setting")
+    ]
+    reports = evaluate_many(groups, args.trials, workers=args.workers)
+    if len(reports) == 1:
+        for ep in reports[0].episodes:
+            mark = "ok  " if ep.success else "FAIL"
+            print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
+    for r in reports:
+        print(
+            f"{r.task} {r.config.setting} {r.config.method} interference={r.config.interference}: "
+            f"{r.successes}/{len(r.episodes)} succeeded"
+        )
+    tables = f"{report.success_table(reports)}\n\nFailures by class:\n\n{report.failure_table(reports)}\n"
+    print()
+    print(tables)
+    _write(
+        args.json,
+        json.dumps([r.to_json() for r in reports] if len(reports) > 1 else reports[0].to_json(), indent=1),
     )
-    if args.json:
-        Path(args.json).write_text(json.dumps(report.to_json(), indent=1))
-        print(f"wrote {args.json}")
+    _write(args.csv, report.episodes_csv(reports))
+    _write(args.markdown, tables)
     return EXIT_OK
+
+
+def _choices(value: str, valid: Sequence[str], flag: str) -> list[str]:
+    chosen = [v.strip() for v in value.split(",") if v.strip()]
+    bad = [v for v in chosen if v not in valid]
+    if bad or not chosen:
+        from vlbc.compiler.errors import UsageError
+
+        raise UsageError(flag, value, valid)
+    return chosen
+
+
+def _write(path: str | None, text: str) -> None:
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text)
+        print(f"wrote {path}")
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
@@ -155,12 +199,16 @@ def _cmd_demo_record(args: argparse.Namespace) -> int:
 
 def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="episode seed (eval: first seed)")
-    p.add_argument("--setting", default="id", choices=["id"], help="placement distribution")
+    p.add_argument(
+        "--setting",
+        default="id",
+        help="id (demo objects, new placements) or ood (novel instances); eval takes a comma list",
+    )
     p.add_argument(
         "--interference", type=int, default=0, metavar="K", help="move the object K times mid-approach"
     )
     p.add_argument(
-        "--method", default="vlbiman", choices=["vlbiman", "replay"], help="replay: open-loop demo replay"
+        "--method", default="vlbiman", help="vlbiman or replay (open-loop demo replay); eval: a comma list"
     )
     p.add_argument("--no-closed-loop", action="store_true", help="ablation: no re-observation (Eq. 10)")
     p.add_argument("--n", type=int, default=None, help="override the interpolation density n (Eq. 8)")
@@ -183,11 +231,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", help="write an MP4 of the scene camera")
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_run)
-    p = sub.add_parser("eval", help="evaluate a spec over many seeded trials")
-    p.add_argument("spec")
+    p = sub.add_parser("eval", help="evaluate specs over many seeded trials")
+    p.add_argument("spec", help="a spec file, or a folder of specs")
     p.add_argument("--trials", type=int, default=25)
     p.add_argument("--workers", type=int, default=1, help="parallel processes (results do not depend on it)")
     p.add_argument("--json", help="write the per-episode results as JSON")
+    p.add_argument("--csv", help="write one CSV row per episode")
+    p.add_argument("--markdown", help="write the success and failure tables as markdown")
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_eval)
     p = sub.add_parser("show", help="draw a compiled tree")

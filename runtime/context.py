@@ -54,6 +54,24 @@ class Repair:
     observed_m: tuple[float, float, float]
 
 
+FAILURE_CLASSES = ("perception", "planning/IK", "execution/grasp", "dual-arm coordination", "recovery")
+"""Why an episode failed (the rows of the failure table of ``vlbc eval``)."""
+
+
+@dataclass(frozen=True)
+class LeafFailure:
+    """A leaf that returned FAILURE: where, which class of failure, and what happened."""
+
+    skill: str
+    node: str
+    failure_class: str
+    message: str
+    arms: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        return f"{self.skill} / {self.node}: {self.failure_class}: {self.message}"
+
+
 @dataclass
 class RuntimeContext:
     """Shared state of one episode's tree."""
@@ -65,7 +83,7 @@ class RuntimeContext:
     demo_anchors: Mapping[str, ObjectAnchor]
     options: RunOptions
     repairs: list[Repair] = field(default_factory=list)
-    failures: list[str] = field(default_factory=list)
+    failures: list[LeafFailure] = field(default_factory=list)
 
     @property
     def interpolation_n(self) -> int:

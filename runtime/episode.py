@@ -16,6 +16,7 @@ from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.context import Repair, RunOptions, RuntimeContext, demo_anchors
 from vlbc.runtime.interference import Injector, InterferenceEvent
 from vlbc.runtime.kinematics import ArmKinematics
+from vlbc.runtime.leaves import EMPTY_GRASP_M
 from vlbc.runtime.replay import ReplayDemo
 from vlbc.runtime.robot_description import RobotDescription, load_robot
 from vlbc.runtime.robot_io import RobotIO
@@ -48,6 +49,7 @@ class EpisodeResult:
     seed: int
     success: bool
     reason: str
+    failure_class: str | None
     repairs: int
     wall_s: float
     sim_time_s: float
@@ -62,6 +64,7 @@ class EpisodeResult:
             "seed": self.seed,
             "success": self.success,
             "reason": self.reason,
+            "failure_class": self.failure_class,
             "repairs": self.repairs,
             "wall_s": round(self.wall_s, 2),
             "sim_time_s": round(self.sim_time_s, 2),
@@ -138,15 +141,17 @@ def run_episode(
     status = _tick_until_done(ep, on_frame)
     _settle(ep, on_frame)
     outcome = ep.task.evaluate(ep.sim, ep.placement)
-    failure = ep.ctx.failures[0] if ep.ctx.failures else None
+    failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
     if status == Status.RUNNING:
         failure = failure or f"time limit: the tree was still running after {ep.task.time_limit_s:.0f} s"
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
+    failure_class = None if outcome.success else classify_failure(ep, status)
     ep.sim.close()
     return EpisodeResult(
         seed=config.seed,
         success=outcome.success,
         reason=reason,
+        failure_class=failure_class,
         repairs=len(ep.ctx.repairs),
         wall_s=time.perf_counter() - wall0,
         sim_time_s=ep.sim.time_s,
@@ -155,6 +160,31 @@ def run_episode(
         repair_log=tuple(ep.ctx.repairs),
         interference_log=tuple(ep.injector.events) if ep.injector else (),
     )
+
+
+def classify_failure(ep: _Episode, status: Status) -> str:
+    """One of :data:`~vlbc.runtime.context.FAILURE_CLASSES` for a failed episode.
+
+    A leaf failure gives its own class (a both-arm skill's execution failure counts as
+    dual-arm coordination); after an interference the failure is one of recovery; a
+    tree that ran to the end but missed the goal failed in execution (coordination when
+    its last skill moves both arms).
+    """
+    disturbed = ep.injector is not None and bool(ep.injector.events)
+    if ep.ctx.failures:
+        first = ep.ctx.failures[0]
+        if disturbed and first.failure_class != "planning/IK":
+            return "recovery"
+        if first.failure_class.startswith("execution") and len(first.arms) > 1:
+            return "dual-arm coordination"
+        return first.failure_class
+    if disturbed:
+        return "recovery"
+    empty_hand = any(float(np.sum(ep.sim.finger_positions_m(a))) < EMPTY_GRASP_M for a in ep.description.arms)
+    if status == Status.RUNNING or empty_hand:
+        return "execution/grasp"
+    last = ep.tree_ir.skills[-1]
+    return "dual-arm coordination" if len(last.arms) > 1 else "execution/grasp"
 
 
 def _tick_until_done(ep: _Episode, on_frame: FrameHook | None) -> Status:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 
@@ -54,29 +54,43 @@ def evaluate(
     Each episode depends only on its own seed, so results are identical for any
     number of workers.
     """
-    configs = [replace(base, seed=base.seed + i) for i in range(trials)]
-    jobs = [(tree, c) for c in configs]
-    bar = tqdm(
-        total=trials,
-        desc=f"{tree.task} {base.setting} {base.method}",
-        unit="ep",
-        file=sys.stderr,
-        disable=not progress,
-    )
+    return evaluate_many([(tree, base)], trials, workers, progress)[0]
+
+
+def evaluate_many(
+    groups: Sequence[tuple[TreeIR, EpisodeConfig]], trials: int, workers: int = 1, progress: bool = True
+) -> list[EvalReport]:
+    """Evaluate several task × setting × method groups on one process pool.
+
+    Args:
+        groups: per group, the tree and the base config (its seed is the first seed).
+        trials: episodes per group.
+        workers: processes (1: in this process).
+        progress: show a progress bar on stderr.
+    """
+    jobs = [(tree, replace(base, seed=base.seed + i)) for tree, base in groups for i in range(trials)]
+    bar = tqdm(total=len(jobs), desc="episodes", unit="ep", file=sys.stderr, disable=not progress)
     results: list[EpisodeResult] = []
-    if workers <= 1:
-        for job in jobs:
-            results.append(_run(job))
-            _tick(bar, results)
-    else:
-        # spawn, not fork: a forked child would inherit the parent's GL contexts and threads.
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            for result in pool.map(_run, jobs):
-                results.append(result)
-                _tick(bar, results)
+    for result in _results(jobs, workers):
+        results.append(result)
+        _tick(bar, results)
     bar.close()
-    return EvalReport(tree.task, base, tuple(sorted(results, key=lambda r: r.seed)))
+    return [
+        EvalReport(
+            tree.task, base, tuple(sorted(results[g * trials : (g + 1) * trials], key=lambda r: r.seed))
+        )
+        for g, (tree, base) in enumerate(groups)
+    ]
+
+
+def _results(jobs: Sequence[tuple[TreeIR, EpisodeConfig]], workers: int) -> Iterator[EpisodeResult]:
+    if workers <= 1:
+        yield from map(_run, jobs)
+        return
+    # spawn, not fork: a forked child would inherit the parent's GL contexts and threads.
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        yield from pool.map(_run, jobs)
 
 
 def _tick(bar: tqdm, results: Sequence[EpisodeResult]) -> None:

@@ -16,7 +16,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.adaptation import StateChange, adapt_pose, compensate, state_change
-from vlbc.runtime.context import RuntimeContext, skill_pose
+from vlbc.runtime.context import LeafFailure, RuntimeContext, skill_pose
 from vlbc.runtime.kinematics import ik_path, progressive_ik
 from vlbc.runtime.perception.anchors import compute_anchor
 from vlbc.runtime.timing import TimedTrajectory, time_path
@@ -53,7 +53,8 @@ class SkillLeaf(py_trees.behaviour.Behaviour):
     def fail(self, failure_class: str, error: Exception | str) -> Status:
         """Record a named failure and return FAILURE."""
         self.feedback_message = f"{failure_class}: {error}"
-        self.ctx.failures.append(f"{self.skill.name} / {self.name}: {self.feedback_message}")
+        failure = LeafFailure(self.skill.name, self.name, failure_class, str(error), self.skill.arms)
+        self.ctx.failures.append(failure)
         return Status.FAILURE
 
     def update(self) -> Status:
@@ -63,7 +64,7 @@ class SkillLeaf(py_trees.behaviour.Behaviour):
         except VlbcError as exc:
             return self.fail(self.failure_class, exc)
 
-    failure_class = "execution"
+    failure_class = "execution/grasp"
 
     def act(self) -> Status:
         """The leaf's work for one tick."""
@@ -158,7 +159,7 @@ class PlanApproach(SkillLeaf):
 
     reads = ("goal",)
     writes = ("waypoints",)
-    failure_class = "planning"
+    failure_class = "planning/IK"
 
     def act(self) -> Status:
         n = self.ctx.interpolation_n
@@ -176,7 +177,7 @@ class PlanReplay(SkillLeaf):
     """SI skills: bridge from the actual pose to the segment start, then the demo segment."""
 
     writes = ("waypoints",)
-    failure_class = "planning"
+    failure_class = "planning/IK"
 
     def act(self) -> Status:
         n = self.ctx.interpolation_n
@@ -197,7 +198,7 @@ class TimeTrajectory(SkillLeaf):
 
     reads = ("waypoints",)
     writes = ("trajectory",)
-    failure_class = "planning"
+    failure_class = "planning/IK"
 
     def act(self) -> Status:
         arms = self.skill.arms

@@ -9,7 +9,7 @@ from py_trees.common import Status
 from vlbc.compiler.demo import Demo
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
-from vlbc.runtime.context import RuntimeContext
+from vlbc.runtime.context import LeafFailure, RuntimeContext
 from vlbc.runtime.kinematics import ik_path, progressive_ik
 
 
@@ -32,7 +32,7 @@ class ReplayDemo(py_trees.behaviour.Behaviour):
         try:
             self._q = {arm: self._joint_path(arm) for arm in self.ctx.kinematics}
         except VlbcError as exc:
-            self.feedback_message = f"planning: {exc}"
+            self.feedback_message = f"planning/IK: {exc}"
             self._q = {}
 
     def _joint_path(self, arm: str) -> Array:
@@ -43,7 +43,10 @@ class ReplayDemo(py_trees.behaviour.Behaviour):
 
     def update(self) -> Status:
         if not self._q:
-            self.ctx.failures.append(self.feedback_message)
+            failure = LeafFailure(
+                "replay", self.name, "planning/IK", self.feedback_message, ("left", "right")
+            )
+            self.ctx.failures.append(failure)
             return Status.FAILURE
         t = self.ctx.io.time_s - self._t0
         t_s = self.demo.t_s

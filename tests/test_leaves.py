@@ -60,8 +60,9 @@ def test_unreachable_goal_is_a_planning_failure_naming_the_arm(ctx: RuntimeConte
     plan.bb.register_key("goal", access=py_trees.common.Access.WRITE)
     plan.bb.goal = {"right": make_transform(np.array([2.0, 2.0, 1.0]), np.eye(3))}
     assert _tick(plan) == Status.FAILURE
-    assert plan.feedback_message.startswith("planning: right arm cannot reach")
-    assert ctx.failures and "approach_bottle" in ctx.failures[0]
+    assert plan.feedback_message.startswith("planning/IK: right arm cannot reach")
+    assert ctx.failures and ctx.failures[0].skill == "approach_bottle"
+    assert ctx.failures[0].failure_class == "planning/IK"
 
 
 def test_an_object_the_grounder_cannot_find_is_a_perception_failure(ctx: RuntimeContext) -> None:

@@ -66,8 +66,13 @@ def mug(name: str, xy_m: tuple[float, float], yaw_rad: float, shape: ContainerSh
     red = (0.85, 0.25, 0.2, 1.0)
     geoms = container_geoms(shape.radius_m, shape.height_m, 0.005, 0.15, red, shape.sides)
     if shape.handle:
-        handle = GeomSpec("box", (0.016, 0.007, 0.028), pos=(shape.radius_m + 0.014, 0.0, shape.height_m * 0.55),
-                          mass_kg=0.02, rgba=red)
+        handle = GeomSpec(
+            "box",
+            (0.016, 0.007, 0.028),
+            pos=(shape.radius_m + 0.014, 0.0, shape.height_m * 0.55),
+            mass_kg=0.02,
+            rgba=red,
+        )
         geoms = (*geoms, handle)
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), yaw_rad)
 

@@ -26,8 +26,8 @@ from vlbc.runtime.tasks.base import (
     jitter_placement,
     pick_variant,
 )
-from vlbc.runtime.tasks.library import BOTTLES, MUGS
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.tasks.library import BOTTLES, MUGS
 
 SUCCESS_FRACTION = 0.5
 N_PARTICLES = 50
@@ -59,8 +59,10 @@ class PouringTask(Task):
         demo = self.demo_placement()
         variants = {"bottle": BOTTLES, "mug": MUGS}
         return {
-            k: replace(jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad),
-                       variant=pick_variant(rng, setting, variants[k]))
+            k: replace(
+                jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad),
+                variant=pick_variant(rng, setting, variants[k]),
+            )
             for k, v in demo.items()
         }
 
@@ -157,4 +159,6 @@ def pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         MoveTo({"right": T(bottle_pour, rot_y(POUR_ANGLE_RAD) @ R_right)}, 2.6),
         Hold(2.0),
     ]
+
+
 TASK = PouringTask
