@@ -6,14 +6,14 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before any test module imports mujoco
 
-from pathlib import Path  # noqa: E402
+from pathlib import Path
 
-import pytest  # noqa: E402
+import pytest
 
-from vlbc.compiler.compile import compile_spec  # noqa: E402
-from vlbc.compiler.demo import Demo, load_demo  # noqa: E402
-from vlbc.compiler.spec_loader import LoadedSpec, load_spec  # noqa: E402
-from vlbc.compiler.tree_ir import TreeIR  # noqa: E402
+from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.spec_loader import LoadedSpec, load_spec
+from vlbc.compiler.tree_ir import TreeIR
 
 REPO = Path(__file__).resolve().parents[1]
 POURING_SPEC = REPO / "specs" / "pouring.yaml"
