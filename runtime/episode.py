@@ -62,7 +62,7 @@ class EpisodeResult:
         """The JSON record of ``vlbc eval``."""
         return {
             "seed": self.seed,
-            "success": self.success,
+            "success": bool(self.success),
             "reason": self.reason,
             "failure_class": self.failure_class,
             "repairs": self.repairs,
@@ -149,7 +149,7 @@ def run_episode(
     ep.sim.close()
     return EpisodeResult(
         seed=config.seed,
-        success=outcome.success,
+        success=bool(outcome.success),
         reason=reason,
         failure_class=failure_class,
         repairs=len(ep.ctx.repairs),

@@ -25,7 +25,7 @@ class EvalReport:
     @property
     def successes(self) -> int:
         """Number of successful episodes."""
-        return sum(e.success for e in self.episodes)
+        return int(sum(bool(e.success) for e in self.episodes))
 
     def to_json(self) -> dict[str, object]:
         """The eval JSON: ``{task, setting, method, interference, trials, successes, episodes}``."""
