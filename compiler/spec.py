@@ -135,6 +135,8 @@ class TaskSpec(_Model):
         task: task name; also selects the simulated scene.
         description: the task in words (the paper's task description T).
         robot: robot description name (a file in ``robots/``).
+        include: other specs by alias, whose objects and skills entries may reuse with
+            ``use: alias.name`` (see :mod:`vlbc.compiler.spec_include`).
         demo: path of the demo file, relative to the spec file.
         objects: the task-relevant objects.
         skills: the demo's skills, in demo order.
@@ -147,6 +149,7 @@ class TaskSpec(_Model):
     task: str = Field(pattern=r"^[a-z][a-z0-9_+\-]*$")
     description: str = ""
     robot: str = "p1"
+    include: dict[str, str] = Field(default_factory=dict)
     demo: str = Field(min_length=1)
     objects: list[ObjectSpec] = Field(min_length=1)
     skills: list[SkillSpec] = Field(min_length=1)

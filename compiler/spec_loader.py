@@ -26,6 +26,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 from pydantic_core import ErrorDetails
 
+from . import spec_include
 from .errors import SourceLocation, SpecError
 from .spec import TaskSpec
 
@@ -154,6 +155,9 @@ def parse_spec_text(text: str, path: str = "<string>") -> LoadedSpec:
         doc.root = doc.convert(root, ())
     except RecursionError:
         raise SpecError(_start(path), "the spec is nested too deeply") from None
+    if isinstance(doc.root, dict):
+        with spec_include.loading(Path(path)):
+            doc.root = spec_include.expand(doc.root, Path(path), doc.locate, load_spec)
     try:
         spec = TaskSpec.model_validate(doc.root)
     except ValidationError as exc:

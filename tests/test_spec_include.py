@@ -1,0 +1,65 @@
+"""Long-horizon specs reuse the objects and skills of primary specs with include/use."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from vlbc.compiler.errors import SpecError
+from vlbc.compiler.spec import SkillType
+from vlbc.compiler.spec_loader import load_spec
+
+LONG = """version: 1
+task: pouring
+include:
+  pouring: pouring.yaml
+demo: pouring_demo.npz
+objects:
+  - use: pouring.bottle
+  - {use: pouring.mug, prompt: the big red mug}
+skills:
+  - use: pouring.approach_bottle
+  - {use: pouring.pour, type: state_conditioned}
+"""
+
+
+@pytest.fixture()
+def folder(tmp_path: Path, pouring_spec_path: Path) -> Path:
+    shutil.copy(pouring_spec_path, tmp_path / "pouring.yaml")
+    return tmp_path
+
+
+def test_used_declarations_are_copied_with_overrides(folder: Path) -> None:
+    (folder / "long.yaml").write_text(LONG)
+    spec = load_spec(folder / "long.yaml").spec
+    assert spec.object_names == ("bottle", "mug")
+    assert spec.object("mug").prompt == "the big red mug"
+    assert spec.object("mug").orientation is True
+    assert [s.name for s in spec.skills] == ["approach_bottle", "pour"]
+    assert spec.skills[0].arm.value == "right" and spec.skills[0].segment == "auto"
+    assert spec.skills[1].type is SkillType.STATE_CONDITIONED
+
+
+def test_unknown_skill_lists_what_the_included_spec_declares(folder: Path) -> None:
+    (folder / "long.yaml").write_text(LONG.replace("pouring.approach_bottle", "pouring.approach_bottel"))
+    with pytest.raises(
+        SpecError, match=r"long.yaml:10:10: pouring.yaml declares no skill 'approach_bottel'"
+    ) as err:
+        load_spec(folder / "long.yaml")
+    assert "pouring.approach_bottle" in err.value.choices
+
+
+def test_unknown_alias_lists_the_includes(folder: Path) -> None:
+    (folder / "long.yaml").write_text(LONG.replace("use: pouring.bottle", "use: pour.bottle"))
+    with pytest.raises(SpecError, match="unknown include 'pour'") as err:
+        load_spec(folder / "long.yaml")
+    assert err.value.choices == ("pouring",)
+
+
+def test_include_cycles_are_rejected(tmp_path: Path) -> None:
+    (tmp_path / "a.yaml").write_text(LONG.replace("pouring.yaml", "b.yaml"))
+    (tmp_path / "b.yaml").write_text(LONG.replace("pouring.yaml", "a.yaml"))
+    with pytest.raises(SpecError, match="include cycle"):
+        load_spec(tmp_path / "a.yaml")
