@@ -15,7 +15,8 @@ class StateChange:
     """The object-state change Δs between the demo and now.
 
     Attributes:
-        delta_pos_m: anchor displacement Δx (3,).
+        delta_pos_m: anchor displacement Δx (3,); vertical part zero when the height changed
+            beyond ε_g (the size change then scales heights about the table).
         delta_yaw_rad: principal-axis rotation Δθ (0 when orientation is not estimated).
         height_ratio: new / demo object height (1 when within the geometry tolerance).
         T_delta: the rigid change (4, 4): rotate by Δθ about the demo anchor, then translate by Δx.
@@ -49,6 +50,8 @@ def state_change(
     dpos = new.position_m - demo.position_m  # (3,)
     dh = float(new.extent_m[2] - demo.extent_m[2])
     ratio = float(new.extent_m[2] / demo.extent_m[2]) if abs(dh) > geometry_tol_m else 1.0
+    if ratio != 1.0:
+        dpos[2] = 0.0  # the anchor rose with the size; heights are scaled about the table instead
     T_about = make_transform(demo.position_m, rot_z(dyaw)) @ make_transform(-demo.position_m, np.eye(3))
     T_delta = make_transform(dpos, np.eye(3)) @ T_about
     return StateChange(dpos, dyaw, ratio, T_delta)

@@ -47,3 +47,11 @@ def test_compensation_backs_off_along_the_horizontal_approach_and_lifts() -> Non
     R = np.column_stack([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # tool z along world +y
     T = compensate(make_transform(np.array([0.1, -0.2, 0.07]), R), base_m=0.02, z_m=0.01)
     np.testing.assert_allclose(T[:3, 3], [0.1, -0.22, 0.08], atol=1e-12)
+
+
+def test_a_taller_object_scales_heights_without_counting_its_risen_centroid_twice() -> None:
+    demo = ObjectAnchor(np.array([0.0, 0.0, 0.05]), None, np.array([0.08, 0.08, 0.10]), 500)
+    taller = ObjectAnchor(np.array([0.02, 0.0, 0.075]), None, np.array([0.08, 0.08, 0.15]), 500)
+    change = state_change(demo, taller, 0.01)
+    T_new = adapt_pose(change, make_transform(np.array([0.0, -0.1, 0.06]), np.eye(3)))
+    np.testing.assert_allclose(T_new[:3, 3], [0.02, -0.1, 0.09], atol=1e-12)
