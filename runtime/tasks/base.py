@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -77,9 +78,22 @@ class Task(ABC):
     def demo_placement(self) -> Placement:
         """The canonical scene of the demonstration."""
 
-    @abstractmethod
+    jitter_m: float = 0.08
+    jitter_yaw_rad: float = float(np.deg2rad(30.0))
+    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {}
+    """Per object name, its instances by variant name (``demo`` and the novel OOD ones)."""
+
     def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        """A randomised placement for one trial of ``setting``."""
+        """A randomised placement for one trial of ``setting``.
+
+        Every object is jittered within ``±jitter_m`` and ``±jitter_yaw_rad`` of its demo
+        placement; in the OOD setting it is also a novel instance from :attr:`instances`.
+        """
+        placement = {}
+        for name, base in self.demo_placement().items():
+            jittered = jitter_placement(rng, base, self.jitter_m, self.jitter_yaw_rad)
+            placement[name] = replace(jittered, variant=pick_variant(rng, setting, self.instances[name]))
+        return placement
 
     @abstractmethod
     def build_scene(self, placement: Placement) -> SceneSpec:

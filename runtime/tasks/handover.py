@@ -21,8 +21,9 @@ Success (judged from the final sim state): the spoon
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cache
+from typing import ClassVar
 
 import mujoco
 import numpy as np
@@ -37,8 +38,6 @@ from vlbc.runtime.tasks.base import (
     Outcome,
     Placement,
     Task,
-    jitter_placement,
-    pick_variant,
 )
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
@@ -156,16 +155,10 @@ class HandoverTask(Task):
     name = "handover"
     time_limit_s = 50.0
     settle_s = 1.0
-    jitter_m = 0.08
-    jitter_yaw_rad = np.deg2rad(30.0)
+    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {"spoon": SPOONS}
 
     def demo_placement(self) -> Placement:
         return {"spoon": ObjectPlacement((0.06, -0.15), -np.pi / 2)}
-
-    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        demo = self.demo_placement()["spoon"]
-        jittered = jitter_placement(rng, demo, self.jitter_m, self.jitter_yaw_rad)
-        return {"spoon": replace(jittered, variant=pick_variant(rng, setting, SPOONS))}
 
     def build_scene(self, placement: Placement) -> SceneSpec:
         s = placement["spoon"]

@@ -8,7 +8,7 @@ the end of the episode.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -23,8 +23,6 @@ from vlbc.runtime.tasks.base import (
     Outcome,
     Placement,
     Task,
-    jitter_placement,
-    pick_variant,
 )
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 from vlbc.runtime.tasks.library import BOTTLES, MUGS
@@ -46,24 +44,12 @@ class PouringTask(Task):
     name = "pouring"
     time_limit_s = 40.0
     settle_s = 2.0
-    jitter_m = 0.08
-    jitter_yaw_rad = np.deg2rad(30.0)
+    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {"bottle": BOTTLES, "mug": MUGS}
 
     def demo_placement(self) -> Placement:
         return {
             "bottle": ObjectPlacement((0.06, -0.15), 0.0),
             "mug": ObjectPlacement((0.06, 0.15), -np.pi / 2),
-        }
-
-    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        demo = self.demo_placement()
-        variants = {"bottle": BOTTLES, "mug": MUGS}
-        return {
-            k: replace(
-                jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad),
-                variant=pick_variant(rng, setting, variants[k]),
-            )
-            for k, v in demo.items()
         }
 
     def build_scene(self, placement: Placement) -> SceneSpec:

@@ -23,7 +23,8 @@ Success, judged from sim state at episode end (privileged, :meth:`PressingTask.e
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -38,8 +39,6 @@ from vlbc.runtime.tasks.base import (
     Outcome,
     Placement,
     Task,
-    jitter_placement,
-    pick_variant,
 )
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
@@ -212,24 +211,12 @@ class PressingTask(Task):
     name = "pressing"
     time_limit_s = 40.0
     settle_s = 1.5
-    jitter_m = 0.08
-    jitter_yaw_rad = np.deg2rad(30.0)
+    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {"pump": PUMPS, "cup": CUPS}
 
     def demo_placement(self) -> Placement:
         return {
             "pump": ObjectPlacement((0.06, -0.12), 0.0),
             "cup": ObjectPlacement((0.06, 0.18), 0.0),
-        }
-
-    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        demo = self.demo_placement()
-        variants: dict[str, Mapping[str, object]] = {"pump": PUMPS, "cup": CUPS}
-        return {
-            k: replace(
-                jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad),
-                variant=pick_variant(rng, setting, variants[k]),
-            )
-            for k, v in demo.items()
         }
 
     def build_scene(self, placement: Placement) -> SceneSpec:
