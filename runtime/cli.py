@@ -9,6 +9,7 @@ import argparse
 import json
 import logging
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -109,9 +110,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK if result.success else EXIT_TASK_FAILED
 
 
-def _spec_files(target: str) -> list[Path]:
-    path = Path(target)
-    return sorted(path.glob("*.yaml")) if path.is_dir() else [path]
+def _spec_files(targets: Sequence[str]) -> list[Path]:
+    files: list[Path] = []
+    for target in targets:
+        path = Path(target)
+        files.extend(sorted(path.glob("*.yaml")) if path.is_dir() else [path])
+    return files
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
@@ -119,7 +123,6 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
-    from vlbc.runtime import report
     from vlbc.runtime.evaluate import evaluate_many
 
     trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
@@ -130,7 +133,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         for method in _choices(args.method, METHODS, "--method")
         for setting in _choices(args.setting, SETTINGS, "--setting")
     ]
+    t0 = time.perf_counter()
     reports = evaluate_many(groups, args.trials, workers=args.workers)
+    elapsed_s = time.perf_counter() - t0
     if len(reports) == 1:
         for ep in reports[0].episodes:
             mark = "ok  " if ep.success else "FAIL"
@@ -140,15 +145,32 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             f"{r.task} {r.config.setting} {r.config.method} interference={r.config.interference}: "
             f"{r.successes}/{len(r.episodes)} succeeded"
         )
-    tables = f"{report.success_table(reports)}\n\nFailures by class:\n\n{report.failure_table(reports)}\n"
+    records = [r.to_json() for r in reports]
+    print(
+        f"{sum(len(r.episodes) for r in reports)} episodes in {elapsed_s:.0f} s wall with {args.workers} worker(s)"
+    )
+    _report(records, args)
+    return EXIT_OK
+
+
+def _report(records: list[dict[str, object]], args: argparse.Namespace) -> None:
+    from vlbc.runtime import report
+
+    tables = f"{report.success_table(records)}\n\nFailures by class:\n\n{report.failure_table(records)}\n"
     print()
     print(tables)
-    _write(
-        args.json,
-        json.dumps([r.to_json() for r in reports] if len(reports) > 1 else reports[0].to_json(), indent=1),
-    )
-    _write(args.csv, report.episodes_csv(reports))
+    _write(getattr(args, "json", None), json.dumps(records[0] if len(records) == 1 else records, indent=1))
+    _write(args.csv, report.episodes_csv(records))
     _write(args.markdown, tables)
+
+
+def _cmd_table(args: argparse.Namespace) -> int:
+    records: list[dict[str, object]] = []
+    for path in args.results:
+        data = json.loads(Path(path).read_text())
+        records.extend(data if isinstance(data, list) else [data])
+    args.json = None
+    _report(records, args)
     return EXIT_OK
 
 
@@ -232,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("eval", help="evaluate specs over many seeded trials")
-    p.add_argument("spec", help="a spec file, or a folder of specs")
+    p.add_argument("spec", nargs="+", help="spec files or folders of specs")
     p.add_argument("--trials", type=int, default=25)
     p.add_argument("--workers", type=int, default=1, help="parallel processes (results do not depend on it)")
     p.add_argument("--json", help="write the per-episode results as JSON")
@@ -240,6 +262,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--markdown", help="write the success and failure tables as markdown")
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_eval)
+    p = sub.add_parser("table", help="rebuild the eval tables from saved eval JSON files")
+    p.add_argument("results", nargs="+", help="files written by `vlbc eval --json`")
+    p.add_argument("--csv", help="write one CSV row per episode")
+    p.add_argument("--markdown", help="write the tables as markdown")
+    p.set_defaults(func=_cmd_table)
     p = sub.add_parser("show", help="draw a compiled tree")
     p.add_argument("tree", nargs="?")
     p.set_defaults(func=_cmd_show)

@@ -1,73 +1,84 @@
-"""Eval reports: the paper's Table B layout (successes / trials per task), failure classes, CSV."""
+"""Eval reports: the paper's Table B layout, failure classes and CSV, from eval JSON records.
+
+Every function takes the JSON records that ``vlbc eval --json`` writes (one per task ×
+setting × method group), so tables can be rebuilt from saved results with ``vlbc table``.
+"""
 
 from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
-from vlbc.runtime.context import FAILURE_CLASSES
-from vlbc.runtime.evaluate import EvalReport
+from vlbc.runtime.context import FAILURE_CLASSES, RunOptions
 
+Record = Mapping[str, Any]
 
-def _columns(reports: Sequence[EvalReport]) -> list[tuple[str, str]]:
-    seen: list[tuple[str, str]] = []
-    for r in reports:
-        key = (r.config.method, r.config.setting)
-        if key not in seen:
-            seen.append(key)
-    return seen
-
-
-def _tasks(reports: Sequence[EvalReport]) -> list[str]:
-    return list(dict.fromkeys(r.task for r in reports))
+_DEFAULTS = RunOptions().__dict__
+_FLAGS = {
+    "closed_loop": "no closed loop",
+    "collision_compensation": "no collision comp.",
+    "state_aware": "no state-aware",
+}
 
 
-def _cell(reports: Sequence[EvalReport], task: str, method: str, setting: str) -> EvalReport | None:
-    for r in reports:
-        if (r.task, r.config.method, r.config.setting) == (task, method, setting):
-            return r
-    return None
+def column(record: Record) -> str:
+    """Column label: method, setting, and the switches that differ from the full method."""
+    parts = [record["method"]]
+    options = record.get("options", {})
+    parts += [label for key, label in _FLAGS.items() if options.get(key, _DEFAULTS[key]) != _DEFAULTS[key]]
+    if options.get("interpolation_n"):
+        parts.append(f"n={options['interpolation_n']}")
+    if options.get("mask_noise_px"):
+        parts.append(f"noise {options['mask_noise_px']} px")
+    if record.get("interference"):
+        parts.append(f"interference {record['interference']}")
+    return f"{', '.join(parts)} · {record['setting'].upper()}"
 
 
-def success_table(reports: Sequence[EvalReport]) -> str:
-    """Markdown table: one row per task, one column per method × setting, and the average."""
-    cols = _columns(reports)
-    head = "| task | " + " | ".join(f"{m} {s.upper()}" for m, s in cols) + " |"
-    rule = "|---|" + "---|" * len(cols)
-    rows = [head, rule]
-    for task in _tasks(reports):
-        cells = [_cell(reports, task, m, s) for m, s in cols]
-        rows.append(f"| {task} | " + " | ".join(_fmt(c) for c in cells) + " |")
-    averages = []
-    for m, s in cols:
-        group = [r for r in reports if (r.config.method, r.config.setting) == (m, s)]
-        rate = sum(r.successes for r in group) / max(1, sum(len(r.episodes) for r in group))
-        averages.append(f"**{100 * rate:.1f} %**")
-    rows.append("| **average** | " + " | ".join(averages) + " |")
+def _ordered(values: Sequence[str]) -> list[str]:
+    return list(dict.fromkeys(values))
+
+
+def success_table(records: Sequence[Record]) -> str:
+    """Markdown: one row per task, one column per method/setting/ablation, and the average row."""
+    cols = _ordered([column(r) for r in records])
+    cells = {(r["task"], column(r)): r for r in records}
+    rows = ["| task | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for task in _ordered([r["task"] for r in records]):
+        rows.append(f"| {task} | " + " | ".join(_fmt(cells.get((task, c))) for c in cols) + " |")
+    rows.append(
+        "| **average** | " + " | ".join(_average([r for r in records if column(r) == c]) for c in cols) + " |"
+    )
     return "\n".join(rows)
 
 
-def _fmt(report: EvalReport | None) -> str:
-    return "–" if report is None else f"{report.successes}/{len(report.episodes)}"
+def _fmt(record: Record | None) -> str:
+    return "–" if record is None else f"{record['successes']}/{record['trials']}"
 
 
-def failure_table(reports: Sequence[EvalReport]) -> str:
-    """Markdown table of failed episodes by class, per task."""
-    head = "| task | " + " | ".join(FAILURE_CLASSES) + " | failed |"
-    rows = [head, "|---|" + "---|" * (len(FAILURE_CLASSES) + 1)]
-    for task in _tasks(reports):
-        failed = [e for r in reports if r.task == task for e in r.episodes if not e.success]
-        counts = [sum(e.failure_class == c for e in failed) for c in FAILURE_CLASSES]
-        rows.append(f"| {task} | " + " | ".join(str(c) for c in counts) + f" | {len(failed)} |")
+def _average(group: Sequence[Record]) -> str:
+    rate = sum(r["successes"] for r in group) / max(1, sum(r["trials"] for r in group))
+    return f"**{100 * rate:.1f} %**"
+
+
+def failure_table(records: Sequence[Record]) -> str:
+    """Markdown: failed episodes per task by failure class."""
+    rows = [
+        "| task | " + " | ".join(FAILURE_CLASSES) + " | failed |",
+        "|---|" + "---|" * (len(FAILURE_CLASSES) + 1),
+    ]
+    for task in _ordered([r["task"] for r in records]):
+        failed = [e for r in records if r["task"] == task for e in r["episodes"] if not e["success"]]
+        counts = [sum(e.get("failure_class") == c for e in failed) for c in FAILURE_CLASSES]
+        rows.append(f"| {task} | " + " | ".join(map(str, counts)) + f" | {len(failed)} |")
     return "\n".join(rows)
 
 
 CSV_COLUMNS = (
     "task",
-    "setting",
-    "method",
-    "interference",
+    "column",
     "seed",
     "success",
     "failure_class",
@@ -78,40 +89,29 @@ CSV_COLUMNS = (
 )
 
 
-def episodes_csv(reports: Sequence[EvalReport]) -> str:
+def episodes_csv(records: Sequence[Record]) -> str:
     """One CSV row per episode."""
     out = io.StringIO()
     writer = csv.writer(out)
-    writer.writerow(
-        [
-            "task",
-            "setting",
-            "method",
-            "interference",
-            "seed",
-            "success",
-            "failure_class",
-            "repairs",
-            "sim_time_s",
-            "wall_s",
-            "reason",
-        ]
-    )
-    for r in reports:
-        for e in r.episodes:
+    writer.writerow(CSV_COLUMNS)
+    for r in records:
+        for e in r["episodes"]:
             writer.writerow(
                 [
-                    r.task,
-                    r.config.setting,
-                    r.config.method,
-                    r.config.interference,
-                    e.seed,
-                    int(e.success),
-                    e.failure_class or "",
-                    e.repairs,
-                    f"{e.sim_time_s:.2f}",
-                    f"{e.wall_s:.2f}",
-                    e.reason,
+                    r["task"],
+                    column(r),
+                    e["seed"],
+                    int(e["success"]),
+                    e.get("failure_class") or "",
+                    e["repairs"],
+                    e["sim_time_s"],
+                    e["wall_s"],
+                    e["reason"],
                 ]
             )
     return out.getvalue()
+
+
+def wall_time_s(records: Sequence[Record]) -> float:
+    """Sum of the episodes' wall times (the CPU time the run cost, before parallelism)."""
+    return float(sum(e["wall_s"] for r in records for e in r["episodes"]))
