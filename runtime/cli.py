@@ -146,9 +146,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             f"{r.successes}/{len(r.episodes)} succeeded"
         )
     records = [r.to_json() for r in reports]
-    print(
-        f"{sum(len(r.episodes) for r in reports)} episodes in {elapsed_s:.0f} s wall with {args.workers} worker(s)"
-    )
+    n_episodes = sum(len(r.episodes) for r in reports)
+    print(f"{n_episodes} episodes in {elapsed_s:.0f} s wall with {args.workers} worker(s)")
     _report(records, args)
     return EXIT_OK
 
