@@ -62,7 +62,7 @@ def bench_skill(repeats: int, seed: int) -> None:
     sim.step(0.3)
     obs = sim.observe("scene")
     mask = SimGrounder(sim, task.labels, "scene").ground(obj.prompt, obs)
-    demo = demo_anchors(tree, load_demo(Path(tree.demo_path)))[obj.name]
+    demo = demo_anchors(tree, load_demo(Path(tree.demo_path)))[skill.name]
     kin = ArmKinematics(desc, "right")
     q0 = sim.arm_q("right")
     s = tree.settings

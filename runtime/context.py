@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vlbc.compiler.demo import Demo
-from vlbc.compiler.geometry import Array, pose_to_transform
+from vlbc.compiler.geometry import Array, invert_transform, pose_to_transform, wrap_angle_rad
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.runtime.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import ObjectAnchor, compute_anchor
@@ -80,7 +80,7 @@ class RuntimeContext:
     tree: TreeIR
     description: RobotDescription
     kinematics: Mapping[str, ArmKinematics]
-    demo_anchors: Mapping[str, ObjectAnchor]
+    demo_anchors: Mapping[str, ObjectAnchor]  # per skill: its object's anchor at the skill's demo start
     options: RunOptions
     repairs: list[Repair] = field(default_factory=list)
     failures: list[LeafFailure] = field(default_factory=list)
@@ -106,10 +106,37 @@ def skill_pose(skill: SkillIR, arm: str, index: int) -> Array:
 
 
 def demo_anchors(tree: TreeIR, demo: Demo) -> dict[str, ObjectAnchor]:
-    """The anchors of every task object in the demo's first frame."""
+    """Per skill, the demo anchor of its reference object at the skill's start.
+
+    The demo's first frame shows every object once. An object that a gripper carried
+    in an earlier skill (bind = 1 throughout it) has moved rigidly with that gripper
+    since, so its first-frame anchor is carried along the gripper's demo motion.
+    """
     f0 = demo.frame0
     obs = CameraObservation(depth_m=f0.depth_m, K=f0.K, T_world_cam=f0.T_world_cam, time_s=0.0)
-    return {
+    first = {
         o.name: compute_anchor(f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt)
         for o in tree.objects
     }
+    moved = {name: np.eye(4) for name in first}  # (4, 4) demo motion of each object so far
+    anchors = {}
+    for skill in tree.skills:
+        anchors[skill.name] = carry_anchor(first[skill.object], moved[skill.object])
+        for arm in skill.arms:
+            held = skill.bound_objects.get(arm)
+            if held is not None:
+                T_delta = skill_pose(skill, arm, -1) @ invert_transform(skill_pose(skill, arm, 0))
+                moved[held] = T_delta @ moved[held]
+    return anchors
+
+
+def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:
+    """An anchor moved rigidly by ``T_motion`` (4, 4): position, yaw (if the motion keeps z up), extent."""
+    R = T_motion[:3, :3]
+    position = R @ anchor.position_m + T_motion[:3, 3]
+    keeps_up = R[2, 2] > 0.999
+    yaw = None
+    if anchor.yaw_rad is not None and keeps_up:
+        yaw = wrap_angle_rad(anchor.yaw_rad + float(np.arctan2(R[1, 0], R[0, 0])))
+    extent = np.abs(R) @ anchor.extent_m  # (3,) the box around the turned extents
+    return ObjectAnchor(position, yaw, extent, anchor.n_points)

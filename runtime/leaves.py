@@ -120,7 +120,7 @@ class Adapt(SkillLeaf):
         if self.skill.holds_object:
             change: StateChange = self.bb.get(self._object_key)
             return change
-        demo = self.ctx.demo_anchors[self.skill.object]
+        demo = self.ctx.demo_anchors[self.skill.name]
         aware = self.ctx.options.state_aware
         tol = self.ctx.tree.settings.geometry_m if aware else np.inf
         change = state_change(demo, self.bb.anchor, tol, use_yaw=aware)

@@ -55,3 +55,35 @@ def test_a_taller_object_scales_heights_without_counting_its_risen_centroid_twic
     change = state_change(demo, taller, 0.01)
     T_new = adapt_pose(change, make_transform(np.array([0.0, -0.1, 0.06]), np.eye(3)))
     np.testing.assert_allclose(T_new[:3, 3], [0.02, -0.1, 0.09], atol=1e-12)
+
+
+def test_an_anchor_carried_by_a_gripper_moves_and_turns_with_it() -> None:
+    from vlbc.runtime.context import carry_anchor
+
+    anchor = ObjectAnchor(np.array([0.1, 0.0, 0.05]), 0.2, np.array([0.04, 0.16, 0.04]), 100)
+    turn = make_transform(np.array([0.0, 0.1, 0.0]), rot_z(np.pi / 2))
+    moved = carry_anchor(anchor, turn)
+    np.testing.assert_allclose(moved.position_m, [0.0, 0.2, 0.05], atol=1e-12)
+    assert np.isclose(moved.yaw_rad, 0.2 + np.pi / 2)
+    np.testing.assert_allclose(moved.extent_m, [0.16, 0.04, 0.04], atol=1e-12)
+
+
+def test_tilting_an_object_upright_drops_its_yaw_and_swaps_its_extents() -> None:
+    from vlbc.compiler.geometry import rot_x
+    from vlbc.runtime.context import carry_anchor
+
+    lying = ObjectAnchor(np.zeros(3), 0.0, np.array([0.06, 0.20, 0.06]), 100)
+    upright = carry_anchor(lying, make_transform(np.zeros(3), rot_x(np.pi / 2)))
+    assert upright.yaw_rad is None
+    np.testing.assert_allclose(upright.extent_m, [0.06, 0.06, 0.20], atol=1e-9)
+
+
+def test_each_skill_gets_its_objects_demo_anchor_at_the_skill_start(pouring_tree, pouring_demo) -> None:
+    from vlbc.runtime.context import demo_anchors
+
+    anchors = demo_anchors(pouring_tree, pouring_demo)
+    assert set(anchors) == {s.name for s in pouring_tree.skills}
+    start = anchors["approach_mug"].position_m
+    np.testing.assert_allclose(anchors["grasp_mug"].position_m, start)  # not carried yet
+    lifted = anchors["bring_together"].position_m  # the mug, carried up by lift_mug
+    assert 0.13 < lifted[2] - start[2] < 0.17
