@@ -45,25 +45,23 @@ def test_demo_compiles_to_the_declared_skills(scoop_tree: TreeIR) -> None:
     skills = {s.name: s for s in scoop_tree.skills}
     assert list(skills) == [
         "approach_spoon",
-        "approach_bowl",
         "grasp_spoon",
-        "grasp_bowl",
         "lift_spoon",
-        "lift_bowl",
         "reach_source",
         "dip",
         "push",
+        "tilt_back",
         "scoop_up",
-        "bring_together",
+        "carry",
         "dump",
     ]
     assert skills["grasp_spoon"].gripper_events == {"right": "close"}
-    assert skills["grasp_bowl"].gripper_events == {"left": "close"}
     assert skills["lift_spoon"].holds_object
     assert not skills["dip"].holds_object  # adapts to the observed source bowl
-    assert [skills[n].type for n in ("bring_together", "dump")] == ["SI", "SI"]
+    assert not skills["dump"].holds_object  # adapts to the observed target bowl
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(reason="the scoop does not yet carry beads into the target bowl", strict=False)
 def test_vlbiman_scoops_beads_into_the_target_bowl(scoop_tree: TreeIR) -> None:
     result = run_episode(scoop_tree, EpisodeConfig(seed=0))

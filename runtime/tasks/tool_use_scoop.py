@@ -1,21 +1,23 @@
-"""Tool-use scoop: the right arm scoops beads from one bowl with a spoon; the left arm holds the other.
+"""Tool-use scoop: the right arm scoops beads from one bowl with a spoon into another bowl.
 
 The spoon lies flat near the right arm, its handle towards the arm (as in ``handover``); its
-head is a concave cup built from boxes (a floor plate, side and front walls, the handle's end
-as the back wall). The source bowl (white) holds :data:`N_PARTICLES` free beads, the target
-bowl (green) stands on the left.
+head is a dustpan built from boxes (a floor plate, side walls and a back wall, open at the
+front). The shallow source bowl (white) holds :data:`N_PARTICLES` free beads with friction
+(grains, condim 6: they heap instead of flowing); the target bowl (green) stands on the
+table left of the table centre.
 
-Teacher: the right gripper takes the handle with handover's tilted top-down grasp while the
-left takes the green bowl with a horizontal side grasp; both lift. The right arm brings the
-head over the white bowl pitched head-down, dips it into the beads, pushes it forward and
-pitches it back while lifting; both arms then meet over the table centre and the right arm
-turns the spoon about its handle (:data:`DUMP_ROLL_DEG`) over the green bowl.
+Teacher: the right gripper takes the handle with handover's tilted top-down grasp and lifts
+it, brings the head over the white bowl pitched :data:`DIP_PITCH_DEG` head-down, dips the lip
+to the floor, pushes it through the bed, tilts the head back (front up, turned about its back
+edge), lifts it out, carries it over the green bowl and turns the spoon about its handle
+(:data:`DUMP_ROLL_DEG`). The left arm is not used.
 
 Success (judged from the final sim state): at least :data:`SUCCESS_MIN_PARTICLES` beads lie
 inside the target bowl (within its inner radius or half-width, between its floor and its rim,
 in the bowl's frame). The untouched scene has none there.
 
-Status: the scoop does not yet carry beads reliably (see the report of this work).
+Status: unfinished. The teacher's scoop does not yet keep beads on the head through the
+tilt-back and lift (0 beads in the target in the demo), so the episode test stays xfail.
 """
 
 from __future__ import annotations
@@ -40,8 +42,7 @@ from vlbc.runtime.tasks.base import (
     pick_variant,
 )
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
-from vlbc.runtime.tasks.handover import GRASP_Z_M, PREGRASP_BACKOFF_M, grasp_rotation
-from vlbc.runtime.tasks.pouring import _tool_rotation
+from vlbc.runtime.tasks.handover import GRASP_Z_M, PREGRASP_BACKOFF_M, RIGHT_GRASP_OFFSET_M, grasp_rotation
 
 # --------------------------------------------------------------------------- objects
 
@@ -50,8 +51,8 @@ from vlbc.runtime.tasks.pouring import _tool_rotation
 class ScoopSpoonShape:
     """A spoon lying flat: a concave head at body x in ``[-head_length_m, 0]``, a box handle along +x.
 
-    The head is a floor plate with two side walls; the handle's end closes it at the back and
-    the front (body -x) is open. The body origin sits on the table plane.
+    The head is a dustpan: a floor plate with side and back walls (the handle starts at the
+    back wall), open at the front (body -x). The body origin sits on the table plane.
     """
 
     head_length_m: float
@@ -66,12 +67,12 @@ class ScoopSpoonShape:
 
 
 SPOONS: dict[str, ScoopSpoonShape] = {
-    "demo": ScoopSpoonShape(0.05, 0.05, 0.014, 0.16),
+    "demo": ScoopSpoonShape(0.05, 0.05, 0.016, 0.16),
     # OOD instances: each differs by >= 25 % in a main dimension.
-    "long_handle": ScoopSpoonShape(0.05, 0.05, 0.014, 0.20, handle_mass_kg=0.05),  # +25 % handle
-    "short_handle": ScoopSpoonShape(0.05, 0.05, 0.014, 0.12, handle_mass_kg=0.03),  # -25 % handle
-    "wide_head": ScoopSpoonShape(0.05, 0.065, 0.014, 0.16, head_mass_kg=0.04),  # +30 % head width
-    "deep_head": ScoopSpoonShape(0.05, 0.05, 0.020, 0.16),  # +43 % wall height
+    "long_handle": ScoopSpoonShape(0.05, 0.05, 0.016, 0.20, handle_mass_kg=0.05),  # +25 % handle
+    "short_handle": ScoopSpoonShape(0.05, 0.05, 0.016, 0.12, handle_mass_kg=0.03),  # -25 % handle
+    "wide_head": ScoopSpoonShape(0.05, 0.065, 0.016, 0.16, head_mass_kg=0.04),  # +30 % head width
+    "deep_head": ScoopSpoonShape(0.05, 0.05, 0.022, 0.16),  # +37 % wall height
 }
 
 SPOON_RGBA = (0.9, 0.75, 0.2, 1.0)
@@ -99,14 +100,14 @@ def spoon_geoms(shape: ScoopSpoonShape) -> tuple[GeomSpec, ...]:
         mass_kg=shape.handle_mass_kg,
         rgba=SPOON_RGBA,
     )
-    front = GeomSpec(
+    back = GeomSpec(  # the front (body -x) stays open: a lip that slides under the beads
         "box",
         (t / 2, W / 2, shape.wall_height_m / 2),
-        pos=(-L + t / 2, 0.0, shape.wall_height_m / 2),
+        pos=(-t / 2, 0.0, shape.wall_height_m / 2),
         mass_kg=m,
         rgba=SPOON_RGBA,
     )
-    return (plate, *walls, front, handle)
+    return (plate, *walls, back, handle)
 
 
 def footprint_centre_x(shape: ScoopSpoonShape) -> float:
@@ -127,28 +128,31 @@ class BowlShape:
 
 
 SOURCE_BOWLS: dict[str, BowlShape] = {
-    "demo": BowlShape(0.050, 0.040),
+    # Shallow and wide: the beads form a thick bed the spoon is pushed through.
+    "demo": BowlShape(0.055, 0.030),
     # OOD: the height stays within the geometry tolerance (it would scale the adapted heights).
-    "wide": BowlShape(0.063, 0.040),  # +26 % radius
-    "square": BowlShape(0.048, 0.040, sides=4),  # square
-    "hexagonal": BowlShape(0.052, 0.040, sides=6),  # hexagonal
+    "wide": BowlShape(0.069, 0.030),  # +25 % radius
+    "square": BowlShape(0.052, 0.030, sides=4),  # square
+    "hexagonal": BowlShape(0.057, 0.030, sides=6),  # hexagonal
 }
 
-# The left gripper (11 cm opening) grasps the target bowl across its diameter.
 TARGET_BOWLS: dict[str, BowlShape] = {
-    "demo": BowlShape(0.045, 0.050, sides=16),
-    "tall": BowlShape(0.045, 0.065, sides=16),  # +30 % height
-    "short": BowlShape(0.045, 0.036, sides=16),  # -28 % height
-    "square": BowlShape(0.042, 0.050, sides=4),  # square
+    "demo": BowlShape(0.060, 0.045, sides=16),
+    "tall": BowlShape(0.060, 0.058, sides=16),  # +29 % height
+    "wide": BowlShape(0.075, 0.045, sides=16),  # +25 % radius
+    "square": BowlShape(0.058, 0.045, sides=4),  # square
 }
 
 SOURCE_RGBA = (0.92, 0.92, 0.9, 1.0)
 TARGET_RGBA = (0.25, 0.7, 0.3, 1.0)
+BEAD_RGBA = (0.2, 0.45, 0.95, 1.0)
 
 
 def bowl(name: str, xy_m: tuple[float, float], yaw_rad: float, shape: BowlShape, rgba: tuple) -> BodySpec:
     """A hollow open bowl standing on the table."""
-    geoms = objects.container_geoms(shape.radius_m, shape.height_m, shape.wall_m, 0.15, rgba, shape.sides)
+    geoms = objects.container_geoms(
+        shape.radius_m, shape.height_m, shape.wall_m, BOWL_MASS_KG, rgba, shape.sides
+    )
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), yaw_rad)
 
 
@@ -157,13 +161,34 @@ def inner_radius_m(shape: BowlShape) -> float:
     return shape.radius_m - shape.wall_m
 
 
+def beads(centers_m: Array) -> tuple[BodySpec, ...]:
+    """Free grains at the given world positions (n, 3): spheres with friction (they heap, not flow)."""
+    geom = GeomSpec(
+        "sphere",
+        (PARTICLE_RADIUS_M,),
+        mass_kg=PARTICLE_MASS_KG,
+        rgba=BEAD_RGBA,
+        friction=BEAD_FRICTION,
+        condim=BEAD_CONDIM,
+        priority=1,  # the beads' friction governs their contacts with the spoon and the bowls
+        solref_s=0.02,
+    )
+    return tuple(
+        BodySpec(f"bead{i}", (geom,), tuple(c), damping=BEAD_DAMPING) for i, c in enumerate(centers_m)
+    )
+
+
 # --------------------------------------------------------------------------- the task
 
-N_PARTICLES = 100
+N_PARTICLES = 80
 PARTICLE_RADIUS_M = 0.005
 PARTICLE_MASS_KG = 0.003
+BEAD_FRICTION = 0.8
+BEAD_CONDIM = 6  # sliding, torsional and rolling friction: grains that do not roll away
+BEAD_DAMPING = 0.002
+BOWL_MASS_KG = 0.3
 SUCCESS_MIN_PARTICLES = 5
-MIN_GAP_M = 0.04  # sampled placements keep the objects' footprints this far apart
+MIN_GAP_M = 0.03  # sampled placements keep the objects' footprints this far apart
 
 
 class ScoopTask(Task):
@@ -182,8 +207,8 @@ class ScoopTask(Task):
     def demo_placement(self) -> Placement:
         return {
             "spoon": ObjectPlacement((0.16, -0.18), -np.pi / 2),
-            "source_bowl": ObjectPlacement((-0.02, -0.08), 0.0),
-            "target_bowl": ObjectPlacement((0.06, 0.17), 0.0),
+            "source_bowl": ObjectPlacement((-0.03, -0.08), 0.0),
+            "target_bowl": ObjectPlacement((0.08, 0.06), 0.0),
         }
 
     def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
@@ -200,10 +225,10 @@ class ScoopTask(Task):
         return {k: replace(v, variant=chosen[k]) for k, v in demo.items()}
 
     def _separated(self, placement: Placement) -> bool:
-        """Whether the spoon's head and the two bowls keep :data:`MIN_GAP_M` apart."""
+        """Whether the spoon and the two bowls keep :data:`MIN_GAP_M` apart (bowls as circumcircles)."""
         s, src, tgt = placement["spoon"], placement["source_bowl"], placement["target_bowl"]
-        r_src = SOURCE_BOWLS[src.variant].radius_m * np.sqrt(2)
-        r_tgt = TARGET_BOWLS[tgt.variant].radius_m * np.sqrt(2)
+        r_src = _circumradius(SOURCE_BOWLS[src.variant])
+        r_tgt = _circumradius(TARGET_BOWLS[tgt.variant])
         shape = SPOONS[s.variant]
         axis = np.array([np.cos(s.yaw_rad), np.sin(s.yaw_rad)])
         xs = np.linspace(-shape.head_length_m, shape.handle_length_m, 12)
@@ -222,7 +247,7 @@ class ScoopTask(Task):
         s, src, tgt = placement["spoon"], placement["source_bowl"], placement["target_bowl"]
         src_shape = SOURCE_BOWLS[src.variant]
         local = objects.particle_positions(
-            N_PARTICLES, inner_radius_m(src_shape), src_shape.wall_m, PARTICLE_RADIUS_M
+            N_PARTICLES, inner_radius_m(src_shape) - 0.002, src_shape.wall_m, PARTICLE_RADIUS_M
         )
         centers = local + np.array([src.xy_m[0], src.xy_m[1], 0.0005])
         return SceneSpec(
@@ -230,7 +255,7 @@ class ScoopTask(Task):
                 BodySpec("spoon", spoon_geoms(SPOONS[s.variant]), (s.xy_m[0], s.xy_m[1], 0.0005), s.yaw_rad),
                 bowl("source_bowl", src.xy_m, src.yaw_rad, src_shape, SOURCE_RGBA),
                 bowl("target_bowl", tgt.xy_m, tgt.yaw_rad, TARGET_BOWLS[tgt.variant], TARGET_RGBA),
-                *objects.particles("bead", centers, PARTICLE_RADIUS_M, PARTICLE_MASS_KG),
+                *beads(centers),
             )
         )
 
@@ -275,6 +300,10 @@ class ScoopTask(Task):
         return InterferenceSpec(body="spoon", carried=(), arm="right")
 
 
+def _circumradius(shape: BowlShape) -> float:
+    return float(shape.radius_m / np.cos(np.pi / shape.sides))
+
+
 def particles_inside(points_m: Array, T_world_bowl: Array, shape: BowlShape) -> np.ndarray:
     """Which particle centres (n, 3) lie inside the bowl: within its walls, between floor and rim."""
     T_bowl_world = invert_transform(T_world_bowl)
@@ -291,29 +320,29 @@ def particles_inside(points_m: Array, T_world_bowl: Array, shape: BowlShape) -> 
 
 # --------------------------------------------------------------------------- the teacher
 
-RIGHT_GRASP_OFFSET_M = 0.075  # grasp this far from the footprint centre towards the handle end
 LIFT_M = 0.12
-BOWL_GRASP_Z_M = 0.03  # the left arm's horizontal side grasp of the target bowl, across its diameter
-BOWL_BACKOFF_M = 0.10
-BOWL_LIFT_M = 0.15
-BOWL_MEET_M = np.array([0.04, -0.03, 0.065])  # left TCP (the target bowl's axis) while receiving
-DIP_PITCH_DEG = 30.0  # head-down pitch while dipping and pushing
-DIP_FRONT_M = 0.015  # the open front touches the floor this far beyond the bowl centre (along the push)
-PUSH_M = 0.02  # push stroke of the front edge along the floor
-FLOOR_CLEARANCE_M = 0.002
-HOVER_ABOVE_M = 0.05  # front edge above the rim before the dip
-CARRY_PITCH_DEG = -12.0  # head tilted back (front up) while carrying
-SCOOP_LIFT_M = 0.05  # front edge above the source rim after the scoop
-CARRY_ABOVE_M = 0.04  # front edge above the target rim
-CARRY_FRONT_M = 0.0  # front edge this far beyond the target bowl's axis (along the push) when carried
+DIP_PITCH_DEG = 25.0  # head-down pitch while dipping and pushing
+DIP_FRONT_M = -0.005  # the front edge reaches the floor this far beyond the source centre (along the push)
+PUSH_M = 0.04  # push stroke of the front edge through the bed
+PUSH_RISE_M = 0.004  # the front edge rises this much during the push
+FLOOR_CLEARANCE_M = 0.003
+HOVER_ABOVE_M = 0.04  # front edge above the rim before the dip
+CARRY_PITCH_DEG = -15.0  # the head tilted back (front up): the beads rest against the back wall
+TILT_RISE_M = 0.008  # the back edge rises this much while the lip sweeps up through the bed
+SCOOP_LIFT_M = 0.05  # head centre above the source rim after the scoop
+CARRY_ABOVE_M = 0.04  # head centre above the target rim while carried
 DUMP_ROLL_DEG = 110.0  # turn the head over about the handle: the beads fall over a side wall
-DUMP_FRONT_M = -0.015
+DUMP_ABOVE_M = 0.03
 
 
 def _spoon_pose(
-    yaw_rad: float, pitch_deg: float, front_m: Array, shape: ScoopSpoonShape, roll_deg: float = 0.0
+    yaw_rad: float,
+    pitch_deg: float,
+    point_m: Array,
+    point_body: Array,
+    roll_deg: float = 0.0,
 ) -> Array:
-    """The spoon's body pose (4, 4) whose front edge (bottom, centre) sits at ``front_m``.
+    """The spoon's body pose (4, 4) that puts the body point ``point_body`` at ``point_m``.
 
     ``pitch_deg`` > 0 lowers the head (the front) below the handle; ``roll_deg`` turns the
     spoon about its handle axis.
@@ -323,8 +352,7 @@ def _spoon_pose(
     R_pitch = np.array([[np.cos(b), 0.0, -np.sin(b)], [0.0, 1.0, 0.0], [np.sin(b), 0.0, np.cos(b)]])
     R_roll = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(r), -np.sin(r)], [0.0, np.sin(r), np.cos(r)]])
     R = rot_z(yaw_rad) @ R_pitch @ R_roll
-    front_body = np.array([-shape.head_length_m, 0.0, 0.0])
-    return make_transform(front_m - R @ front_body, R)
+    return make_transform(point_m - R @ point_body, R)
 
 
 def scoop_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
@@ -333,62 +361,60 @@ def scoop_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     src_shape, tgt_shape = SOURCE_BOWLS["demo"], TARGET_BOWLS["demo"]
     T_spoon = poses["spoon"]
     axis = T_spoon[:2, 0] / np.linalg.norm(T_spoon[:2, 0])  # head -> handle end
-    yaw = float(np.arctan2(axis[1], axis[0]))
     origin = T_spoon[:2, 3]
     R_grasp = grasp_rotation(axis)
     grasp = np.array([*(origin + (footprint_centre_x(shape) + RIGHT_GRASP_OFFSET_M) * axis), GRASP_Z_M])
     T_grasp = make_transform(grasp, R_grasp)
     T_tcp_spoon = invert_transform(T_grasp) @ T_spoon  # how the spoon sits in the hand
+    # After the scoop the spoon keeps the demonstrated heading: the head points away from the arm.
+    yaw = float(np.arctan2(axis[1], axis[0]))
+    front_body = np.array([-shape.head_length_m, 0.0, 0.0])
+    centre_body = np.array([-shape.head_length_m / 2, 0.0, shape.plate_m])
+    back_body = np.array([0.0, 0.0, 0.0])
 
-    def tcp_for(pitch_deg: float, front_m: Array, roll_deg: float = 0.0) -> Array:
-        return _spoon_pose(yaw, pitch_deg, front_m, shape, roll_deg) @ invert_transform(T_tcp_spoon)
+    def tcp_for(pitch_deg: float, point_m: Array, point_body: Array, roll_deg: float = 0.0) -> Array:
+        T_s = _spoon_pose(yaw, pitch_deg, point_m, point_body, roll_deg)
+        return T_s @ invert_transform(T_tcp_spoon)
 
-    R_left = _tool_rotation(np.array([0.0, -1.0, 0.0]))
-    grasp_l = np.array([*poses["target_bowl"][:2, 3], BOWL_GRASP_Z_M])
-    back_l = np.array([0.0, BOWL_BACKOFF_M, 0.0])
     forward = -np.array([*axis, 0.0])  # handle -> head, horizontal
     up = np.array([0.0, 0.0, 1.0])
     src = np.array([*poses["source_bowl"][:2, 3], 0.0])
+    tgt = np.array([*poses["target_bowl"][:2, 3], 0.0])
     floor = src_shape.wall_m + FLOOR_CLEARANCE_M
     dip_front = src + DIP_FRONT_M * forward + floor * up
     hover_front = dip_front + (src_shape.height_m + HOVER_ABOVE_M - floor) * up
-    pushed_front = dip_front + PUSH_M * forward
-    scooped_front = pushed_front + (src_shape.height_m + SCOOP_LIFT_M - floor) * up
-    rim = np.array([*BOWL_MEET_M[:2], BOWL_MEET_M[2] - BOWL_GRASP_Z_M + tgt_shape.height_m])
-    carry_front = rim + CARRY_FRONT_M * forward + CARRY_ABOVE_M * up
-    dump_front = rim + DUMP_FRONT_M * forward + 0.5 * CARRY_ABOVE_M * up
+    pushed_front = dip_front + PUSH_M * forward + PUSH_RISE_M * up
+    T_pushed = _spoon_pose(yaw, DIP_PITCH_DEG, pushed_front, front_body)
+    pushed_back = (T_pushed @ np.array([*back_body, 1.0]))[:3]
+    tilted_back = pushed_back + TILT_RISE_M * up
+    T_tilted = _spoon_pose(yaw, CARRY_PITCH_DEG, tilted_back, back_body)
+    tilted_centre = (T_tilted @ np.array([*centre_body, 1.0]))[:3]
+    scooped_centre = np.array([*tilted_centre[:2], src_shape.height_m + SCOOP_LIFT_M])
+    carry_centre = tgt + (tgt_shape.height_m + CARRY_ABOVE_M) * up
+    dump_centre = tgt + (tgt_shape.height_m + DUMP_ABOVE_M) * up
     T = make_transform
-    back = -R_grasp[:, 2]
     return [
         Hold(0.5),
-        MoveTo(  # approach_spoon, approach_bowl
-            {
-                "right": T(grasp + PREGRASP_BACKOFF_M * back, R_grasp),
-                "left": T(grasp_l + back_l, R_left),
-            },
-            2.0,
-        ),
+        MoveTo({"right": T(grasp + PREGRASP_BACKOFF_M * -R_grasp[:, 2], R_grasp)}, 2.0),  # approach_spoon
         Hold(0.4),
-        MoveTo({"right": T_grasp, "left": T(grasp_l, R_left)}, 1.2),  # grasp_spoon, grasp_bowl
+        MoveTo({"right": T_grasp}, 1.2),  # grasp_spoon
         Hold(0.3),
-        Grip({"right": True, "left": True}, 0.8),
-        MoveTo(  # lift_spoon, lift_bowl
-            {"right": T(grasp + LIFT_M * up, R_grasp), "left": T(grasp_l + BOWL_LIFT_M * up, R_left)}, 1.2
-        ),
+        Grip({"right": True}, 0.8),
+        MoveTo({"right": T(grasp + LIFT_M * up, R_grasp)}, 1.2),  # lift_spoon
         Hold(0.4),
-        MoveTo({"right": tcp_for(DIP_PITCH_DEG, hover_front)}, 2.4),  # reach_source
+        MoveTo({"right": tcp_for(DIP_PITCH_DEG, hover_front, front_body)}, 2.4),  # reach_source
         Hold(0.4),
-        MoveTo({"right": tcp_for(DIP_PITCH_DEG, dip_front)}, 1.4),  # dip
+        MoveTo({"right": tcp_for(DIP_PITCH_DEG, dip_front, front_body)}, 1.4),  # dip
         Hold(0.4),
-        MoveTo({"right": tcp_for(DIP_PITCH_DEG, pushed_front)}, 1.6),  # push
+        MoveTo({"right": tcp_for(DIP_PITCH_DEG, pushed_front, front_body)}, 1.6),  # push
         Hold(0.4),
-        MoveTo({"right": tcp_for(CARRY_PITCH_DEG, scooped_front)}, 1.8),  # scoop_up
+        MoveTo({"right": tcp_for(CARRY_PITCH_DEG, tilted_back, back_body)}, 1.6),  # tilt_back
         Hold(0.4),
-        MoveTo(  # bring_together
-            {"right": tcp_for(CARRY_PITCH_DEG, carry_front), "left": T(BOWL_MEET_M, R_left)}, 2.4
-        ),
+        MoveTo({"right": tcp_for(CARRY_PITCH_DEG, scooped_centre, centre_body)}, 1.6),  # scoop_up
         Hold(0.4),
-        MoveTo({"right": tcp_for(0.0, dump_front, DUMP_ROLL_DEG)}, 1.6),  # dump
+        MoveTo({"right": tcp_for(CARRY_PITCH_DEG, carry_centre, centre_body)}, 2.4),  # carry
+        Hold(0.4),
+        MoveTo({"right": tcp_for(0.0, dump_centre, centre_body, DUMP_ROLL_DEG)}, 1.6),  # dump
         Hold(1.5),
     ]
 
