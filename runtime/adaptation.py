@@ -19,6 +19,7 @@ class StateChange:
             beyond ε_g (the size change then scales heights about the table).
         delta_yaw_rad: principal-axis rotation Δθ (0 when orientation is not estimated).
         height_ratio: new / demo object height (1 when within the geometry tolerance).
+        demo_height_m: the object's height in the demo.
         T_delta: the rigid change (4, 4): rotate by Δθ about the demo anchor, then translate by Δx.
     """
 
@@ -26,6 +27,7 @@ class StateChange:
     delta_yaw_rad: float
     height_ratio: float
     T_delta: Array
+    demo_height_m: float = 0.0
 
     @property
     def magnitude_m(self) -> float:
@@ -54,13 +56,22 @@ def state_change(
         dpos[2] = 0.0  # the anchor rose with the size; heights are scaled about the table instead
     T_about = make_transform(demo.position_m, rot_z(dyaw)) @ make_transform(-demo.position_m, np.eye(3))
     T_delta = make_transform(dpos, np.eye(3)) @ T_about
-    return StateChange(dpos, dyaw, ratio, T_delta)
+    return StateChange(dpos, dyaw, ratio, T_delta, float(demo.extent_m[2]))
 
 
 def adapt_pose(change: StateChange, T_world_tcp_demo: Array, table_z_m: float = 0.0) -> Array:
-    """A demonstrated TCP pose moved with the object (Eq. 7), heights scaled with its size."""
+    """A demonstrated TCP pose moved with the object (Eq. 7), heights adapted to its size.
+
+    A goal within the object's demo height (a grasp on its side) scales with the height;
+    a goal above it (over its top) moves with its top.
+    """
     T = change.T_delta @ T_world_tcp_demo
-    T[2, 3] = table_z_m + (T[2, 3] - table_z_m) * change.height_ratio
+    above_m = T[2, 3] - table_z_m
+    h_demo = change.demo_height_m
+    if above_m <= h_demo or h_demo <= 0.0:
+        T[2, 3] = table_z_m + above_m * change.height_ratio
+    else:
+        T[2, 3] = table_z_m + above_m + h_demo * (change.height_ratio - 1.0)
     return T
 
 

@@ -43,6 +43,12 @@ def test_height_change_beyond_epsilon_g_scales_goal_heights() -> None:
     assert same.height_ratio == 1.0
 
 
+def test_a_goal_above_a_taller_object_moves_with_its_top() -> None:
+    change = state_change(_anchor(0.0, 0.0, None, 0.10), _anchor(0.0, 0.0, None, 0.15), 0.01)
+    T_new = adapt_pose(change, make_transform(np.array([0.0, 0.0, 0.13]), np.eye(3)))
+    assert np.isclose(T_new[2, 3], 0.18)
+
+
 def test_compensation_backs_off_along_the_horizontal_approach_and_lifts() -> None:
     R = np.column_stack([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # tool z along world +y
     T = compensate(make_transform(np.array([0.1, -0.2, 0.07]), R), base_m=0.02, z_m=0.01)
