@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from vlbc.compiler.geometry import Array
 
 
@@ -34,3 +36,13 @@ class Grip:
 DemoStep = MoveTo | Hold | Grip
 DemoScript = Callable[[Mapping[str, Array]], Sequence[DemoStep]]
 """Builds the teacher's steps from the objects' true poses (4, 4) by body name."""
+
+
+def side_grasp_rotation(approach_world: Array) -> Array:
+    """Tool orientation (3, 3) of a horizontal side grasp.
+
+    z (approach) along ``approach_world`` (3,), y (finger closing) along world x.
+    """
+    z = approach_world / np.linalg.norm(approach_world)
+    y = np.array([1.0, 0.0, 0.0])
+    return np.column_stack([np.cross(y, z), y, z])

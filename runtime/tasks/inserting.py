@@ -40,7 +40,7 @@ from vlbc.runtime.tasks.base import (
     Placement,
     Task,
 )
-from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo, side_grasp_rotation
 from vlbc.runtime.tasks.library import ContainerShape
 from vlbc.runtime.tasks.objects import container_geoms
 
@@ -199,13 +199,6 @@ class InsertingTask(Task):
         return InterferenceSpec(body="pen", carried=(), arm="right")
 
 
-def _side_rotation(approach_world: Array) -> Array:
-    """Tool orientation (3, 3): z along a horizontal approach, y (finger closing) along world x."""
-    z = approach_world / np.linalg.norm(approach_world)
-    y = np.array([1.0, 0.0, 0.0])
-    return np.column_stack([np.cross(y, z), y, z])
-
-
 def _pen_grasp_rotation(pen_axis_world: Array, tilt_rad: float) -> Array:
     """Tool orientation (3, 3) of a grasp across a lying pen from above.
 
@@ -252,7 +245,7 @@ def inserting_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     T_pen, T_cup = poses["pen"], poses["cup"]
     pen_shape, cup_shape = PENS["demo"], CUPS["demo"]
     R_pen = _pen_grasp_rotation(T_pen[:3, 0], PEN_GRASP_TILT_RAD)
-    R_cup = _side_rotation(np.array([0.0, -1.0, 0.0]))
+    R_cup = side_grasp_rotation(np.array([0.0, -1.0, 0.0]))
     R_vertical = _pen_vertical_rotation(PEN_GRASP_TILT_RAD)
 
     grasp_r = T(np.array([*T_pen[:2, 3], GRASP_Z_PEN_M]), R_pen)

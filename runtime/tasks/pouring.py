@@ -24,7 +24,7 @@ from vlbc.runtime.tasks.base import (
     Placement,
     Task,
 )
-from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo, side_grasp_rotation
 from vlbc.runtime.tasks.library import BOTTLES, MUGS
 
 SUCCESS_FRACTION = 0.5
@@ -98,13 +98,6 @@ class PouringTask(Task):
         return InterferenceSpec(body="bottle", carried=self.particle_names, arm="right")
 
 
-def _tool_rotation(approach_world: Array) -> Array:
-    """Tool orientation (3, 3): z along the horizontal approach, y (finger closing) along world x."""
-    z = approach_world / np.linalg.norm(approach_world)
-    y = np.array([1.0, 0.0, 0.0])
-    return np.column_stack([np.cross(y, z), y, z])
-
-
 GRASP_HEIGHT_BOTTLE_M = 0.075
 GRASP_HEIGHT_MUG_M = 0.05
 PREGRASP_BACKOFF_M = 0.10
@@ -116,8 +109,8 @@ MEET_CLEARANCE_M = np.array([0.05, 0.0, 0.05])
 
 def pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     """The teacher's pouring: grasp both, lift, meet above the table centre, tilt the bottle."""
-    R_right = _tool_rotation(np.array([0.0, 1.0, 0.0]))
-    R_left = _tool_rotation(np.array([0.0, -1.0, 0.0]))
+    R_right = side_grasp_rotation(np.array([0.0, 1.0, 0.0]))
+    R_left = side_grasp_rotation(np.array([0.0, -1.0, 0.0]))
     bottle_xy = poses["bottle"][:2, 3]
     mug_xy = poses["mug"][:2, 3]
     grasp_r = np.array([*bottle_xy, GRASP_HEIGHT_BOTTLE_M])

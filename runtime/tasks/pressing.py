@@ -40,7 +40,7 @@ from vlbc.runtime.tasks.base import (
     Placement,
     Task,
 )
-from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo, side_grasp_rotation
 
 # --- success thresholds -----------------------------------------------------------------------
 PRESS_THRESHOLD_M = 0.012
@@ -268,12 +268,6 @@ class PressingTask(Task):
 
 
 # --- the teacher ----------------------------------------------------------------------------------
-def _side_rotation(approach_world: Array) -> Array:
-    """Tool orientation (3, 3): z along a horizontal approach, y (finger closing) along world x."""
-    z = approach_world / np.linalg.norm(approach_world)
-    y = np.array([1.0, 0.0, 0.0])
-    return np.column_stack([np.cross(y, z), y, z])
-
 
 TOP_DOWN = np.column_stack([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 """Tool pointing down (z = -z_world), fingers closing along world x, so they straddle the nozzle."""
@@ -300,7 +294,7 @@ def pressing_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     head_xy = T_pump[:2, 3]
     outlet_xy = (T_pump @ np.array([0.0, NOZZLE_REACH_M, 0.0, 1.0]))[:2]
     R_right = rot_z(yaw) @ R_CAP
-    R_left = _side_rotation(np.array([0.0, -1.0, 0.0]))
+    R_left = side_grasp_rotation(np.array([0.0, -1.0, 0.0]))
     cap_mid = (CAP_BOTTOM_M + CAP_HEIGHT_M / 2) * shape.height_scale
     grasp_r = np.array([*head_xy, cap_mid])
     hover_r = grasp_r - CAP_BACKOFF_M * R_right[:, 2]

@@ -44,7 +44,7 @@ from vlbc.runtime.tasks.base import (
     jitter_placement,
     pick_variant,
 )
-from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo, side_grasp_rotation
 from vlbc.runtime.tasks.library import ContainerShape
 
 SUCCESS_FRACTION = 0.5
@@ -349,13 +349,6 @@ class FunnelTask(Task):
         return funnel_demo_script(poses)
 
 
-def _side_rotation(approach_world: Array) -> Array:
-    """Tool orientation (3, 3): z along a horizontal approach, y (finger closing) along world x."""
-    z = approach_world / np.linalg.norm(approach_world)
-    y = np.array([1.0, 0.0, 0.0])
-    return np.column_stack([np.cross(y, z), y, z])
-
-
 PREGRASP_BACKOFF_M = 0.10
 FUNNEL_LIFT_M = 0.13  # the spout (up to 7 cm below the rim contact) clears the holder
 GRASP_HEIGHT_MUG_M = 0.05
@@ -372,8 +365,8 @@ PREPOUR_M = np.array([0.04, 0.0, 0.05])  # the mug's TCP before the tilt, relati
 def funnel_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     """The teacher: grasp funnel and mug, put the funnel on the bottle, retreat, pour through it."""
     T = make_transform
-    R_right = _side_rotation(np.array([0.0, 1.0, 0.0]))
-    R_left = _side_rotation(np.array([0.0, -1.0, 0.0]))
+    R_right = side_grasp_rotation(np.array([0.0, 1.0, 0.0]))
+    R_left = side_grasp_rotation(np.array([0.0, -1.0, 0.0]))
     fshape, bshape, mshape = FUNNELS["demo"], BOTTLES["demo"], MUGS["demo"]
     funnel_p = poses["funnel"][:3, 3]
     bottle_p = poses["bottle"][:3, 3]

@@ -46,7 +46,7 @@ from vlbc.runtime.tasks.base import (
     jitter_placement,
     pick_variant,
 )
-from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo, side_grasp_rotation
 
 THREAD_PITCH_M_PER_RAD = 0.001
 THREAD_END_RAD = 1.6
@@ -271,11 +271,7 @@ class UnscrewTask(Task):
         return unscrew_demo_script(poses)
 
 
-def _side_rotation(approach_world: Array) -> Array:
-    """Tool orientation (3, 3): z along a horizontal approach, y (finger closing) along world x."""
-    z = approach_world / np.linalg.norm(approach_world)
-    y = np.array([1.0, 0.0, 0.0])
-    return np.column_stack([np.cross(y, z), y, z])
+_side_rotation = side_grasp_rotation
 
 
 def top_rotation(psi_rad: float) -> Array:
