@@ -12,7 +12,8 @@ demo: reorient_unscrew_demo.npz
 include:
   unscrew: unscrew.yaml
 objects:
-  # Lying, its footprint is elongated: Alg. 1 gives its axis, the narrower cap end is the front.
+  # Lying, its footprint is elongated: Alg. 1 gives its axis, the narrower cap end is the front
+  # (this task's bottles have a long, narrow cap so that the end test is unambiguous).
   - {use: unscrew.bottle, orientation: true}
 skills:
   # The left arm's motions until it holds the bottle depend on where and how it lies.
@@ -23,13 +24,13 @@ skills:
   - {name: reorient_bottle, arm: left, type: state_invariant, object: bottle}
   # Set down at the spot while the right arm turns its gripper downwards (as in unscrew).
   - use: unscrew.present_bottle
-  # unscrew's cap skills. Their Eq. 7 reference would be the bottle in the demo's first
-  # frame, which here lies elsewhere (the runtime keeps no later demo anchor), so they are
-  # reused as demonstrated: the bottle stands where the demo stood it (the SI carry above).
-  - {use: unscrew.approach_cap, type: state_invariant}
-  - {use: unscrew.grasp_cap, type: state_invariant}
-  - {use: unscrew.twist_cap, type: state_invariant}
-  - {use: unscrew.lift_cap, type: state_invariant}
+  # unscrew's cap skills, state-conditioned as there: their demo anchor is the lying bottle's
+  # first-frame anchor carried along the left gripper's demo motion (it stands at the spot),
+  # and the bottle is re-observed standing where the SI carry above put it.
+  - use: unscrew.approach_cap
+  - use: unscrew.grasp_cap
+  - use: unscrew.twist_cap
+  - use: unscrew.lift_cap
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

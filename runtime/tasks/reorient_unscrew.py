@@ -14,9 +14,13 @@ above), and sets it down still holding it. The turn ends in unscrew's side grasp
 (pointing 5 deg upwards), so from there the right arm grasps, twists and lifts the cap as
 in unscrew.
 
+The bottles (:data:`BOTTLES`) are unscrew's with a taller, narrower cap (45 mm tall,
+32 mm wide instead of 22 x 40 mm), so that Alg. 1's front/back test (the narrower end of
+the footprint) tells the cap end from the bottom reliably.
+
 Trials jitter the lying bottle +-8 cm and +-30 deg (yaw) about its demo placement; OOD
-trials draw one of unscrew's novel bottles (fat/slim body +-27 %, square section, big
-cap +30 %), all of which lie on their body (the cap is narrower than the body).
+trials draw one of the novel bottles (fat/slim body +-27 %, square section, big cap
++30 %), all of which lie on their body (the cap is narrower than the body).
 
 Success (judged from the simulator at the end of the episode): the bottle stands
 upright (its axis within :data:`MAX_TILT_DEG` = 20 deg of vertical), and its cap has
@@ -27,7 +31,7 @@ least :data:`SUCCESS_LIFT_M` (2 cm) along its slide joint off the bottle's neck.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
@@ -65,6 +69,26 @@ GRASP_BACK_M = 0.010  # the TCP stops this far short of the axis along the appro
 PREGRASP_M = 0.14
 LIFT_M = 0.06
 SET_DOWN_ABOVE_M = 0.03  # the upright bottle is carried to this height above its spot, then set down
+CAP_RADIUS_M = 0.016  # narrower than unscrew's (0.02): with the neck it stays under a quarter of the length
+CAP_HEIGHT_M = 0.045  # taller than unscrew's (0.022): cap + neck reach past the end zone Alg. 1 measures
+MIN_CAP_RADIUS_M = 0.0145  # just wider than the neck (unscrew.NECK_RADIUS_M)
+_CAP_SCALE = CAP_RADIUS_M / SCREW_BOTTLES["demo"].cap_radius_m
+BOTTLES: dict[str, ScrewBottleShape] = {
+    name: replace(
+        shape,
+        cap_radius_m=max(MIN_CAP_RADIUS_M, _CAP_SCALE * shape.cap_radius_m),
+        cap_height_m=CAP_HEIGHT_M,
+    )
+    for name, shape in SCREW_BOTTLES.items()
+}
+"""Unscrew's bottles with a long, narrow cap (the novel ones keep their body and relative cap size,
+the slim one's cap no narrower than its neck).
+
+Alg. 1 compares the footprint's width within a quarter of its length of each end. With
+unscrew's cap (40 mm wide, 22 mm tall) both ends measure about that quarter (the cap's
+width, or the body's corner), so the front flips at random; this cap (32 mm, 45 mm) is the
+only thing within that zone at its end, and narrower than it.
+"""
 
 
 @dataclass(frozen=True)
@@ -101,14 +125,14 @@ class ReorientUnscrewTask(Task):
     name = "reorient+unscrew"
     time_limit_s = 60.0
     settle_s = 1.0
-    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {"bottle": SCREW_BOTTLES}
+    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {"bottle": BOTTLES}
 
     def demo_placement(self) -> Placement:
         return {"bottle": ObjectPlacement(LYING_XY, LYING_YAW_RAD)}
 
     def element(self, placement: Placement) -> LyingScrewBottle:
         b = placement["bottle"]
-        shape: ScrewBottleShape = SCREW_BOTTLES[b.variant]
+        shape: ScrewBottleShape = BOTTLES[b.variant]
         return LyingScrewBottle("bottle", b.xy_m, b.yaw_rad, shape)
 
     def build_scene(self, placement: Placement) -> SceneSpec:
@@ -169,7 +193,7 @@ def lying_grasp_rotation(cap_yaw_rad: float) -> Array:
 
 def reorient_unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     """The teacher: left grasps the lying bottle, stands it up at the spot; right unscrews the cap."""
-    shape = SCREW_BOTTLES["demo"]
+    shape = BOTTLES["demo"]
     T = make_transform
     T_b = poses["bottle"]
     axis = T_b[:3, 2]
