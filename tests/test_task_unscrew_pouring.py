@@ -9,14 +9,20 @@ import pytest
 import yaml
 
 from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.geometry import matrix_to_quat, rot_y, rot_z
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.runtime.episode import EpisodeConfig, run_episode
 from vlbc.runtime.robot_description import load_robot
 from vlbc.runtime.sim import Simulation
+from vlbc.runtime.tasks.base import ObjectPlacement
 from vlbc.runtime.tasks.registry import make_task
 from vlbc.runtime.tasks.unscrew_pouring import (
+    MIN_MUG_GAP_X_M,
+    MUG_XY,
+    MUG_YAW_RAD,
     NECK_INNER_M,
     PARTICLE_RADIUS_M,
+    POUR_ANGLE_RAD,
     WATER_BOTTLES,
     UnscrewPouringTask,
     cap_state,
@@ -109,3 +115,47 @@ def test_one_id_episode_unscrews_and_pours() -> None:
     tree = compile_spec(load_spec(SPEC))
     result = run_episode(tree, EpisodeConfig(seed=0, setting="id"))
     assert result.success, result.reason
+
+
+def test_mug_stands_on_the_camera_side_clear_of_the_left_hand() -> None:
+    task = UnscrewPouringTask()
+    rng = np.random.default_rng(1)
+    for setting in ("id", "ood"):
+        for _ in range(20):
+            p = task.sample_placement(rng, setting)
+            assert p["mug"].xy_m[0] - p["bottle"].xy_m[0] >= MIN_MUG_GAP_X_M
+
+
+@pytest.mark.parametrize("variant", ["fat", "square"])
+def test_tilted_open_bottle_drains_through_its_shoulder(variant: str) -> None:
+    """The widest bottles, uncapped and held at the pour angle, empty within the pour's ~3 s."""
+    task = UnscrewPouringTask()
+    placement = {
+        "bottle": ObjectPlacement((0.06, -0.2), 0.3, variant),
+        "mug": ObjectPlacement(MUG_XY, MUG_YAW_RAD),
+    }
+    sim = Simulation(load_robot("p1"), task.build_scene(placement))
+    m, d = sim.model, sim.data
+    hinge = m.joint("bottle/cap_hinge").qposadr[0]
+    d.qpos[hinge] = 2.0  # past the thread's end, lifted and pushed off the neck: released
+    d.qpos[m.joint("bottle/cap_slide").qposadr[0]] = 0.03
+    task.physics_hook(sim)
+    d.qpos[m.joint("bottle/cap_x").qposadr[0]] = 0.3
+    q_adr, v_adr = m.joint("bottle/free").qposadr[0], m.joint("bottle/free").dofadr[0]
+    lift = np.array([0.0, 0.0, 0.3])
+    with sim.privileged("interference"):
+        sim.move_bodies(task.particle_names, lift)
+    for k in range(175):  # tilt over 1 s, then hold 2.5 s; the bottle is placed kinematically
+        R = rot_y(POUR_ANGLE_RAD * min(1.0, k / 50)) @ rot_z(0.3)
+        d.qpos[q_adr : q_adr + 3] = np.array([0.06, -0.2, 0.0005]) + lift
+        d.qpos[q_adr + 3 : q_adr + 7] = matrix_to_quat(R)
+        d.qvel[v_adr : v_adr + 6] = 0.0
+        task.physics_hook(sim)
+        sim.step(0.02)
+    with sim.privileged("evaluator"):
+        T = sim.object_pose("bottle")
+        points = sim.body_positions(task.particle_names)
+    local = (T[:3, :3].T @ (points - T[:3, 3]).T).T
+    shape = WATER_BOTTLES[variant]
+    left = (np.linalg.norm(local[:, :2], axis=1) < 1.5 * shape.radius_m) & (local[:, 2] < shape.cap_bottom_m)
+    assert int(left.sum()) <= 4, f"{int(left.sum())} particles stayed in the {variant} bottle"

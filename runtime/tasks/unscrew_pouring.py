@@ -4,19 +4,22 @@ The left arm grasps the capped bottle where it stands, lifts it and presents it 
 unscrew spot :data:`~vlbc.runtime.tasks.unscrew.DEMO_XY` (as in ``unscrew``); the right
 arm unscrews the cap, lifts it off, carries it aside and drops it (opens its gripper);
 the left arm, still holding the bottle, carries it above the mug standing on the table
-and tilts it about its tool z axis (world y) until the water runs out of the open neck.
+and tilts it about its tool z axis (world y) by 150 deg until the water runs out of the
+open neck. The mug stands on the camera's side (+x) of the bottle: behind it (-x) the left
+arm, which holds the bottle at the unscrew spot until the carry, hides it from the camera.
 
 The bottle: the threaded cap of :class:`~vlbc.runtime.tasks.unscrew.ScrewBottle` (hinge +
 slide coupled by the ``bottle/thread`` joint equality while the thread is engaged), but
-the body's top is a plate with a hole and the neck is a hollow tube of inner radius
-:data:`NECK_INNER_M`, so the particles (radius :data:`PARTICLE_RADIUS_M`) that start
-packed on the bottle's floor, under the closed cap, run out once the cap is off. The cap
-of the unscrew bottle can only slide 6 cm up its axis; here it is removable: it also has
-x/y slides and two tilt hinges (relative to the bottle body), locked by joint equalities
-(``bottle/lock_*``) until the thread has ended and the cap has been lifted
-:data:`RELEASE_LIFT_M` off its seat. Then :meth:`UnscrewPouringTask.physics_hook`
-releases the locks for good (latched in ``eq_active``) and clears the thread's
-damping/armature/friction, so the cap is a free body that falls where it is dropped.
+the body's top is a smooth conical shoulder (slabs, :func:`_shoulder`) narrowing to a neck
+that is a hollow tube of inner radius :data:`NECK_INNER_M`, so the particles (radius
+:data:`PARTICLE_RADIUS_M`) that start packed on the bottle's floor, under the closed cap,
+run out once the cap is off. The cap of the unscrew bottle can only slide 6 cm up its
+axis; here it is removable: it also has x/y slides and two tilt hinges (relative to the
+bottle body), locked by joint equalities (``bottle/lock_*``) until the thread has ended
+and the cap has been lifted :data:`RELEASE_LIFT_M` off its seat. Then
+:meth:`UnscrewPouringTask.physics_hook` releases the locks for good (latched in
+``eq_active``) and clears the thread's damping/armature/friction, so the cap is a free
+body that falls where it is dropped.
 
 Success (judged from the simulator at the end of the episode, privileged): the cap is
 off -- it turned past the thread's end (hinge >= ``THREAD_END_RAD``) and its body is at
@@ -81,8 +84,7 @@ PARTICLE_MASS_KG = 0.003
 NECK_OUTER_M = 0.016
 NECK_INNER_M = 0.013
 TOP_PLATE_M = 0.004
-SHOULDER_STEPS = 6
-SHOULDER_HEIGHT_M = 0.03
+SHOULDER_HEIGHT_M = 0.045  # a cone of >= 60 deg: the lower side of a fat bottle tilted 135 deg slopes down
 FLOOR_M = 0.010  # a thick inner floor: stacked soft particles sink through a 4 mm one
 PARTICLE_SOLREF_S = 0.01
 RELEASE_LIFT_M = 0.02
@@ -97,40 +99,57 @@ WATER_BOTTLES: dict[str, ScrewBottleShape] = {
     k: replace(s, mass_kg=round(0.7 * s.mass_kg, 3)) for k, s in SCREW_BOTTLES.items()
 }
 
-MUG_XY = (-0.12, 0.06)
-MUG_YAW_RAD = np.pi  # handle towards -x, away from the pouring bottle and the left wrist
+# The mug stands on the camera's side (+x) of the bottle: the left arm, which holds the bottle at the
+# unscrew spot until the carry, hangs on the far side of its hand (elbow up, wrist link towards -x) and
+# would hide a mug standing behind it (at -x) from the camera when carry_bottle grounds it.
+MUG_XY = (0.22, 0.07)
+MUG_YAW_RAD = np.pi  # handle towards -x, under the tilted bottle's mouth side, away from the camera
 MUG_JITTER_M = 0.06
-# The left wrist reaches ~0.23 m towards +y of the TCP and hangs low while the left hand grasps
-# the bottle: a placement is kept only if the mug stands clear of that (beside it in x, or beyond it).
-MIN_MUG_GAP_X_M = 0.12
-MIN_MUG_GAP_Y_M = 0.28
+# The left hand grasps the bottle from +y with its fingers open along x and its wrist ~0.25 m towards
+# +y: a placement is kept only if the mug stands clear of the open fingers, beside the bottle in +x.
+MIN_MUG_GAP_X_M = 0.13
 
 
-def _plate_with_hole(
-    radius_m: float, hole_m: float, z_m: float, sides: int, mass_kg: float
-) -> tuple[GeomSpec, ...]:
-    """A flat plate (thickness TOP_PLATE_M, top at ``z_m``) with a central hole of half-width ``hole_m``."""
-    t, zc = TOP_PLATE_M / 2, z_m - TOP_PLATE_M / 2
-    outer = radius_m - 0.001
-    if sides == 4:
-        band = (outer - hole_m) / 2
-        m = mass_kg / 4
-        return (
-            GeomSpec("box", (outer, band, t), pos=(0.0, hole_m + band, zc), mass_kg=m, rgba=BODY_RGBA),
-            GeomSpec("box", (outer, band, t), pos=(0.0, -hole_m - band, zc), mass_kg=m, rgba=BODY_RGBA),
-            GeomSpec("box", (band, hole_m, t), pos=(hole_m + band, 0.0, zc), mass_kg=m, rgba=BODY_RGBA),
-            GeomSpec("box", (band, hole_m, t), pos=(-hole_m - band, 0.0, zc), mass_kg=m, rgba=BODY_RGBA),
-        )
-    n = 16
-    half_radial = (outer - hole_m) / 2
-    half_width = outer * np.tan(np.pi / n) + 0.0005
-    rc = hole_m + half_radial
+@dataclass(frozen=True)
+class TiltedGeom(GeomSpec):
+    """A geom turned by ``tilt_rad`` about its own y axis (after its yaw): a slab of a cone or pyramid."""
+
+    tilt_rad: float = 0.0
+
+    def xml(self, name: str) -> str:
+        q = " ".join(f"{v:.6g}" for v in matrix_to_quat(rot_z(self.yaw_rad) @ rot_y(self.tilt_rad)))
+        plain, yaw_only = super().xml(name), f'quat="{_quat_of_yaw(self.yaw_rad)}"'
+        if yaw_only not in plain:
+            raise ValueError(f"geom {name}: no {yaw_only} to replace in {plain}")
+        return plain.replace(yaw_only, f'quat="{q}"', 1)
+
+
+def _quat_of_yaw(yaw_rad: float) -> str:
+    return " ".join(f"{v:.6g}" for v in matrix_to_quat(rot_z(yaw_rad)))
+
+
+def _shoulder(inner_m: float, top_m: float, sides: int, mass_kg: float) -> tuple[GeomSpec, ...]:
+    """The shoulder: slabs (thickness TOP_PLATE_M) whose undersides form a cone (a pyramid when
+    square) rising :data:`SHOULDER_HEIGHT_M` from the body's inner wall to the neck's bore at
+    ``top_m``. Smooth, so that the water of the tilted bottle slides along it into the neck (steps
+    of a staircase, each about a particle radius high, trap the particles of a wide bottle)."""
+    run = inner_m - NECK_INNER_M
+    slope = float(np.arctan2(SHOULDER_HEIGHT_M, run))
+    half_len = 0.5 * float(np.hypot(run, SHOULDER_HEIGHT_M))
+    t = TOP_PLATE_M / 2
+    n = 4 if sides == 4 else 16
+    half_width = inner_m if sides == 4 else inner_m * np.tan(np.pi / n) + 0.0005
+    # the slab's centre: the mid-point of the cone's line (from the wall up to the bore), moved by t
+    # along the slab's outward normal (radial, z in the slab's azimuth plane)
+    normal = np.array([np.sin(slope), 0.0, np.cos(slope)])
+    c = np.array([NECK_INNER_M + run / 2, 0.0, top_m - SHOULDER_HEIGHT_M / 2]) + t * normal
     return tuple(
-        GeomSpec(
+        TiltedGeom(
             "box",
-            (half_radial, half_width, t),
-            pos=(rc * np.cos(phi), rc * np.sin(phi), zc),
+            (half_len, half_width, t),
+            pos=(c[0] * np.cos(phi), c[0] * np.sin(phi), c[2]),
             yaw_rad=float(phi),
+            tilt_rad=slope,
             mass_kg=mass_kg / n,
             rgba=BODY_RGBA,
         )
@@ -147,20 +166,7 @@ class WaterBottle(ScrewBottle):
         walls = objects.container_geoms(
             s.radius_m, s.body_height_m, BODY_WALL_M, 0.8 * s.mass_kg, BODY_RGBA, s.sides
         )
-        # The shoulder: a staircase of plates narrowing to the neck (a cone of ~45 deg), so that the
-        # tilted bottle funnels its water to the neck instead of trapping it under a flat top.
-        inner = s.radius_m - BODY_WALL_M
-        top = tuple(
-            g
-            for k in range(SHOULDER_STEPS)
-            for g in _plate_with_hole(
-                s.radius_m,
-                inner - (k + 1) * (inner - NECK_INNER_M) / SHOULDER_STEPS,
-                s.body_height_m - (SHOULDER_STEPS - 1 - k) * SHOULDER_HEIGHT_M / SHOULDER_STEPS,
-                s.sides,
-                0.1 * s.mass_kg / SHOULDER_STEPS,
-            )
-        )
+        top = _shoulder(s.radius_m - BODY_WALL_M, s.body_height_m, s.sides, 0.1 * s.mass_kg)
         neck_h = NECK_GAP_M + 0.01
         neck = _ring(
             NECK_OUTER_M,
@@ -226,11 +232,11 @@ class UnscrewPouringTask(Task):
 
     def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
         """Bottle jittered +-8 cm / +-30 deg around unscrew's start, mug +-6 cm / +-30 deg around its demo
-        spot, kept clear of the left hand."""
+        spot (on the camera's side), kept clear of the left hand."""
         while True:
             b = jitter_placement(rng, ObjectPlacement(START_XY, 0.0), self.jitter_m, self.jitter_yaw_rad)
             m = jitter_placement(rng, self.demo_placement()["mug"], MUG_JITTER_M, self.jitter_yaw_rad)
-            if b.xy_m[0] - m.xy_m[0] >= MIN_MUG_GAP_X_M or m.xy_m[1] - b.xy_m[1] >= MIN_MUG_GAP_Y_M:
+            if m.xy_m[0] - b.xy_m[0] >= MIN_MUG_GAP_X_M:
                 break
         return {
             "bottle": replace(b, variant=pick_variant(rng, setting, WATER_BOTTLES)),
@@ -315,9 +321,9 @@ class UnscrewPouringTask(Task):
         return unscrew_pouring_demo_script(poses)
 
 
-POUR_ANGLE_RAD = np.deg2rad(-135.0)
+POUR_ANGLE_RAD = np.deg2rad(-150.0)  # the bottle axis 60 deg below horizontal: a wide bottle drains in ~2 s
 MOUTH_ABOVE_RIM_M = 0.04
-CARRY_Z_M = 0.23
+CARRY_Z_M = 0.26  # the bottle's bottom passes ~5 cm above a tall mug's rim on the way
 CAP_ASIDE_M = np.array([0.0, -0.12, -0.03])
 RAISE_M = 0.03
 
