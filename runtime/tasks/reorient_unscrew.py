@@ -42,21 +42,18 @@ from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks.base import GroundingLabel, ObjectPlacement, Outcome, Placement, Task
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 from vlbc.runtime.tasks.unscrew import (
-    CAP_GRASP_ABOVE_CENTER_M,
-    CAP_LIFT_M,
-    CAP_PREGRASP_M,
     CAP_PSI0_RAD,
     DEMO_XY,
     LEFT_GRASP_Z_M,
     SCREW_BOTTLES,
     SUCCESS_LIFT_M,
     THREAD_END_RAD,
-    THREAD_PITCH_M_PER_RAD,
     TURN_DOWN_OFFSET_M,
-    TWIST_RAD,
     ScrewBottle,
     ScrewBottleShape,
+    cap_pregrasp,
     cap_state,
+    cap_unscrew_steps,
     top_rotation,
 )
 
@@ -205,12 +202,8 @@ def reorient_unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoSte
     R_side = upright_grasp_rotation()
     set_l = np.array([DEMO_XY[0], DEMO_XY[1], LEFT_GRASP_Z_M]) - GRASP_BACK_M * R_side[:, 2]
     above_l = set_l + np.array([0.0, 0.0, SET_DOWN_ABOVE_M])
-    cap_z = shape.cap_bottom_m + shape.cap_height_m / 2 + CAP_GRASP_ABOVE_CENTER_M
-    grasp_r = np.array([DEMO_XY[0], DEMO_XY[1], cap_z])
-    pre_r = grasp_r + np.array([0.0, 0.0, CAP_PREGRASP_M])
+    pre_r = cap_pregrasp(shape, np.asarray(DEMO_XY))
     R0 = top_rotation(CAP_PSI0_RAD)
-    R1 = top_rotation(CAP_PSI0_RAD + TWIST_RAD)
-    twisted = grasp_r + np.array([0.0, 0.0, THREAD_PITCH_M_PER_RAD * TWIST_RAD])
     return [
         Hold(0.5),
         MoveTo({"left": T(pre_l, R_lie)}, 2.0),  # approach_bottle
@@ -224,15 +217,7 @@ def reorient_unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoSte
         Hold(0.4),
         MoveTo({"left": T(set_l, R_side), "right": T(pre_r + TURN_DOWN_OFFSET_M, R0)}, 3.0),  # present_bottle
         Hold(0.4),
-        MoveTo({"right": T(pre_r, R0)}, 1.4),  # approach_cap
-        Hold(0.4),
-        MoveTo({"right": T(grasp_r, R0)}, 1.2),  # grasp_cap
-        Hold(0.3),
-        Grip({"right": True}, 0.8),
-        MoveTo({"right": T(twisted, R1)}, 2.6),  # twist_cap
-        Hold(0.4),
-        MoveTo({"right": T(twisted + np.array([0.0, 0.0, CAP_LIFT_M]), R1)}, 1.4),  # lift_cap
-        Hold(0.8),
+        *cap_unscrew_steps(shape, np.asarray(DEMO_XY)),
     ]
 
 

@@ -293,6 +293,34 @@ CAP_LIFT_M = 0.045
 TURN_DOWN_OFFSET_M = np.array([-0.04, -0.04, 0.03])
 
 
+def cap_pregrasp(shape: ScrewBottleShape, xy_m: Array) -> Array:
+    """TCP position (3,) above the cap of a bottle standing at ``xy_m`` (2,) where the right arm
+    starts its downward approach."""
+    cap_z = shape.cap_bottom_m + shape.cap_height_m / 2 + CAP_GRASP_ABOVE_CENTER_M
+    return np.array([xy_m[0], xy_m[1], cap_z + CAP_PREGRASP_M])
+
+
+def cap_unscrew_steps(shape: ScrewBottleShape, xy_m: Array) -> list[DemoStep]:
+    """The right arm's cap skills on a standing bottle: approach, grasp, twist, lift."""
+    T = make_transform
+    pre_r = cap_pregrasp(shape, xy_m)
+    grasp_r = pre_r - np.array([0.0, 0.0, CAP_PREGRASP_M])
+    R0 = top_rotation(CAP_PSI0_RAD)
+    R1 = top_rotation(CAP_PSI0_RAD + TWIST_RAD)
+    twisted = grasp_r + np.array([0.0, 0.0, THREAD_PITCH_M_PER_RAD * TWIST_RAD])
+    return [
+        MoveTo({"right": T(pre_r, R0)}, 1.4),  # approach_cap
+        Hold(0.4),
+        MoveTo({"right": T(grasp_r, R0)}, 1.2),  # grasp_cap
+        Hold(0.3),
+        Grip({"right": True}, 0.8),
+        MoveTo({"right": T(twisted, R1)}, 2.6),  # twist_cap
+        Hold(0.4),
+        MoveTo({"right": T(twisted + np.array([0.0, 0.0, CAP_LIFT_M]), R1)}, 1.4),  # lift_cap
+        Hold(0.8),
+    ]
+
+
 def unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     """The teacher: left grasps, lifts and sets the bottle down; right grasps the cap, twists, lifts."""
     shape = SCREW_BOTTLES["demo"]
@@ -302,12 +330,8 @@ def unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     grasp_l = np.array([xy[0], xy[1] + LEFT_GRASP_BACK_M, LEFT_GRASP_Z_M])
     pre_l = grasp_l + np.array([0.0, 0.0, LEFT_PREGRASP_M])  # from above: no sweep across the table
     up_l = grasp_l + np.array([0.0, 0.0, BOTTLE_LIFT_M])
-    cap_z = shape.cap_bottom_m + shape.cap_height_m / 2 + CAP_GRASP_ABOVE_CENTER_M
-    grasp_r = np.array([xy[0], xy[1], cap_z])
-    pre_r = grasp_r + np.array([0.0, 0.0, CAP_PREGRASP_M])
+    pre_r = cap_pregrasp(shape, xy)
     R0 = top_rotation(CAP_PSI0_RAD)
-    R1 = top_rotation(CAP_PSI0_RAD + TWIST_RAD)
-    twisted = grasp_r + np.array([0.0, 0.0, THREAD_PITCH_M_PER_RAD * TWIST_RAD])
     return [
         Hold(0.5),
         MoveTo({"left": T(pre_l, R_left)}, 2.0),  # approach_bottle
@@ -321,15 +345,7 @@ def unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
             {"left": T(grasp_l, R_left), "right": T(pre_r + TURN_DOWN_OFFSET_M, R0)}, 3.0
         ),  # present_bottle
         Hold(0.4),
-        MoveTo({"right": T(pre_r, R0)}, 1.4),  # approach_cap
-        Hold(0.4),
-        MoveTo({"right": T(grasp_r, R0)}, 1.2),  # grasp_cap
-        Hold(0.3),
-        Grip({"right": True}, 0.8),
-        MoveTo({"right": T(twisted, R1)}, 2.6),  # twist_cap
-        Hold(0.4),
-        MoveTo({"right": T(twisted + np.array([0.0, 0.0, CAP_LIFT_M]), R1)}, 1.4),  # lift_cap
-        Hold(0.8),
+        *cap_unscrew_steps(shape, xy),
     ]
 
 
