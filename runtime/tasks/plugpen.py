@@ -33,7 +33,8 @@ above the table, so the tip and the bore meet on one line whichever pair is draw
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -47,8 +48,6 @@ from vlbc.runtime.tasks.base import (
     Outcome,
     Placement,
     Task,
-    jitter_placement,
-    pick_variant,
 )
 from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
@@ -262,24 +261,12 @@ class PlugpenTask(Task):
     name = "plugpen"
     time_limit_s = 45.0
     settle_s = 1.5
-    jitter_m = 0.08
-    jitter_yaw_rad = np.deg2rad(30.0)
+    instances: ClassVar[Mapping[str, Mapping[str, object]]] = {"pen": PENS, "cap": CAPS}
 
     def demo_placement(self) -> Placement:
         return {
             "pen": ObjectPlacement((0.06, 0.15), -np.pi / 2),
             "cap": ObjectPlacement((0.06, -0.15), -np.pi / 2),
-        }
-
-    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        demo = self.demo_placement()
-        variants: dict[str, Mapping[str, object]] = {"pen": PENS, "cap": CAPS}
-        return {
-            k: replace(
-                jitter_placement(rng, v, self.jitter_m, self.jitter_yaw_rad),
-                variant=pick_variant(rng, setting, variants[k]),
-            )
-            for k, v in demo.items()
         }
 
     def build_scene(self, placement: Placement) -> SceneSpec:

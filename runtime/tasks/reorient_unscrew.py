@@ -54,6 +54,7 @@ from vlbc.runtime.tasks.unscrew import (
     cap_pregrasp,
     cap_state,
     cap_unscrew_steps,
+    engage_thread,
     top_rotation,
 )
 
@@ -137,9 +138,7 @@ class ReorientUnscrewTask(Task):
         return SceneSpec(bodies=(bottle,), equalities=(bottle.thread_xml(),))
 
     def physics_hook(self, sim: Simulation) -> None:
-        """The thread: engaged while the cap has turned less than THREAD_END_RAD."""
-        hinge, _ = cap_state(sim)
-        sim.data.eq_active[sim.model.equality("bottle/thread").id] = hinge < THREAD_END_RAD
+        engage_thread(sim)
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         with sim.privileged("evaluator"):

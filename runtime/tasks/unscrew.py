@@ -216,6 +216,12 @@ def cap_state(sim: Simulation, name: str = "bottle") -> tuple[float, float]:
     return hinge, slide
 
 
+def engage_thread(sim: Simulation, name: str = "bottle") -> None:
+    """The thread: engaged while the cap has turned less than THREAD_END_RAD (world physics)."""
+    hinge, _ = cap_state(sim, name)
+    sim.data.eq_active[sim.model.equality(f"{name}/thread").id] = hinge < THREAD_END_RAD
+
+
 class UnscrewTask(Task):
     """Capped bottle on the table; the left arm brings it to the demo spot and holds it.
 
@@ -246,9 +252,7 @@ class UnscrewTask(Task):
         return SceneSpec(bodies=(bottle,), equalities=(bottle.thread_xml(),))
 
     def physics_hook(self, sim: Simulation) -> None:
-        """The thread: engaged while the cap has turned less than THREAD_END_RAD."""
-        hinge, _ = cap_state(sim)
-        sim.data.eq_active[sim.model.equality("bottle/thread").id] = hinge < THREAD_END_RAD
+        engage_thread(sim)
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         with sim.privileged("evaluator"):
