@@ -157,6 +157,41 @@ class TreeIR(_Model):
         raise KeyError(name)
 
 
+STATE_DIR = Path(".vlbc")
+LAST_TREE = STATE_DIR / "last_tree"
+
+
+def resolve_tree_path(arg: str | None) -> Path:
+    """``arg`` as a path, or the tree last compiled in this directory when ``arg`` is empty.
+
+    Raises:
+        TreeFileError: nothing was compiled here yet.
+    """
+    if arg:
+        return Path(arg)
+    if not LAST_TREE.is_file():
+        raise TreeFileError(str(LAST_TREE), "nothing compiled here yet (run `vlbc compile SPEC`)")
+    return Path(LAST_TREE.read_text().strip())
+
+
+def node_ids(root: NodeIR) -> dict[str, NodeIR]:
+    """Every node under ``root`` by its stable id, in depth-first order.
+
+    The id is the path of child indices from the root, joined by dots (the root is
+    ``"0"``, its second child ``"0.1"``). A subtree rebuilt by a repair keeps its ids,
+    so traces, displays and exports can refer to nodes across repairs.
+    """
+    ids: dict[str, NodeIR] = {}
+    _collect_ids(root, "0", ids)
+    return ids
+
+
+def _collect_ids(node: NodeIR, node_id: str, ids: dict[str, NodeIR]) -> None:
+    ids[node_id] = node
+    for i, child in enumerate(node.children):
+        _collect_ids(child, f"{node_id}.{i}", ids)
+
+
 def save_tree(tree: TreeIR, path: Path) -> None:
     """Write a tree as indented JSON."""
     path.parent.mkdir(parents=True, exist_ok=True)

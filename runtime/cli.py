@@ -1,4 +1,4 @@
-"""The ``vlbc`` command line: compile, run, eval, show, schema, demo record.
+"""The ``vlbc`` command line: compile, run, eval, table, show, fmt, check, view, schema, demo.
 
 Exit codes: 0 the task succeeded (eval: it ran), 1 the task failed, 2 bad input.
 """
@@ -6,22 +6,22 @@ Exit codes: 0 the task succeeded (eval: it ran), 1 the task failed, 2 bad input.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import logging
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.tree_ir import LAST_TREE, STATE_DIR
 
 if TYPE_CHECKING:
     from vlbc.runtime.context import RunOptions
     from vlbc.runtime.episode import EpisodeConfig
 
-STATE_DIR = Path(".vlbc")
-LAST_TREE = STATE_DIR / "last_tree"
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 METHODS = ("vlbiman", "replay")
 SETTINGS = ("id", "ood")
@@ -46,15 +46,9 @@ def _cmd_compile(args: argparse.Namespace) -> int:
 
 
 def _tree_path(arg: str | None) -> Path:
-    if arg:
-        return Path(arg)
-    if not LAST_TREE.is_file():
-        from vlbc.compiler.errors import TreeFileError
+    from vlbc.compiler.tree_ir import resolve_tree_path
 
-        raise TreeFileError(
-            str(LAST_TREE), "no tree compiled in this directory yet (run `vlbc compile SPEC`)"
-        )
-    return Path(LAST_TREE.read_text().strip())
+    return resolve_tree_path(arg)
 
 
 def _options(args: argparse.Namespace) -> RunOptions:
@@ -190,14 +184,6 @@ def _write(path: str | None, text: str) -> None:
         print(f"wrote {path}")
 
 
-def _cmd_show(args: argparse.Namespace) -> int:
-    from vlbc.compiler.display import render_unicode
-    from vlbc.compiler.tree_ir import load_tree
-
-    print(render_unicode(load_tree(_tree_path(args.tree))))
-    return EXIT_OK
-
-
 def _cmd_schema(args: argparse.Namespace) -> int:
     from vlbc.compiler.spec_loader import spec_json_schema
 
@@ -238,6 +224,18 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mask-noise", type=int, default=0, metavar="PX", help="grounder mask noise in pixels")
 
 
+def _add_command_module(sub: Any, name: str, module: str, help_text: str) -> None:
+    """Register a subcommand implemented by ``module``.
+
+    The module provides ``add_arguments(parser)`` and ``run_command(args) -> int``;
+    it must import lazily whatever is heavy (MuJoCo, OpenCV).
+    """
+    mod = importlib.import_module(module)
+    p = sub.add_parser(name, help=help_text, description=help_text)
+    mod.add_arguments(p)
+    p.set_defaults(func=mod.run_command)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``vlbc``."""
     parser = argparse.ArgumentParser(prog="vlbc", description=__doc__)
@@ -266,9 +264,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--csv", help="write one CSV row per episode")
     p.add_argument("--markdown", help="write the tables as markdown")
     p.set_defaults(func=_cmd_table)
-    p = sub.add_parser("show", help="draw a compiled tree")
-    p.add_argument("tree", nargs="?")
-    p.set_defaults(func=_cmd_show)
+    _add_command_module(sub, "show", "vlbc.compiler.show", "draw a compiled tree (unicode, dot, svg, xml)")
+    _add_command_module(sub, "fmt", "vlbc.compiler.fmt", "convert a spec between YAML and the .vlb DSL")
+    _add_command_module(sub, "check", "vlbc.compiler.check", "validate spec + demo; print keyposes, segments")
+    _add_command_module(sub, "view", "vlbc.runtime.viewer", "write a self-contained HTML replay of a trace")
     p = sub.add_parser("schema", help="print the spec JSON Schema")
     p.set_defaults(func=_cmd_schema)
     p = sub.add_parser("demo", help="demo tools")
@@ -278,6 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--robot", default="p1")
     p.set_defaults(func=_cmd_demo_record)
+    _add_command_module(demo_sub, "plot", "vlbc.runtime.demo_plot", "plot demo speeds, grippers, keyposes")
     return parser
 
 
