@@ -33,7 +33,7 @@ def compile_spec(loaded: LoadedSpec) -> TreeIR:
         SpecError: the spec and the demo disagree (task or robot).
     """
     demo = load_demo(loaded.demo_path)
-    _check_demo_matches(loaded, demo)
+    check_demo_matches(loaded, demo)
     decomposition = decompose(loaded.spec, demo)
     skills = _skills(loaded, demo, decomposition)
     spec = loaded.spec
@@ -65,7 +65,12 @@ def source_hash(loaded: LoadedSpec) -> str:
     return digest.hexdigest()
 
 
-def _check_demo_matches(loaded: LoadedSpec, demo: Demo) -> None:
+def check_demo_matches(loaded: LoadedSpec, demo: Demo) -> None:
+    """Check that the demo was recorded for this spec's task and robot and shows its objects.
+
+    Raises:
+        SpecError: located at the spec field the demo disagrees with.
+    """
     spec = loaded.spec
     if demo.robot != spec.robot:
         raise SpecError(

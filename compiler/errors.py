@@ -91,6 +91,28 @@ class TreeFileError(VlbcError):
         super().__init__(f"{path}: bad tree file: {problem}")
 
 
+class TraceFileError(VlbcError):
+    """A run trace (JSON Lines) is missing, malformed or of an unknown version.
+
+    Args:
+        path: the trace file.
+        line: 1-based line number of the bad record (0 when the file as a whole is bad).
+        problem: what is wrong, in a few words.
+        choices: the valid alternatives, when there is a closed set of them.
+    """
+
+    def __init__(self, path: str, line: int, problem: str, choices: Sequence[str] = ()) -> None:
+        self.path = path
+        self.line = line
+        self.problem = problem
+        self.choices = tuple(choices)
+        where = f"{path}:{line}" if line else path
+        msg = f"{where}: bad trace file: {problem}"
+        if self.choices:
+            msg += "; valid choices: " + ", ".join(self.choices)
+        super().__init__(msg)
+
+
 class RobotDescriptionError(VlbcError):
     """A robot description YAML is invalid or names an unknown robot."""
 
@@ -123,3 +145,31 @@ class UsageError(VlbcError):
         super().__init__(
             f"{option} {value!r}: valid choices: {', '.join(self.choices)} (comma-separated in eval)"
         )
+
+
+class MissingToolError(VlbcError):
+    """An external program a command needs is not installed.
+
+    Args:
+        tool: the program's name (e.g. ``dot``).
+        purpose: what it was needed for.
+        alternatives: what the user can do instead (install hints, other options).
+    """
+
+    def __init__(self, tool: str, purpose: str, alternatives: Sequence[str] = ()) -> None:
+        self.tool = tool
+        self.purpose = purpose
+        self.alternatives = tuple(alternatives)
+        msg = f"{purpose} needs the program '{tool}', which is not installed"
+        if self.alternatives:
+            msg += "; " + " or ".join(self.alternatives)
+        super().__init__(msg)
+
+
+class OutputFileError(VlbcError):
+    """An output file cannot be written (missing folder, no permission, bad image format)."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: cannot write: {problem}")

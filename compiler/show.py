@@ -1,19 +1,104 @@
-"""``vlbc show``: draw a compiled tree."""
+"""``vlbc show``: draw a compiled tree, optionally with the statuses of a run.
+
+Formats: ``unicode`` (box characters, the default), ``dot`` (Graphviz source),
+``svg`` (rendered by Graphviz's ``dot`` when it is installed) and ``xml``
+(BehaviorTree.CPP v4, for Groot2). With ``--trace run.jsonl`` the tree is the one
+recorded in the trace's header and each node shows its final status of that run
+(unicode marks and colours, DOT fill colours; the XML export carries no statuses).
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+
+from pydantic import ValidationError
 
 from vlbc.compiler.display import render_unicode
-from vlbc.compiler.tree_ir import load_tree, resolve_tree_path
+from vlbc.compiler.errors import OutputFileError, TraceFileError
+from vlbc.compiler.export import to_btcpp_xml, to_dot, to_svg
+from vlbc.compiler.trace_format import read_trace
+from vlbc.compiler.tree_ir import TreeIR, load_tree, resolve_tree_path
+
+FORMATS: tuple[str, ...] = ("unicode", "dot", "svg", "xml")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The arguments of ``vlbc show``."""
     parser.add_argument("tree", nargs="?", help="tree file (default: the last one compiled here)")
+    parser.add_argument("--format", choices=FORMATS, default="unicode", help="output format")
+    parser.add_argument("-o", "--output", help="write to this file instead of the terminal")
+    parser.add_argument(
+        "--trace", help="a run trace (vlbc run --trace): draw its tree with each node's final status"
+    )
+
+
+def tree_and_statuses(tree_arg: str | None, trace_arg: str | None) -> tuple[TreeIR, dict[str, str]]:
+    """The tree to draw and the statuses to draw on it.
+
+    Args:
+        tree_arg: a tree file, or None for the last one compiled here.
+        trace_arg: a trace file, or None.
+
+    Returns:
+        Without a trace: the tree file's tree and no statuses. With a trace: the
+        trace's tree (or ``tree_arg``'s, which must be the same compiled tree) and the
+        final status of every node id the run ticked.
+
+    Raises:
+        TreeFileError: the tree file is missing or malformed.
+        TraceFileError: the trace is malformed, its header's tree is not a valid
+            tree, or it was recorded with a different tree than ``tree_arg``.
+    """
+    if trace_arg is None:
+        return load_tree(resolve_tree_path(tree_arg)), {}
+    trace = read_trace(trace_arg)
+    try:
+        recorded = TreeIR.model_validate(trace.header.tree)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "top level"
+        raise TraceFileError(trace_arg, 1, f"header tree: {where}: {first['msg']}") from None
+    if tree_arg is None:
+        return recorded, dict(trace.final_statuses)
+    tree = load_tree(Path(tree_arg))
+    if tree.source_hash != recorded.source_hash:
+        raise TraceFileError(
+            trace_arg,
+            1,
+            f"recorded with tree hash {recorded.source_hash[:12]}, but {tree_arg} has hash "
+            f"{tree.source_hash[:12]}; leave out the tree file to draw the trace's own tree",
+        )
+    return tree, dict(trace.final_statuses)
+
+
+def render(tree: TreeIR, fmt: str, statuses: Mapping[str, str], *, color: bool = False) -> str:
+    """The tree in format ``fmt`` (one of :data:`FORMATS`).
+
+    Raises:
+        MissingToolError: ``svg`` without Graphviz installed.
+    """
+    if fmt == "dot":
+        return to_dot(tree, statuses)
+    if fmt == "svg":
+        return to_svg(tree, statuses)
+    if fmt == "xml":
+        return to_btcpp_xml(tree)
+    return render_unicode(tree, statuses, color=color) + "\n"
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """Print the tree; exit code 0."""
-    print(render_unicode(load_tree(resolve_tree_path(args.tree))))
+    """Draw the tree to the terminal or ``--output``; exit code 0."""
+    tree, statuses = tree_and_statuses(args.tree, args.trace)
+    if args.output is None:
+        sys.stdout.write(render(tree, args.format, statuses, color=sys.stdout.isatty()))
+        return 0
+    text = render(tree, args.format, statuses)
+    try:
+        Path(args.output).write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise OutputFileError(args.output, exc.strerror or str(exc)) from None
+    print(f"wrote {args.output}")
     return 0

@@ -67,18 +67,27 @@ class ObjectSpec(_Model):
         orientation: estimate the principal-axis orientation (Alg. 1) and adapt yaw.
     """
 
-    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
-    prompt: str = Field(min_length=1)
-    kind: ObjectKind = ObjectKind.RIGID
-    anchor: AnchorType = AnchorType.CENTROID
-    orientation: bool = False
+    name: str = Field(
+        pattern=r"^[a-z][a-z0-9_]*$",
+        description="identifier used by skills; must match an object mask in the demo",
+    )
+    prompt: str = Field(min_length=1, description="language prompt given to the grounder")
+    kind: ObjectKind = Field(
+        default=ObjectKind.RIGID, description="physical category (decides which anchors apply)"
+    )
+    anchor: AnchorType = Field(
+        default=AnchorType.CENTROID, description="representative point whose change adapts the skills"
+    )
+    orientation: bool = Field(
+        default=False, description="estimate the principal-axis orientation (Alg. 1) and adapt yaw with it"
+    )
 
 
 class SegmentOverride(_Model):
     """An explicit segment boundary in demo time (the paper's light human refinement)."""
 
-    start_s: float = Field(ge=0.0)
-    end_s: float = Field(gt=0.0)
+    start_s: float = Field(ge=0.0, description="segment start in demo time, seconds")
+    end_s: float = Field(gt=0.0, description="segment end in demo time, seconds; after start_s")
 
     @field_validator("end_s")
     @classmethod
@@ -101,11 +110,16 @@ class SkillSpec(_Model):
         segment: ``auto`` (keypose detection) or an explicit ``{start_s, end_s}``.
     """
 
-    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$")
-    arm: Arm
-    type: SkillType
-    object: str
-    segment: Literal["auto"] | SegmentOverride = "auto"
+    name: str = Field(pattern=r"^[a-z][a-z0-9_]*$", description="identifier, also the subtree's name")
+    arm: Arm = Field(description="the arm that moves; both: the two arms are planned and timed together")
+    type: SkillType = Field(
+        description="state_invariant: replayed as demonstrated; state_conditioned: adapted to the object"
+    )
+    object: str = Field(description="reference object (a declared object) whose state conditions the skill")
+    segment: Literal["auto"] | SegmentOverride = Field(
+        default="auto",
+        description="auto: the next detected motion interval of the arm; or an explicit demo-time span",
+    )
 
 
 class Tolerances(_Model):
@@ -116,15 +130,21 @@ class Tolerances(_Model):
         geometry_m: size change under which an object counts as the demo's (epsilon_g).
     """
 
-    reobserve_m: float = Field(default=0.010, gt=0.0)
-    geometry_m: float = Field(default=0.010, gt=0.0)
+    reobserve_m: float = Field(
+        default=0.010, gt=0.0, description="anchor deviation that triggers a repair (Eq. 10 epsilon), metres"
+    )
+    geometry_m: float = Field(
+        default=0.010,
+        gt=0.0,
+        description="size change under which an object counts as the demo's (epsilon_g), metres",
+    )
 
 
 class Compensation(_Model):
     """Dynamic collision compensation of pre-grasp targets (paper Eq. 9)."""
 
-    base_m: float = Field(default=0.02, ge=0.0)
-    z_m: float = Field(default=0.01, ge=0.0)
+    base_m: float = Field(default=0.02, ge=0.0, description="pre-grasp clearance (Eq. 9), metres")
+    z_m: float = Field(default=0.01, ge=0.0, description="extra vertical pre-grasp clearance (Eq. 9), metres")
 
 
 class TaskSpec(_Model):
@@ -145,17 +165,26 @@ class TaskSpec(_Model):
         compensation: collision compensation offsets (Eq. 9).
     """
 
-    version: Literal[1] = SPEC_VERSION
-    task: str = Field(pattern=r"^[a-z][a-z0-9_+\-]*$")
-    description: str = ""
-    robot: str = "p1"
-    include: dict[str, str] = Field(default_factory=dict)
-    demo: str = Field(min_length=1)
-    objects: list[ObjectSpec] = Field(min_length=1)
-    skills: list[SkillSpec] = Field(min_length=1)
-    tolerances: Tolerances = Tolerances()
-    interpolation_n: int = Field(default=6, ge=1, le=50)
-    compensation: Compensation = Compensation()
+    version: Literal[1] = Field(default=SPEC_VERSION, description="spec format version")
+    task: str = Field(
+        pattern=r"^[a-z][a-z0-9_+\-]*$", description="task name; also selects the simulated scene"
+    )
+    description: str = Field(default="", description="the task in words (the paper's task description T)")
+    robot: str = Field(default="p1", description="robot description name (a file in robots/)")
+    include: dict[str, str] = Field(
+        default_factory=dict,
+        description="other specs by alias (paths relative to this spec), reused by `use: alias.name` entries",
+    )
+    demo: str = Field(min_length=1, description="the demo file, relative to the spec file")
+    objects: list[ObjectSpec] = Field(min_length=1, description="the task-relevant objects")
+    skills: list[SkillSpec] = Field(min_length=1, description="the demo's skills, in demo order")
+    tolerances: Tolerances = Field(default=Tolerances(), description="re-observation and geometry tolerances")
+    interpolation_n: int = Field(
+        default=6, ge=1, le=50, description="progressive IK waypoints per approach, n (Eq. 8)"
+    )
+    compensation: Compensation = Field(
+        default=Compensation(), description="collision compensation of pre-grasp targets (Eq. 9)"
+    )
 
     @property
     def object_names(self) -> tuple[str, ...]:

@@ -13,7 +13,8 @@ declarations by reference instead of copying them::
 
 A reused skill keeps its name, arm, type and object; its demo segment is found in
 *this* spec's demo (``segment: auto`` unless overridden), since a long-horizon
-task has one demo of its own.
+task has one demo of its own. An included spec may be YAML or the ``.vlb`` DSL
+(``include pouring "pouring.yaml"`` and ``object pouring.bottle`` in the DSL).
 """
 
 from __future__ import annotations

@@ -1,4 +1,10 @@
-"""Load task spec YAML files into :class:`~vlbc.compiler.spec.TaskSpec` with located errors.
+"""Load task spec files into :class:`~vlbc.compiler.spec.TaskSpec` with located errors.
+
+A spec is read in two steps: the text becomes a :class:`SpecDocument` (plain data plus
+the position of every value), then :func:`validate_document` expands ``include``/``use``
+and validates it. YAML is parsed here; ``.vlb`` files are parsed by
+:mod:`vlbc.compiler.dsl` into the same document, so both syntaxes share validation and
+error messages.
 
 The YAML text is composed (never constructed) with PyYAML's safe loader, so no tag can
 run code: explicit tags and aliases are rejected, and only plain strings, numbers,
@@ -12,6 +18,7 @@ that points at the offending text::
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import re
 import types
@@ -20,7 +27,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Any, Final, Literal
 
 import yaml
 from pydantic import BaseModel, ValidationError
@@ -32,6 +39,12 @@ from .spec import TaskSpec
 
 Loc = tuple[str | int, ...]
 """A path into the spec document: mapping keys and list indices."""
+
+SpecSyntax = Literal["yaml", "dsl"]
+"""The two ways to write a spec: YAML or the ``.vlb`` DSL."""
+
+DSL_SUFFIX: Final = ".vlb"
+"""File suffix of specs written in the DSL (:mod:`vlbc.compiler.dsl`)."""
 
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
@@ -74,6 +87,34 @@ _BOUND_CTX = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt
 
 
 @dataclass(frozen=True)
+class SpecDocument:
+    """A spec file's plain data and where each part was written, before validation.
+
+    Both syntaxes (YAML and the DSL) parse into this, so validation and its error
+    messages are shared.
+
+    Attributes:
+        path: the spec file (``<string>`` for text not read from a file).
+        root: the document as plain data (dicts, lists, strings, numbers, booleans, None).
+        starts: start of every value, keyed by its path in the document; ``()`` is the root.
+        keys: start of every mapping key (DSL: the keyword or token naming the field),
+            keyed by the path of its value.
+        ends: end (line, column) of every mapping, keyed by its path; a missing field
+            sorts there.
+    """
+
+    path: str
+    root: object
+    starts: Mapping[Loc, SourceLocation]
+    keys: Mapping[Loc, SourceLocation]
+    ends: Mapping[Loc, tuple[int, int]]
+
+    def locate(self, loc: Loc) -> SourceLocation:
+        """Where ``loc`` was written, or its nearest written ancestor."""
+        return _nearest(self.starts, loc, self.path)
+
+
+@dataclass(frozen=True)
 class LoadedSpec:
     """A validated task spec and where each of its parts was written.
 
@@ -109,64 +150,113 @@ class LoadedSpec:
 
 
 def load_spec(path: str | Path) -> LoadedSpec:
-    """Read and validate a task spec file.
+    """Read and validate a task spec file (YAML, or the ``.vlb`` DSL by its suffix).
 
     Args:
-        path: the spec YAML file.
+        path: the spec file; ``.vlb`` files are read as the DSL (:mod:`vlbc.compiler.dsl`),
+            any other as YAML.
 
     Returns:
         The validated spec with the source location of each value.
 
     Raises:
-        SpecError: the file cannot be read, is not valid YAML, or is not a valid spec.
+        SpecError: the file cannot be read, is not valid YAML or DSL, or is not a valid spec.
+    """
+    return validate_document(read_document(path))
+
+
+def parse_spec_text(text: str, path: str = "<string>") -> LoadedSpec:
+    """Validate a task spec given as text.
+
+    Args:
+        text: the YAML document, or DSL text when ``path`` ends in ``.vlb``.
+        path: the name used in error locations and to resolve the demo and include paths.
+
+    Returns:
+        The validated spec with the source location of each value.
+
+    Raises:
+        SpecError: the text is not valid YAML or DSL, or is not a valid spec.
+    """
+    return validate_document(parse_document(text, path))
+
+
+def spec_syntax(path: str | Path) -> SpecSyntax:
+    """The syntax a spec file is written in, from its suffix (``.vlb``: DSL, else YAML)."""
+    return "dsl" if Path(path).suffix == DSL_SUFFIX else "yaml"
+
+
+def read_document(path: str | Path) -> SpecDocument:
+    """Read a spec file into plain data with source positions, without validating it.
+
+    Args:
+        path: the spec file (YAML, or the DSL for a ``.vlb`` suffix).
+
+    Returns:
+        The document as written: ``use:`` entries are not expanded yet.
+
+    Raises:
+        SpecError: the file cannot be read or is not valid YAML or DSL.
     """
     name = str(path)
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:
-        raise SpecError(_start(name), "spec file not found", "an existing task spec YAML file") from None
+        raise SpecError(_start(name), "spec file not found", "an existing task spec file") from None
     except IsADirectoryError:
-        raise SpecError(_start(name), "is a directory, not a spec file", "a task spec YAML file") from None
+        raise SpecError(_start(name), "is a directory, not a spec file", "a task spec file") from None
     except OSError as exc:
         raise SpecError(_start(name), f"cannot read the spec file: {exc.strerror or exc}") from None
-    return parse_spec_text(_decode(data, name), name)
+    return parse_document(_decode(data, name), name)
 
 
-def parse_spec_text(text: str, path: str = "<string>") -> LoadedSpec:
-    """Validate a task spec given as YAML text.
+def parse_document(text: str, path: str = "<string>") -> SpecDocument:
+    """Parse spec text into plain data with source positions, without validating it.
 
     Args:
-        text: the YAML document.
-        path: the name used in error locations and to resolve the demo path.
+        text: the spec text, YAML or (for a ``.vlb`` path) DSL.
+        path: the name used in error locations; its suffix selects the syntax.
+
+    Returns:
+        The document as written.
+
+    Raises:
+        SpecError: the text is not valid YAML or DSL.
+    """
+    if spec_syntax(path) == "dsl":
+        from .dsl import parse_dsl  # dsl builds SpecDocuments, so it imports this module
+
+        return parse_dsl(text, path)
+    return _parse_yaml(text, path)
+
+
+def validate_document(document: SpecDocument) -> LoadedSpec:
+    """Expand ``include``/``use``, validate against the spec models and check semantics.
+
+    Args:
+        document: a parsed spec document (YAML or DSL).
 
     Returns:
         The validated spec with the source location of each value.
 
     Raises:
-        SpecError: the text is not valid YAML or is not a valid spec.
+        SpecError: the first problem by file position, located at the offending text.
     """
-    try:
-        root = _compose(text, path)
-        if root is None:
-            raise SpecError(
-                _start(path), "the spec file is empty", "a YAML mapping with the task spec fields"
-            )
-        doc = _Document(path)
-        doc.root = doc.convert(root, ())
-    except RecursionError:
-        raise SpecError(_start(path), "the spec is nested too deeply") from None
-    if isinstance(doc.root, dict):
+    path = document.path
+    root = document.root
+    if isinstance(root, dict):
         with spec_include.loading(Path(path)):
-            doc.root = spec_include.expand(doc.root, Path(path), doc.locate, load_spec)
+            root = spec_include.expand(root, Path(path), document.locate, load_spec)
+    expanded = dataclasses.replace(document, root=root)
     try:
-        spec = TaskSpec.model_validate(doc.root)
+        spec = TaskSpec.model_validate(root)
     except ValidationError as exc:
-        raise _first_validation_error(exc, doc) from None
+        raise _first_validation_error(exc, expanded) from None
     loaded = LoadedSpec(
         spec=spec,
         path=Path(path),
-        locations=types.MappingProxyType(doc.starts),
-        key_locations=types.MappingProxyType(doc.keys),
+        locations=types.MappingProxyType(dict(document.starts)),
+        key_locations=types.MappingProxyType(dict(document.keys)),
     )
     _check_semantics(loaded)
     return loaded
@@ -271,6 +361,20 @@ def _compose(text: str, path: str) -> yaml.Node | None:
         raise SpecError(_start(path), f"YAML syntax error: {exc}") from None
 
 
+def _parse_yaml(text: str, path: str) -> SpecDocument:
+    try:
+        root = _compose(text, path)
+        if root is None:
+            raise SpecError(
+                _start(path), "the spec file is empty", "a YAML mapping with the task spec fields"
+            )
+        builder = _Document(path)
+        value = builder.convert(root, ())
+    except RecursionError:
+        raise SpecError(_start(path), "the spec is nested too deeply") from None
+    return SpecDocument(path, value, builder.starts, builder.keys, builder.ends)
+
+
 class _Document:
     """Converts composed YAML nodes to plain Python values, recording positions."""
 
@@ -279,11 +383,7 @@ class _Document:
         self.starts: dict[Loc, SourceLocation] = {}
         self.keys: dict[Loc, SourceLocation] = {}
         self.ends: dict[Loc, tuple[int, int]] = {}
-        self.root: object = None
         self._constructor = yaml.constructor.SafeConstructor()
-
-    def locate(self, loc: Loc) -> SourceLocation:
-        return _nearest(self.starts, loc, self.path)
 
     def convert(self, node: yaml.Node, loc: Loc) -> object:
         self.starts[loc] = _mark_location(node.start_mark, self.path)
@@ -332,7 +432,12 @@ class _Document:
         if tag == _YAML_TAG + "null":
             return None
         if tag in _PLAIN_TAGS:
-            return self._constructor.construct_object(node, deep=True)
+            try:
+                return self._constructor.construct_object(node, deep=True)
+            except ValueError:  # an integer beyond Python's digit limit
+                raise SpecError(
+                    _mark_location(node.start_mark, self.path), "the number is too long", "a number"
+                ) from None
         raise SpecError(_mark_location(node.start_mark, self.path), f"unsupported YAML value type {tag}")
 
 
@@ -358,7 +463,7 @@ class _Issue:
     order: int
 
 
-def _first_validation_error(exc: ValidationError, doc: _Document) -> SpecError:
+def _first_validation_error(exc: ValidationError, doc: SpecDocument) -> SpecError:
     """The first (by file position) validation error of ``exc`` as a located SpecError."""
     issues = [_issue(err, doc, i) for i, err in enumerate(exc.errors(include_url=False))]
     candidates: list[tuple[tuple[int, int, int], SpecError]] = []
@@ -371,7 +476,7 @@ def _first_validation_error(exc: ValidationError, doc: _Document) -> SpecError:
     return min(candidates, key=lambda c: c[0])[1]
 
 
-def _issue(err: ErrorDetails, doc: _Document, order: int) -> _Issue:
+def _issue(err: ErrorDetails, doc: SpecDocument, order: int) -> _Issue:
     """Map a pydantic error location onto the document, skipping union member tags."""
     raw = tuple(err["loc"])
     value: object = doc.root
@@ -393,7 +498,7 @@ def _issue(err: ErrorDetails, doc: _Document, order: int) -> _Issue:
     return _Issue(tuple(loc), branch, depth, err, order)
 
 
-def _drop_mismatched_members(issues: list[_Issue], doc: _Document) -> list[_Issue | SpecError]:
+def _drop_mismatched_members(issues: list[_Issue], doc: SpecDocument) -> list[_Issue | SpecError]:
     """For union fields, keep only errors of members that accept the value's type.
 
     A mapping given for ``segment`` should be reported by the mapping member (a missing
@@ -417,7 +522,7 @@ def _drop_mismatched_members(issues: list[_Issue], doc: _Document) -> list[_Issu
     return result
 
 
-def _union_error(loc: Loc, members: list[_Issue], doc: _Document) -> SpecError:
+def _union_error(loc: Loc, members: list[_Issue], doc: SpecDocument) -> SpecError:
     value = members[0].error["input"]
     name = str(loc[-1]) if loc and isinstance(loc[-1], str) else ""
     expected = _UNION_EXPECTED.get(name) or "one of: " + ", ".join(str(m.branch) for m in members)
@@ -426,7 +531,7 @@ def _union_error(loc: Loc, members: list[_Issue], doc: _Document) -> SpecError:
     return SpecError(doc.locate(loc), problem, expected)
 
 
-def _sort_key(issue: _Issue, doc: _Document) -> tuple[int, int, int]:
+def _sort_key(issue: _Issue, doc: SpecDocument) -> tuple[int, int, int]:
     """File position of an issue; a missing field sorts at the end of its mapping."""
     kind = issue.error["type"]
     if kind == "missing":
@@ -437,7 +542,7 @@ def _sort_key(issue: _Issue, doc: _Document) -> tuple[int, int, int]:
     return (location.line, location.column, issue.order)
 
 
-def _issue_location(issue: _Issue, doc: _Document) -> SourceLocation:
+def _issue_location(issue: _Issue, doc: SpecDocument) -> SourceLocation:
     kind = issue.error["type"]
     if kind == "extra_forbidden" and issue.loc in doc.keys:
         return doc.keys[issue.loc]
@@ -446,7 +551,7 @@ def _issue_location(issue: _Issue, doc: _Document) -> SourceLocation:
     return doc.locate(issue.loc)
 
 
-def _issue_error(issue: _Issue, doc: _Document) -> SpecError:
+def _issue_error(issue: _Issue, doc: SpecDocument) -> SpecError:
     """Phrase one pydantic error as a SpecError located at the offending text."""
     err = issue.error
     kind = err["type"]

@@ -7,9 +7,17 @@ from pathlib import Path
 
 import pytest
 
-from vlbc.compiler.errors import SpecError
+from vlbc.compiler.errors import SourceLocation, SpecError
 from vlbc.compiler.spec import AnchorType, Arm, ObjectKind, SegmentOverride, SkillType
-from vlbc.compiler.spec_loader import LoadedSpec, load_spec, parse_spec_text, spec_json_schema
+from vlbc.compiler.spec_loader import (
+    LoadedSpec,
+    load_spec,
+    parse_spec_text,
+    read_document,
+    spec_json_schema,
+    spec_syntax,
+    validate_document,
+)
 
 POURING = """\
 version: 1
@@ -489,3 +497,32 @@ def test_non_utf8_file_is_a_located_spec_error(tmp_path: Path) -> None:
 def test_deeply_nested_yaml_is_a_spec_error() -> None:
     with pytest.raises(SpecError, match="nested too deeply"):
         parse_spec_text("task: " + "[" * 5000 + "]" * 5000)
+
+
+def test_an_integer_beyond_pythons_digit_limit_is_a_located_spec_error(tmp_path: Path) -> None:
+    text = MINIMAL + "interpolation_n: " + "9" * 5000 + "\n"
+
+    err = spec_error(tmp_path, text)
+
+    assert_located(err, tmp_path / "spec.yaml", *position_of(text, "9999"))
+    assert "too long" in err.problem
+
+
+def test_the_suffix_selects_the_syntax(tmp_path: Path) -> None:
+    dsl = 'task wiping\ndemo "wiping_demo.npz"\nobject sponge "the yellow sponge"\n'
+    dsl += "skill wipe right SC on sponge\n"
+    path = write_spec(tmp_path, dsl, "spec.vlb")
+
+    assert spec_syntax(path) == "dsl" and spec_syntax(tmp_path / "spec.yaml") == "yaml"
+    assert load_spec(path).spec == parse_spec_text(MINIMAL).spec
+
+
+def test_read_document_keeps_positions_without_validating(tmp_path: Path) -> None:
+    path = write_spec(tmp_path, MINIMAL.replace("arm: right", "arm: middle"))
+
+    document = read_document(path)
+
+    assert isinstance(document.root, dict) and document.root["skills"][0]["arm"] == "middle"
+    assert document.locate(("skills", 0, "arm")) == SourceLocation(str(path), 8, 10)
+    with pytest.raises(SpecError, match="invalid value 'middle'"):
+        validate_document(document)

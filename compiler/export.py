@@ -1,0 +1,333 @@
+"""Exports of a compiled tree: Graphviz DOT / SVG and BehaviorTree.CPP v4 XML.
+
+* :func:`to_dot` draws every skill subtree in a cluster tinted by its state dependence
+  (SC blue, SI green), composites and the re-observation decorator with their own
+  shapes, and, given a run's last statuses, fills each node with its status colour.
+* :func:`to_svg` renders that DOT with Graphviz's ``dot`` program when it is installed.
+* :func:`to_btcpp_xml` writes the tree in the BehaviorTree.CPP v4 XML format
+  (``<root BTCPP_format="4">``, one ``<BehaviorTree>`` and a ``<TreeNodesModel>``
+  declaring every custom node with its input ports), so Groot2 can open it. Sequences
+  map to ``Sequence`` (py_trees ``memory=True`` has its semantics), parallels to
+  ``Parallel`` with the success and failure counts of py_trees' ``SuccessOnAll``, the
+  re-observation decorator to the custom decorator ``ReObserve`` and leaves to custom
+  actions whose parameters are ports.
+
+Node ids are the stable ids of :func:`~vlbc.compiler.tree_ir.node_ids`.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from vlbc.compiler.errors import MissingToolError
+from vlbc.compiler.tree_ir import NodeIR, TreeIR
+
+BTCPP_FORMAT = "4"
+DOT_TIMEOUT_S = 60.0
+
+# --------------------------------------------------------------------------- DOT
+
+SKILL_FILL = {"SC": "#e3effb", "SI": "#e5f4e0"}
+SKILL_PEN = {"SC": "#5b8fc7", "SI": "#5fa35a"}
+STATUS_FILL = {"SUCCESS": "#a5d6a7", "FAILURE": "#ef9a9a", "RUNNING": "#fff59d", "INVALID": "#e0e0e0"}
+_DOT_SHAPES = {
+    "sequence": 'shape=box, style="rounded,filled"',
+    "parallel": 'shape=box, peripheries=2, style="rounded,filled"',
+    "reobserve": "shape=hexagon, style=filled",
+}
+_DOT_LEAF_SHAPE = "shape=ellipse, style=filled"
+_DOT_FILL = {"reobserve": "#fde6c8"}
+_DOT_DEFAULT_FILL = "#ffffff"
+_DOT_MARKS = {"sequence": "→ ", "parallel": "⇉ ", "reobserve": "◎ "}
+
+
+def _dot_quote(text: str) -> str:
+    """A DOT double-quoted string."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def to_dot(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
+    """The tree as a Graphviz ``digraph``.
+
+    Args:
+        tree: the compiled tree.
+        statuses: optional last status per node id; a node with one is filled with
+            :data:`STATUS_FILL` of it (and its label names it).
+
+    Returns:
+        DOT text: one node statement per IR node (named by its node id), one edge per
+        parent-child link in child order, skill subtrees in ``cluster_<skill>`` clusters.
+    """
+    title = f"{tree.task} ({tree.robot}) · {len(tree.skills)} skills · SC blue, SI green"
+    lines = [
+        f"digraph {_dot_quote(tree.task)} {{",
+        f"  graph [rankdir=TB, fontname=Helvetica, fontsize=12, labelloc=t, label={_dot_quote(title)}];",
+        '  node [fontname=Helvetica, fontsize=10, color="#555555"];',
+        '  edge [color="#777777", arrowsize=0.6];',
+    ]
+    _dot_node(tree, tree.root, "0", statuses or {}, lines, "  ", None)
+    lines += _dot_edges(tree.root, "0")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _skill_root(node: NodeIR, in_skill: str | None) -> bool:
+    """Whether ``node`` is the top node of a skill subtree."""
+    return node.skill is not None and in_skill is None and node.kind in ("sequence", "reobserve")
+
+
+def _dot_node(
+    tree: TreeIR,
+    node: NodeIR,
+    node_id: str,
+    statuses: Mapping[str, str],
+    lines: list[str],
+    indent: str,
+    in_skill: str | None,
+) -> None:
+    """Append the statement of ``node`` and of its subtree (a cluster when it starts a skill)."""
+    inner = indent
+    if _skill_root(node, in_skill):
+        assert node.skill is not None
+        skill = tree.skill(node.skill)
+        label = f"{skill.name} · {skill.type} · {'+'.join(skill.arms)} · {skill.object}"
+        lines += [
+            f"{indent}subgraph {_dot_quote('cluster_' + skill.name)} {{",
+            f'{indent}  label={_dot_quote(label)}; style="rounded,filled"; '
+            f"fillcolor={_dot_quote(SKILL_FILL[skill.type])}; color={_dot_quote(SKILL_PEN[skill.type])};",
+        ]
+        inner, in_skill = indent + "  ", skill.name
+    shape = _DOT_SHAPES.get(node.kind, _DOT_LEAF_SHAPE)
+    label = _DOT_MARKS.get(node.kind, "") + node.name
+    fill = _DOT_FILL.get(node.kind, _DOT_DEFAULT_FILL)
+    status = statuses.get(node_id)
+    if status:
+        fill = STATUS_FILL.get(status, _DOT_DEFAULT_FILL)
+        label += f"\n[{status}]"
+    attrs = f"label={_dot_quote(label)}, {shape}, fillcolor={_dot_quote(fill)}"
+    lines.append(f"{inner}{_dot_quote(node_id)} [{attrs}];")
+    for i, child in enumerate(node.children):
+        _dot_node(tree, child, f"{node_id}.{i}", statuses, lines, inner, in_skill)
+    if inner != indent:
+        lines.append(f"{indent}}}")
+
+
+def _dot_edges(node: NodeIR, node_id: str) -> list[str]:
+    """Edge statements parent -> child for the whole subtree, depth first."""
+    out = []
+    for i, child in enumerate(node.children):
+        child_id = f"{node_id}.{i}"
+        out.append(f"  {_dot_quote(node_id)} -> {_dot_quote(child_id)};")
+        out += _dot_edges(child, child_id)
+    return out
+
+
+def to_svg(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
+    """The DOT drawing of :func:`to_dot` rendered to SVG by Graphviz's ``dot``.
+
+    Raises:
+        MissingToolError: Graphviz's ``dot`` is not on the PATH.
+    """
+    dot = shutil.which("dot")
+    if dot is None:
+        raise MissingToolError(
+            "dot",
+            "--format svg",
+            ("install graphviz (e.g. `apt install graphviz`)", "use --format dot and render it elsewhere"),
+        )
+    done = subprocess.run(
+        [dot, "-Tsvg"],
+        input=to_dot(tree, statuses),
+        capture_output=True,
+        text=True,
+        timeout=DOT_TIMEOUT_S,
+        check=False,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(f"dot failed on the generated graph: {done.stderr.strip()}")
+    return done.stdout
+
+
+# --------------------------------------------------------------------------- BehaviorTree.CPP v4
+
+
+@dataclass(frozen=True)
+class Port:
+    """An input port of a custom BehaviorTree.CPP node type.
+
+    Attributes:
+        name: port name (an XML attribute of the node).
+        type: C++ type name shown by Groot2.
+        description: what the port carries.
+    """
+
+    name: str
+    type: str
+    description: str
+
+
+@dataclass(frozen=True)
+class NodeType:
+    """A custom BehaviorTree.CPP node type declared in ``TreeNodesModel``.
+
+    Attributes:
+        id: the XML tag and ``ID``.
+        category: ``Action`` or ``Decorator``.
+        ports: its input ports, in attribute order.
+    """
+
+    id: str
+    category: str
+    ports: tuple[Port, ...]
+
+
+_SKILL = Port("skill", "std::string", "the skill this node belongs to")
+_ARMS = Port("arms", "std::string", "the arms it commands, ';'-separated")
+_OBJECT = Port("object", "std::string", "the skill's reference object")
+
+NODE_TYPES: dict[str, NodeType] = {
+    "reobserve": NodeType(
+        "ReObserve",
+        "Decorator",
+        (
+            _SKILL,
+            _ARMS,
+            _OBJECT,
+            Port("epsilon_m", "double", "anchor deviation that rebuilds the child (Eq. 10), metres"),
+        ),
+    ),
+    "ground": NodeType(
+        "Ground",
+        "Action",
+        (_SKILL, _ARMS, _OBJECT, Port("prompt", "std::string", "language prompt given to the grounder")),
+    ),
+    "adapt": NodeType(
+        "Adapt",
+        "Action",
+        (
+            _SKILL,
+            _ARMS,
+            _OBJECT,
+            Port("as_grasped", "bool", "reuse the state change measured before the grasp"),
+        ),
+    ),
+    "compensate": NodeType(
+        "Compensate",
+        "Action",
+        (
+            _SKILL,
+            _ARMS,
+            _OBJECT,
+            Port("base_m", "double", "pre-grasp clearance (Eq. 9), metres"),
+            Port("z_m", "double", "vertical pre-grasp clearance (Eq. 9), metres"),
+        ),
+    ),
+    "plan_approach": NodeType(
+        "PlanApproach",
+        "Action",
+        (_SKILL, _ARMS, _OBJECT, Port("n", "int", "progressive IK waypoints (Eq. 8)")),
+    ),
+    "plan_replay": NodeType(
+        "PlanReplay",
+        "Action",
+        (
+            _SKILL,
+            _ARMS,
+            _OBJECT,
+            Port("bridge_n", "int", "waypoints of the bridge to the demo segment"),
+            Port("demo_start_s", "double", "segment start in demo time, seconds"),
+            Port("demo_end_s", "double", "segment end in demo time, seconds"),
+        ),
+    ),
+    "time": NodeType("TimeTrajectory", "Action", (_SKILL, _ARMS, _OBJECT)),
+    "follow": NodeType("Follow", "Action", (_SKILL, _ARMS, _OBJECT)),
+    "gripper": NodeType(
+        "Gripper",
+        "Action",
+        (_SKILL, _ARMS, _OBJECT, Port("event", "std::string", "close or open")),
+    ),
+}
+
+
+def _port_values(tree: TreeIR, node: NodeIR) -> dict[str, str]:
+    """The port attribute values of a custom node, by port name."""
+    assert node.skill is not None
+    skill = tree.skill(node.skill)
+    settings = tree.settings
+    values = {"skill": skill.name, "arms": ";".join(node.arms or skill.arms), "object": skill.object}
+    extra: dict[str, Callable[[], str]] = {
+        "epsilon_m": lambda: f"{settings.reobserve_m:g}",
+        "prompt": lambda: tree.object(skill.object).prompt,
+        "as_grasped": lambda: str(skill.holds_object).lower(),
+        "base_m": lambda: f"{settings.compensation_base_m:g}",
+        "z_m": lambda: f"{settings.compensation_z_m:g}",
+        "n": lambda: str(settings.interpolation_n),
+        "bridge_n": lambda: str(settings.interpolation_n),
+        "demo_start_s": lambda: f"{skill.start_s:g}",
+        "demo_end_s": lambda: f"{skill.end_s:g}",
+        "event": lambda: skill.gripper_events.get(node.arms[0], "") if node.arms else "",
+    }
+    for port in NODE_TYPES[node.kind].ports:
+        if port.name not in values:
+            values[port.name] = extra[port.name]()
+    return values
+
+
+def _bt_element(tree: TreeIR, node: NodeIR) -> ET.Element:
+    """The XML element of ``node`` and its subtree."""
+    if node.kind == "sequence":
+        elem = ET.Element("Sequence", {"name": node.name})
+    elif node.kind == "parallel":
+        count = str(len(node.children))
+        elem = ET.Element("Parallel", {"name": node.name, "success_count": count, "failure_count": "1"})
+    else:
+        elem = ET.Element(NODE_TYPES[node.kind].id, {"name": node.name, **_port_values(tree, node)})
+    elem.extend(_bt_element(tree, child) for child in node.children)
+    return elem
+
+
+def _used_kinds(node: NodeIR) -> list[str]:
+    """The custom node kinds under ``node``, in first-use order."""
+    kinds = [node.kind] if node.kind in NODE_TYPES else []
+    for child in node.children:
+        kinds += [k for k in _used_kinds(child) if k not in kinds]
+    return kinds
+
+
+def _nodes_model(kinds: list[str]) -> ET.Element:
+    """``<TreeNodesModel>`` declaring the custom node types of ``kinds`` with their ports."""
+    model = ET.Element("TreeNodesModel")
+    for kind in kinds:
+        node_type = NODE_TYPES[kind]
+        decl = ET.SubElement(model, node_type.category, {"ID": node_type.id, "editable": "true"})
+        for port in node_type.ports:
+            ET.SubElement(decl, "input_port", {"name": port.name, "type": port.type}).text = port.description
+    return model
+
+
+def bt_tree_id(tree: TreeIR) -> str:
+    """The ``BehaviorTree`` ID of a tree: its task name."""
+    return tree.task
+
+
+def to_btcpp_xml(tree: TreeIR) -> str:
+    """The tree as a BehaviorTree.CPP v4 XML document (opens in Groot2).
+
+    Returns:
+        ``<root BTCPP_format="4" main_tree_to_execute=TASK>`` holding one
+        ``<BehaviorTree ID=TASK>`` (one element per IR node, in child order) and a
+        ``<TreeNodesModel>`` declaring every custom node type used, with its input ports.
+    """
+    root = ET.Element("root", {"BTCPP_format": BTCPP_FORMAT, "main_tree_to_execute": bt_tree_id(tree)})
+    origin = f" {tree.task}: compiled by vlbc from {tree.spec_path} (hash {tree.source_hash[:12]}) "
+    root.append(ET.Comment(origin))
+    behavior_tree = ET.SubElement(root, "BehaviorTree", {"ID": bt_tree_id(tree)})
+    behavior_tree.append(_bt_element(tree, tree.root))
+    root.append(_nodes_model(_used_kinds(tree.root)))
+    ET.indent(root, space="  ")
+    body = ET.tostring(root, encoding="unicode")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"

@@ -1,0 +1,139 @@
+"""Tree exports: Graphviz DOT / SVG and BehaviorTree.CPP v4 XML."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+from vlbc.compiler.errors import MissingToolError
+from vlbc.compiler.export import NODE_TYPES, STATUS_FILL, to_btcpp_xml, to_dot, to_svg
+from vlbc.compiler.tree_ir import TreeIR, node_ids
+
+NODE_STATEMENT = re.compile(r'^\s*"([0-9.]+)" \[(.*)\];$', re.MULTILINE)
+EDGE_STATEMENT = re.compile(r'^\s*"([0-9.]+)" -> "([0-9.]+)";$', re.MULTILINE)
+
+
+def test_dot_has_one_node_per_ir_node_and_one_edge_per_link(pouring_tree: TreeIR) -> None:
+    dot = to_dot(pouring_tree)
+    ids = node_ids(pouring_tree.root)
+    assert dot.startswith('digraph "pouring" {') and dot.rstrip().endswith("}")
+    assert dot.count("{") == dot.count("}")
+    assert [m.group(1) for m in NODE_STATEMENT.finditer(dot)] == list(ids)
+    edges = [(m.group(1), m.group(2)) for m in EDGE_STATEMENT.finditer(dot)]
+    assert edges == [(i.rsplit(".", 1)[0], i) for i in ids if i != "0"]
+
+
+def test_dot_puts_every_skill_in_a_cluster_coloured_by_si_sc(pouring_tree: TreeIR) -> None:
+    dot = to_dot(pouring_tree)
+    for skill in pouring_tree.skills:
+        block = dot.split(f'subgraph "cluster_{skill.name}" {{', 1)[1].split("\n  }", 1)[0]
+        assert f"· {skill.type} ·" in block
+        assert ("#e3effb" if skill.type == "SC" else "#e5f4e0") in block
+
+
+@pytest.mark.filterwarnings("ignore")
+def test_dot_parses_with_pydot_when_available(pouring_tree: TreeIR) -> None:
+    pydot = pytest.importorskip("pydot")
+    graphs = pydot.graph_from_dot_data(to_dot(pouring_tree))
+    assert graphs is not None and len(graphs) == 1
+    assert len(graphs[0].get_subgraphs()) == len(pouring_tree.skills)
+
+
+def test_dot_fills_nodes_with_their_status_colour(pouring_tree: TreeIR) -> None:
+    dot = to_dot(pouring_tree, {"0": "RUNNING", "0.1": "FAILURE"})
+    attrs = {m.group(1): m.group(2) for m in NODE_STATEMENT.finditer(dot)}
+    assert STATUS_FILL["RUNNING"] in attrs["0"] and "[RUNNING]" in attrs["0"]
+    assert STATUS_FILL["FAILURE"] in attrs["0.1"]
+    assert not any(colour in attrs["0.2"] for colour in STATUS_FILL.values())
+
+
+def test_dot_escapes_quotes_in_names(pouring_tree: TreeIR) -> None:
+    root = pouring_tree.root.model_copy(update={"name": 'say "hi" \\ now'})
+    dot = to_dot(pouring_tree.model_copy(update={"root": root}))
+    assert '"0" [label="→ say \\"hi\\" \\\\ now"' in dot
+
+
+def test_svg_without_graphviz_names_the_missing_program(
+    pouring_tree: TreeIR, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(MissingToolError, match=r"install graphviz.*--format dot"):
+        to_svg(pouring_tree)
+
+
+def test_svg_pipes_the_dot_text_through_graphviz(
+    pouring_tree: TreeIR, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    fake_dot = tmp_path / "dot"
+    fake_dot.write_text('#!/bin/sh\necho "<svg>$(wc -l)</svg>"\n')
+    fake_dot.chmod(0o755)
+    monkeypatch.setattr(shutil, "which", lambda name: str(fake_dot) if name == "dot" else None)
+    svg = to_svg(pouring_tree)
+    assert svg.strip() == f"<svg>{to_dot(pouring_tree).count(chr(10))}</svg>"
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz is not installed")
+def test_svg_renders_with_graphviz(pouring_tree: TreeIR) -> None:
+    svg = to_svg(pouring_tree)
+    assert "<svg" in svg and "approach_bottle" in svg
+
+
+def _xml(tree: TreeIR) -> ET.Element:
+    return ET.fromstring(to_btcpp_xml(tree))
+
+
+def test_xml_has_the_behaviortree_cpp_v4_structure(pouring_tree: TreeIR) -> None:
+    root = _xml(pouring_tree)
+    assert root.tag == "root" and root.get("BTCPP_format") == "4"
+    trees = root.findall("BehaviorTree")
+    assert len(trees) == 1 and trees[0].get("ID") == root.get("main_tree_to_execute") == "pouring"
+    assert len(trees[0]) == 1 and trees[0][0].tag == "Sequence"
+    assert root.find("TreeNodesModel") is not None
+
+
+def test_xml_has_one_element_per_ir_node_in_the_same_order(pouring_tree: TreeIR) -> None:
+    tree_elem = _xml(pouring_tree).find("BehaviorTree")
+    assert tree_elem is not None
+    elements = list(tree_elem.iter())[1:]
+    ir_nodes = list(node_ids(pouring_tree.root).values())
+    assert len(elements) == len(ir_nodes)
+    assert [e.get("name") for e in elements] == [n.name for n in ir_nodes]
+
+
+def test_xml_declares_every_custom_node_with_the_ports_it_uses(pouring_tree: TreeIR) -> None:
+    root = _xml(pouring_tree)
+    model = root.find("TreeNodesModel")
+    assert model is not None
+    declared = {d.get("ID"): (d.tag, [p.get("name") for p in d.findall("input_port")]) for d in model}
+    builtin = {"Sequence", "Parallel"}
+    tree_elem = root.find("BehaviorTree")
+    assert tree_elem is not None
+    used = [e for e in tree_elem.iter() if e.tag not in builtin and e.tag != "BehaviorTree"]
+    assert used and {e.tag for e in used} == set(declared)
+    for elem in used:
+        category, ports = declared[elem.tag]
+        assert sorted(elem.keys()) == sorted(["name", *ports])
+        assert category == ("Decorator" if elem.tag == "ReObserve" else "Action")
+    assert {t.id for t in NODE_TYPES.values()} >= set(declared)
+
+
+def test_xml_parallels_succeed_on_all_children_and_fail_on_one(pouring_tree: TreeIR) -> None:
+    parallels = list(_xml(pouring_tree).iter("Parallel"))
+    assert parallels
+    for par in parallels:
+        assert par.get("success_count") == str(len(par)) and par.get("failure_count") == "1"
+
+
+def test_xml_ports_carry_the_skill_parameters(pouring_tree: TreeIR) -> None:
+    root = _xml(pouring_tree)
+    reobserve = next(root.iter("ReObserve"))
+    assert reobserve.get("epsilon_m") == "0.01" and reobserve.get("object") in ("mug", "bottle")
+    grippers = {(g.get("skill"), g.get("arms"), g.get("event")) for g in root.iter("Gripper")}
+    assert ("grasp_bottle", "right", "close") in grippers
+    replay = next(e for e in root.iter("PlanReplay") if e.get("skill") == "pour")
+    assert replay.get("arms") == "left;right"
+    assert float(replay.get("demo_end_s", "nan")) == pytest.approx(pouring_tree.skill("pour").end_s, abs=1e-3)
