@@ -78,17 +78,19 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
 def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.compiler.tree_ir import load_tree
     from vlbc.runtime.episode import run_episode
+    from vlbc.runtime.trace import TraceRecorder
     from vlbc.runtime.video import VideoRecorder
 
     tree = load_tree(_tree_path(args.tree))
     _choices(args.setting, SETTINGS, "--setting")
     _choices(args.method, METHODS, "--method")
     video = VideoRecorder(Path(args.video)) if args.video else None
+    trace = TraceRecorder(Path(args.trace)) if args.trace else None
     print(
         f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
         flush=True,
     )
-    result = run_episode(tree, _config(args, args.seed), on_frame=video)
+    result = run_episode(tree, _config(args, args.seed), on_frame=video, trace=trace)
     for event in result.interference_log:
         print(
             f"interference at {event.time_s:.2f} s: object moved by {[round(v, 3) for v in event.offset_m]} m"
@@ -99,6 +101,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     if video is not None:
         print(f"wrote {video.path} ({video.write()} frames)")
+    if trace is not None:
+        print(f"wrote {trace.path} ({trace.n_records} records; `vlbc view {trace.path}` replays it)")
     verdict = "SUCCESS" if result.success else "FAILURE"
     print(f"{verdict}: {result.reason} [{result.sim_time_s:.1f} s simulated, {result.wall_s:.1f} s wall]")
     return EXIT_OK if result.success else EXIT_TASK_FAILED
@@ -248,6 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a compiled tree in simulation")
     p.add_argument("tree", nargs="?", help="tree file (default: the last one compiled here)")
     p.add_argument("--video", help="write an MP4 of the scene camera")
+    p.add_argument("--trace", help="write a JSON Lines trace of the episode (for `vlbc view`)")
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("eval", help="evaluate specs over many seeded trials")

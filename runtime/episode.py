@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import py_trees
@@ -17,6 +18,7 @@ from vlbc.runtime.context import Repair, RunOptions, RuntimeContext, demo_anchor
 from vlbc.runtime.interference import Injector, InterferenceEvent
 from vlbc.runtime.kinematics import ArmKinematics
 from vlbc.runtime.leaves import EMPTY_GRASP_M
+from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.replay import ReplayDemo
 from vlbc.runtime.robot_description import RobotDescription, load_robot
 from vlbc.runtime.robot_io import RobotIO
@@ -25,6 +27,9 @@ from vlbc.runtime.sim_grounder import SimGrounder
 from vlbc.runtime.tasks.base import Placement, Task
 from vlbc.runtime.tasks.registry import make_task
 from vlbc.runtime.tree_builder import build_tree
+
+if TYPE_CHECKING:
+    from vlbc.runtime.trace import TraceRecorder
 
 METHODS = ("vlbiman", "replay")
 CAMERA = "scene"
@@ -92,16 +97,20 @@ class _Episode:
     placement: Placement
 
 
-def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episode:
+def _setup(
+    tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None, trace: TraceRecorder | None = None
+) -> _Episode:
     task = make_task(tree_ir.task)
     description = load_robot(tree_ir.robot)
     demo = demo if demo is not None else load_demo(Path(tree_ir.demo_path))
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
-    grounder = SimGrounder(
+    grounder: Grounder = SimGrounder(
         sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32))
     )
+    if trace is not None:
+        grounder = trace.wrap_grounder(grounder, tree_ir)
     ctx = RuntimeContext(
         io=RobotIO(sim, grounder, CAMERA),
         tree=tree_ir,
@@ -125,7 +134,11 @@ def _setup(tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None) -> _Episod
 
 
 def run_episode(
-    tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None = None, on_frame: FrameHook | None = None
+    tree_ir: TreeIR,
+    config: EpisodeConfig,
+    demo: Demo | None = None,
+    on_frame: FrameHook | None = None,
+    trace: TraceRecorder | None = None,
 ) -> EpisodeResult:
     """Run one episode in simulation and judge it from the final sim state.
 
@@ -134,21 +147,46 @@ def run_episode(
         config: seed, setting, interference, method and options.
         demo: the demo (loaded from the tree's demo path when None).
         on_frame: called every control period (for video recording).
+        trace: records the episode (``vlbc run --trace``); finished with the result.
     """
     wall0 = time.perf_counter()
-    ep = _setup(tree_ir, config, demo)
-    ep.sim.step(SETTLE_BEFORE_S)
-    status = _tick_until_done(ep, on_frame)
-    _settle(ep, on_frame)
+    ep = _setup(tree_ir, config, demo, trace)
+    try:
+        if trace is not None:
+            trace.begin(
+                tree_ir,
+                ep.tree,
+                seed=config.seed,
+                setting=config.setting,
+                method=config.method,
+                camera=ep.description.camera(CAMERA),
+                control_dt_s=ep.description.control_period_s,
+                kinematics=ep.ctx.kinematics,
+            )
+        ep.sim.step(SETTLE_BEFORE_S)
+        status = _tick_until_done(ep, on_frame, trace)
+        _settle(ep, on_frame, trace)
+        result = _judge(ep, status, wall0)
+    except BaseException:
+        if trace is not None:
+            trace.close()  # what was recorded stays readable, without a result line
+        raise
+    finally:
+        ep.sim.close()
+    if trace is not None:
+        trace.finish(result)
+    return result
+
+
+def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
     outcome = ep.task.evaluate(ep.sim, ep.placement)
     failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
     if status == Status.RUNNING:
         failure = failure or f"time limit: the tree was still running after {ep.task.time_limit_s:.0f} s"
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
     failure_class = None if outcome.success else classify_failure(ep, status)
-    ep.sim.close()
     return EpisodeResult(
-        seed=config.seed,
+        seed=ep.config.seed,
         success=bool(outcome.success),
         reason=reason,
         failure_class=failure_class,
@@ -187,11 +225,16 @@ def classify_failure(ep: _Episode, status: Status) -> str:
     return "dual-arm coordination" if len(last.arms) > 1 else "execution/grasp"
 
 
-def _tick_until_done(ep: _Episode, on_frame: FrameHook | None) -> Status:
+def _tick_until_done(ep: _Episode, on_frame: FrameHook | None, trace: TraceRecorder | None) -> Status:
     period = ep.description.control_period_s
     while ep.sim.time_s < ep.task.time_limit_s:
+        if trace is not None:
+            trace.sample(ep.sim)
         ep.tree.tick()
         status = ep.tree.root.status
+        if trace is not None:
+            events = ep.injector.events if ep.injector else ()
+            trace.after_tick(ep.tree, ep.sim.time_s, ep.ctx.repairs, events)
         if status in (Status.SUCCESS, Status.FAILURE):
             return status
         if ep.injector is not None:
@@ -203,10 +246,12 @@ def _tick_until_done(ep: _Episode, on_frame: FrameHook | None) -> Status:
     return Status.RUNNING
 
 
-def _settle(ep: _Episode, on_frame: FrameHook | None) -> None:
+def _settle(ep: _Episode, on_frame: FrameHook | None, trace: TraceRecorder | None) -> None:
     period = ep.description.control_period_s
     for _ in range(round(ep.task.settle_s / period)):
         ep.task.physics_hook(ep.sim)
+        if trace is not None:
+            trace.sample(ep.sim)
         if on_frame is not None:
             on_frame(ep.sim, ep.tree)
         ep.sim.step(period)

@@ -51,6 +51,7 @@ class ReObserve(py_trees.decorators.Decorator):
         self.bb = self.attach_blackboard_client(name=f"{skill.name}/{name}", namespace=f"/{skill.name}")
         self.bb.register_key(key="anchor", access=Access.WRITE)
         self.bb.register_key(key="trajectory", access=Access.WRITE)
+        self.bb.register_key(key="observed_anchor", access=Access.WRITE)  # for traces and displays
 
     def initialise(self) -> None:
         self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
@@ -70,6 +71,7 @@ class ReObserve(py_trees.decorators.Decorator):
         except VlbcError as exc:
             self.feedback_message = f"re-observation skipped: {exc}"
             return Status.RUNNING
+        self.bb.observed_anchor = observed
         deviation = float(np.linalg.norm(observed.position_m[:2] - planned.position_m[:2]))
         self.feedback_message = f"deviation {deviation * 1000:.1f} mm"
         if deviation > self.ctx.tree.settings.reobserve_m:

@@ -1,4 +1,9 @@
-"""``vlbc run --video``: the scene camera with the active skill and leaf overlaid."""
+"""``vlbc run --video``: the scene camera with the active skill, leaf and perceived anchors overlaid.
+
+The anchors drawn are those the tree's Ground leaves wrote to the blackboard
+(``/objects/<name>/anchor``), projected with the camera calibration: what the robot
+believes, not where the simulator has the objects.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,11 @@ import cv2
 import numpy as np
 import py_trees
 
+from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.sim import Simulation
+from vlbc.runtime.trace import project_point_px
+
+ANCHOR_BGR = (0, 220, 255)
 
 
 class VideoRecorder:
@@ -40,8 +49,30 @@ class VideoRecorder:
             if tip
             else f"t={sim.time_s:5.1f}s  {tree.root.status.name}"
         )
+        self._draw_anchors(rgb, sim)
         cv2.putText(rgb, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
         self._frames.append(rgb)
+
+    def _draw_anchors(self, bgr: np.ndarray, sim: Simulation) -> None:
+        """Draw each perceived object anchor as a ring with its object's name."""
+        cam = sim.description.camera(self.camera)
+        for name, anchor in perceived_anchors().items():
+            u, v = project_point_px(anchor.position_m, cam.intrinsics, cam.T_world_cam)
+            if not (0 <= u < cam.width and 0 <= v < cam.height):
+                continue
+            centre = (round(u), round(v))
+            cv2.circle(bgr, centre, 7, ANCHOR_BGR, 2, cv2.LINE_AA)
+            cv2.drawMarker(bgr, centre, ANCHOR_BGR, cv2.MARKER_CROSS, 6, 1, cv2.LINE_AA)
+            cv2.putText(
+                bgr,
+                name,
+                (centre[0] + 10, centre[1] - 8),
+                cv2.FONT_HERSHEY_SIMPLEX,
+                0.5,
+                ANCHOR_BGR,
+                1,
+                cv2.LINE_AA,
+            )
 
     def write(self) -> int:
         """Write the MP4; returns the number of frames."""
@@ -54,3 +85,18 @@ class VideoRecorder:
             writer.write(frame)
         writer.release()
         return len(self._frames)
+
+
+def perceived_anchors() -> dict[str, ObjectAnchor]:
+    """The anchors the tree has perceived so far, by object (from the blackboard)."""
+    anchors = {}
+    for key, value in py_trees.blackboard.Blackboard.storage.items():
+        parts = key.strip("/").split("/")
+        if (
+            len(parts) == 3
+            and parts[0] == "objects"
+            and parts[2] == "anchor"
+            and isinstance(value, ObjectAnchor)
+        ):
+            anchors[parts[1]] = value
+    return anchors
