@@ -12,7 +12,22 @@ from dataclasses import dataclass
 
 
 class VlbcError(Exception):
-    """Root of all vlbc errors."""
+    """Root of all vlbc errors.
+
+    Subclasses take their data as constructor arguments and build the message from it;
+    pickling (an eval worker sending an error back to the parent process) restores the
+    data and the message without calling the constructor again.
+    """
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_rebuild_error, (type(self), self.args, dict(self.__dict__)))
+
+
+def _rebuild_error(cls: type[VlbcError], args: tuple[object, ...], state: dict[str, object]) -> VlbcError:
+    error = cls.__new__(cls)
+    error.args = args
+    error.__dict__.update(state)
+    return error
 
 
 @dataclass(frozen=True)
@@ -132,7 +147,10 @@ class UnknownTaskError(VlbcError):
     def __init__(self, name: str, choices: Sequence[str]) -> None:
         self.name = name
         self.choices = tuple(choices)
-        super().__init__(f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}")
+        super().__init__(
+            f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}"
+            " (a task of your own: set VLBC_TASKS=path/to/task.py, see docs/tutorial.md)"
+        )
 
 
 class UsageError(VlbcError):
