@@ -166,10 +166,10 @@ class UsageError(VlbcError):
 
 
 class MissingToolError(VlbcError):
-    """An external program a command needs is not installed.
+    """An external program or optional package a command needs is not installed.
 
     Args:
-        tool: the program's name (e.g. ``dot``).
+        tool: the program's or package's name (e.g. ``dot``, ``rerun-sdk``).
         purpose: what it was needed for.
         alternatives: what the user can do instead (install hints, other options).
     """
@@ -178,7 +178,7 @@ class MissingToolError(VlbcError):
         self.tool = tool
         self.purpose = purpose
         self.alternatives = tuple(alternatives)
-        msg = f"{purpose} needs the program '{tool}', which is not installed"
+        msg = f"{purpose} needs '{tool}', which is not installed"
         if self.alternatives:
             msg += "; " + " or ".join(self.alternatives)
         super().__init__(msg)

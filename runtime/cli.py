@@ -78,14 +78,19 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
 def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.compiler.tree_ir import load_tree
     from vlbc.runtime.episode import run_episode
-    from vlbc.runtime.trace import TraceRecorder
+    from vlbc.runtime.rerun_log import RerunSink, require_rerun
+    from vlbc.runtime.trace import TraceRecorder, TraceSink
     from vlbc.runtime.video import VideoRecorder
 
+    if args.rerun:
+        require_rerun()  # a missing extra is reported before anything is loaded
     tree = load_tree(_tree_path(args.tree))
     _choices(args.setting, SETTINGS, "--setting")
     _choices(args.method, METHODS, "--method")
     video = VideoRecorder(Path(args.video)) if args.video else None
-    trace = TraceRecorder(Path(args.trace)) if args.trace else None
+    sinks: list[TraceSink] = [RerunSink(Path(args.rerun))] if args.rerun else []
+    trace_path = Path(args.trace) if args.trace else None
+    trace = TraceRecorder(trace_path, sinks=sinks) if (trace_path or sinks) else None
     print(
         f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
         flush=True,
@@ -101,8 +106,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         )
     if video is not None:
         print(f"wrote {video.path} ({video.write()} frames)")
-    if trace is not None:
+    if trace is not None and trace.path is not None:
         print(f"wrote {trace.path} ({trace.n_records} records; `vlbc view {trace.path}` replays it)")
+    if args.rerun:
+        print(f"wrote {args.rerun} (a Rerun recording; `rerun {args.rerun}` opens it)")
     verdict = "SUCCESS" if result.success else "FAILURE"
     print(f"{verdict}: {result.reason} [{result.sim_time_s:.1f} s simulated, {result.wall_s:.1f} s wall]")
     return EXIT_OK if result.success else EXIT_TASK_FAILED
@@ -253,6 +260,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("tree", nargs="?", help="tree file (default: the last one compiled here)")
     p.add_argument("--video", help="write an MP4 of the scene camera")
     p.add_argument("--trace", help="write a JSON Lines trace of the episode (for `vlbc view`)")
+    p.add_argument(
+        "--rerun", metavar="FILE", help="write a Rerun .rrd recording (needs: pip install 'vlbc[rerun]')"
+    )
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("eval", help="evaluate specs over many seeded trials")

@@ -2,7 +2,9 @@
 
 The :class:`TraceRecorder` is handed to :func:`~vlbc.runtime.episode.run_episode`,
 which calls it after every tree tick (node status changes, blackboard writes,
-repairs) and every control period (robot state, camera frames). What it records
+repairs) and every control period (robot state, camera frames). Besides the file,
+it hands every record and every grounded mask to its sinks (:class:`TraceSink`; the
+Rerun logger of ``vlbc run --rerun`` is one). What it records
 of the scene is what the robot perceived: the camera image, the grounder's masks
 (it wraps the grounder) and the anchors the leaves wrote to the blackboard, never
 simulator object state. The format is :mod:`vlbc.compiler.trace_format`.
@@ -15,7 +17,7 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any, Protocol
 
 import cv2
 import numpy as np
@@ -65,18 +67,31 @@ class RecordingGrounder:
 
     Args:
         inner: the real grounder.
-        on_mask: called with the prompt, the mask and the observation's time.
+        on_mask: called with the prompt, the mask and the observation it was segmented from.
     """
 
-    def __init__(self, inner: Grounder, on_mask: Callable[[str, Mask, float], None]) -> None:
+    def __init__(self, inner: Grounder, on_mask: Callable[[str, Mask, CameraObservation], None]) -> None:
         self._inner = inner
         self._on_mask = on_mask
 
     def ground(self, prompt: str, observation: CameraObservation) -> Mask:
         """The inner grounder's mask, reported before it is returned."""
         mask = self._inner.ground(prompt, observation)
-        self._on_mask(prompt, mask, observation.time_s)
+        self._on_mask(prompt, mask, observation)
         return mask
+
+
+class TraceSink(Protocol):
+    """Something that receives what a :class:`TraceRecorder` records, as it records it."""
+
+    def on_record(self, record: Record, tick: int) -> None:
+        """One trace record; ``tick`` is the number of tree ticks done so far."""
+
+    def on_perception(self, obj: str, mask: Mask, observation: CameraObservation, tick: int) -> None:
+        """A mask the grounder returned for ``obj`` and the depth frame it was segmented from."""
+
+    def close(self) -> None:
+        """The episode is over (or was cut off): release what the sink holds."""
 
 
 def mask_polygon(mask: Mask, tolerance_px: float = 1.0) -> list[list[int]]:
@@ -158,25 +173,29 @@ class TraceRecorder:
     leaves a readable trace (without its result line).
 
     Args:
-        path: the JSON Lines file to write.
+        path: the JSON Lines file to write (None: no file, only the sinks).
         jpeg_quality: JPEG quality of the camera frames (0-100).
         frame_period_s: camera frame period in simulated seconds.
         robot_period_s: robot state period in simulated seconds.
+        sinks: also receive every record and every grounded mask.
     """
 
     def __init__(
         self,
-        path: Path,
+        path: Path | None,
         jpeg_quality: int = 70,
         frame_period_s: float = 0.2,
         robot_period_s: float = 0.02,
+        sinks: Sequence[TraceSink] = (),
     ) -> None:
         self.path = path
+        self.sinks = tuple(sinks)
         self.jpeg_quality = jpeg_quality
         self.frame_period_s = frame_period_s
         self.robot_period_s = robot_period_s
         self.n_records = 0
         self._file: IO[str] | None = None
+        self._recording = False
         self._tick = 0
         self._last: dict[str, tuple[str, str]] = {}
         self._times: dict[str, _NodeTime] = {}
@@ -220,8 +239,10 @@ class TraceRecorder:
         self._reobserve_of_skill = {
             n.skill: nid for nid, n in node_ids(tree_ir.root).items() if n.kind == "reobserve" and n.skill
         }
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._file = self.path.open("w", encoding="utf-8")
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = self.path.open("w", encoding="utf-8")
+        self._recording = True
         info = CameraInfo(
             name=camera.name,
             width=camera.width,
@@ -282,14 +303,9 @@ class TraceRecorder:
             self._write(BlackboardRecord(round(t_s, 4), node_id, item.key, summarise(value)))
 
     def _note_anchor(self, key: str, anchor: ObjectAnchor, t_s: float) -> None:
-        parts = key.strip("/").split("/")
-        if len(parts) == 3 and parts[0] == "objects":
-            obj = parts[1]
-        elif len(parts) == 2 and parts[0] in self._object_of_skill:
-            obj = self._object_of_skill[parts[0]]
-        else:
-            return
-        self._anchors[obj] = (_rounded(anchor.position_m), t_s)
+        obj = anchor_object(key, self._object_of_skill)
+        if obj is not None:
+            self._anchors[obj] = (_rounded(anchor.position_m), t_s)
 
     def _record_repairs(self, repairs: Sequence[Repair], t_s: float) -> None:
         for rep in repairs[self._repairs_seen :]:
@@ -349,9 +365,12 @@ class TraceRecorder:
             perceived_t_s={obj: round(t, 4) for obj, (_, t) in self._masks.items()},
         )
 
-    def _on_mask(self, prompt: str, mask: Mask, t_s: float) -> None:
+    def _on_mask(self, prompt: str, mask: Mask, observation: CameraObservation) -> None:
         obj = self._object_of_prompt.get(prompt, prompt)
-        self._masks[obj] = (mask_polygon(mask), t_s)
+        self._masks[obj] = (mask_polygon(mask), observation.time_s)
+        if self._recording:
+            for sink in self.sinks:
+                sink.on_perception(obj, mask, observation, self._tick)
 
     # --- the end ------------------------------------------------------------------------
     def finish(self, result: EpisodeResult) -> None:
@@ -371,17 +390,25 @@ class TraceRecorder:
         self.close()
 
     def close(self) -> None:
-        """Close the file (a trace closed before :meth:`finish` has no result line)."""
+        """Close the file and the sinks (a trace closed before :meth:`finish` has no result line)."""
+        if not self._recording:
+            return
+        self._recording = False
         if self._file is not None:
             self._file.close()
             self._file = None
+        for sink in self.sinks:
+            sink.close()
 
     # --- helpers --------------------------------------------------------------------------
     def _write(self, record: Record) -> None:
-        if self._file is None:
+        if not self._recording:
             return
-        self._file.write(record_to_json(record) + "\n")
-        self._file.flush()
+        for sink in self.sinks:
+            sink.on_record(record, self._tick)
+        if self._file is not None:
+            self._file.write(record_to_json(record) + "\n")
+            self._file.flush()
         self.n_records += 1
 
     def _instrument(self, node_id: str, behaviour: Behaviour) -> None:
@@ -401,6 +428,20 @@ class TraceRecorder:
 
         setattr(behaviour, "tick", timed_tick)  # noqa: B010 (an instance attribute shadows the method)
         setattr(behaviour, _TIMED_ATTR, True)
+
+
+def anchor_object(key: str, object_of_skill: Mapping[str, str]) -> str | None:
+    """The object an anchor written under a blackboard key belongs to (None: not an object's).
+
+    ``/objects/<o>/anchor`` is ``o``'s; ``/<skill>/<name>`` (``anchor``,
+    ``observed_anchor``) is the skill's object's.
+    """
+    parts = key.strip("/").split("/")
+    if len(parts) == 3 and parts[0] == "objects":
+        return parts[1]
+    if len(parts) == 2 and parts[0] in object_of_skill:
+        return object_of_skill[parts[0]]
+    return None
 
 
 def _next_due(due_s: float, now_s: float, period_s: float) -> float:
