@@ -16,6 +16,8 @@ run no_cc_id "${specs[@]}" --setting id --no-collision-compensation
 run no_state_aware_id "${specs[@]}" --setting id --no-state-aware
 run full_ood "${specs[@]}" --setting ood
 run no_state_aware_ood "${specs[@]}" --setting ood --no-state-aware
+# Eq. 9 matters where a tight demonstrated pre-grasp meets a larger novel object (inserting's wide cup)
+run no_cc_ood "${specs[@]}" --setting ood --no-collision-compensation
 run interference "${disturbed[@]}" --setting id --interference 1
 run interference_no_closed_loop "${disturbed[@]}" --setting id --interference 1 --no-closed-loop
 vlbc table "$out"/*.json --markdown "$out/tables.md" --csv "$out/episodes.csv"

@@ -32,6 +32,6 @@ tolerances:
   reobserve_m: 0.010      # Eq. 10: repair when an anchor moves more than 10 mm
   geometry_m: 0.010       # epsilon_g: size change that counts as a different geometry
 interpolation_n: 6        # Eq. 8: progressive IK waypoints per approach
-compensation:             # Eq. 9: pre-grasp clearance
-  base_m: 0.02
-  z_m: 0.01
+compensation:             # Eq. 9: pre-grasp clearance. The demo's cup pre-grasp is tight (fingers already
+  base_m: 0.02            # around the cup); without these 2 cm back and 1 cm up, an approach from a new
+  z_m: 0.01               # placement sweeps a finger over a wide cup's rim and knocks the cup over

@@ -55,6 +55,22 @@ def test_compensation_backs_off_along_the_horizontal_approach_and_lifts() -> Non
     np.testing.assert_allclose(T[:3, 3], [0.1, -0.22, 0.08], atol=1e-12)
 
 
+def test_compensation_of_a_tilted_top_grasp_backs_off_a_full_base_m_along_its_horizontal_part() -> None:
+    tilt = np.deg2rad(35.0)
+    z = np.array([0.0, np.sin(tilt), -np.cos(tilt)])  # tool z: down, leaning towards world +y
+    x = np.array([0.0, np.cos(tilt), np.sin(tilt)])
+    R = np.column_stack([x, np.cross(z, x), z])
+    T = compensate(make_transform(np.array([0.05, -0.15, 0.11]), R), base_m=0.02, z_m=0.01)
+    np.testing.assert_allclose(T[:3, 3], [0.05, -0.17, 0.12], atol=1e-12)
+    np.testing.assert_allclose(T[:3, :3], R, atol=1e-12)
+
+
+def test_compensation_of_a_vertical_approach_only_lifts() -> None:
+    R_down = np.column_stack([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    T = compensate(make_transform(np.array([0.06, -0.12, 0.2]), R_down), base_m=0.02, z_m=0.01)
+    np.testing.assert_allclose(T[:3, 3], [0.06, -0.12, 0.21], atol=1e-12)
+
+
 def test_a_taller_object_scales_heights_without_counting_its_risen_centroid_twice() -> None:
     demo = ObjectAnchor(np.array([0.0, 0.0, 0.05]), None, np.array([0.08, 0.08, 0.10]), 500)
     taller = ObjectAnchor(np.array([0.02, 0.0, 0.075]), None, np.array([0.08, 0.08, 0.15]), 500)

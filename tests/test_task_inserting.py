@@ -11,12 +11,13 @@ from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.geometry import make_transform, rot_y, rot_z
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR
+from vlbc.runtime.context import RunOptions
 from vlbc.runtime.episode import EpisodeConfig, run_episode
 from vlbc.runtime.robot_description import load_robot
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.sim_grounder import SimGrounder
 from vlbc.runtime.tasks.base import ObjectPlacement
-from vlbc.runtime.tasks.inserting import CUPS, PENS, InsertingTask, pen_in_cup
+from vlbc.runtime.tasks.inserting import CUP_BACKOFF_M, CUPS, PENS, InsertingTask, pen_in_cup
 from vlbc.runtime.tasks.registry import make_task
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "inserting.yaml"
@@ -101,6 +102,28 @@ def test_vlbiman_puts_the_pen_into_the_cup_at_a_new_placement(inserting_tree: Tr
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None
+
+
+def test_the_teachers_cup_pre_grasp_holds_the_open_fingers_around_the_cup(inserting_tree: TreeIR) -> None:
+    pre = np.array(inserting_tree.skill("approach_cup").poses["left"][-1].pos_m)
+    grasp = np.array(inserting_tree.skill("grasp_cup").poses["left"][-1].pos_m)
+    pad_reach_m = 0.025  # the pads reach this far beyond the TCP along the approach
+    backoff_m = float(np.linalg.norm(pre[:2] - grasp[:2]))
+    assert backoff_m == pytest.approx(CUP_BACKOFF_M, abs=0.005)
+    assert backoff_m - pad_reach_m < CUPS["demo"].radius_m  # the pad tips already reach past the near wall
+
+
+@pytest.mark.parametrize("compensation", [True, False])
+def test_only_compensation_keeps_a_new_placements_approach_off_a_wide_cups_rim(
+    inserting_tree: TreeIR, compensation: bool
+) -> None:
+    # seed 8 (OOD): a wide cup 6 cm off the demo's x; the approach sweeps the left fingers across it
+    options = RunOptions(collision_compensation=compensation)
+    result = run_episode(inserting_tree, EpisodeConfig(seed=8, setting="ood", options=options))
+    assert result.success == compensation, result.reason
+    if not compensation:
+        assert result.failure_class == "execution/grasp"
+        assert "cup tilted" in result.reason and "pen in the cup" not in result.reason
 
 
 def test_predicate_rejects_the_untouched_scene() -> None:

@@ -2,7 +2,8 @@
 
 The pen lies on the table near the right arm, its narrow tip pointing towards the
 robot's right base; the cup stands near the left arm. The left arm side-grasps the cup
-and lifts it; the right arm grasps the pen from above (tilted 35°) at its middle (the
+and lifts it (its demonstrated pre-grasp is tight, the open fingers already around the cup, as people
+do: see :data:`CUP_BACKOFF_M`); the right arm grasps the pen from above (tilted 35°) at its middle (the
 grasp turns with the pen's yaw, Alg. 1), lifts it, turns it tip-down while the two arms
 meet above the table centre, lowers the tip 3 cm below the rim and lets go.
 
@@ -231,7 +232,8 @@ PEN_GRASP_TILT_RAD = np.deg2rad(35.0)  # a straight top-down grasp is out of rea
 GRASP_Z_PEN_M = 0.030  # TCP height of the pen grasp: the pads' lowest corners 3 mm above the table
 GRASP_Z_CUP_M = 0.065  # high enough that a short cup (x0.72) keeps the gripper body off the table
 PEN_PREGRASP_M = 0.08
-CUP_BACKOFF_M = 0.10
+CUP_BACKOFF_M = 0.035  # the teacher's tight pre-grasp: the open pads already reach 3 cm past the cup's near
+# wall (the fingers pass 6 mm beside a wide cup's); Eq. 9 adds the clearance a new placement's approach needs
 LIFT_Z_M = 0.13
 CUP_MEET_M = np.array([0.10, 0.0, 0.13])  # left TCP (the cup's axis) where the arms meet
 ABOVE_RIM_M = 0.05  # pen tip above the rim before the insertion
