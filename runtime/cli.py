@@ -169,12 +169,14 @@ def _report(records: list[dict[str, object]], args: argparse.Namespace) -> None:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
+    from vlbc.runtime.report import latest_records
+
     records: list[dict[str, object]] = []
     for path in args.results:
         data = json.loads(Path(path).read_text())
         records.extend(data if isinstance(data, list) else [data])
     args.json = None
-    _report(records, args)
+    _report(latest_records(records), args)
     return EXIT_OK
 
 
@@ -275,7 +277,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_eval)
     p = sub.add_parser("table", help="rebuild the eval tables from saved eval JSON files")
-    p.add_argument("results", nargs="+", help="files written by `vlbc eval --json`")
+    p.add_argument(
+        "results", nargs="+", help="files written by `vlbc eval --json`; later files supersede earlier cells"
+    )
     p.add_argument("--csv", help="write one CSV row per episode")
     p.add_argument("--markdown", help="write the tables as markdown")
     p.set_defaults(func=_cmd_table)

@@ -41,6 +41,16 @@ def _ordered(values: Sequence[str]) -> list[str]:
     return list(dict.fromkeys(values))
 
 
+def latest_records(records: Sequence[Record]) -> list[Record]:
+    """The records with one per task and column: a later record supersedes an earlier one.
+
+    ``vlbc table OLD.json NEW.json`` thus shows a task re-measured in ``NEW.json`` once,
+    with its new numbers, in the place its first record had.
+    """
+    latest = {(r["task"], column(r)): r for r in records}
+    return [latest[key] for key in dict.fromkeys((r["task"], column(r)) for r in records)]
+
+
 def success_table(records: Sequence[Record]) -> str:
     """Markdown: one row per task, one column per method/setting/ablation, and the average row."""
     cols = _ordered([column(r) for r in records])

@@ -57,3 +57,13 @@ def test_csv_has_one_row_per_episode() -> None:
     rows = report.episodes_csv(RECORDS).strip().splitlines()
     assert rows[0].split(",")[:3] == ["task", "column", "seed"]
     assert len(rows) == 1 + 15
+
+
+def test_a_later_record_of_the_same_task_and_column_supersedes_the_earlier_one() -> None:
+    remeasured = _record("pouring", "id", "vlbiman", [None, None, None, None])
+
+    latest = report.latest_records([*RECORDS, remeasured])
+
+    assert len(latest) == len(RECORDS)
+    assert latest[0] is remeasured
+    assert "| pouring | 4/4 |" in report.success_table(latest)
