@@ -1,6 +1,7 @@
-# Tool-use scoop (VLBiMan++ long-horizon task, platform P1): the right arm takes the spoon
-# (the atomic skills of handover.yaml), scoops beads from the white bowl and turns the spoon
-# over the green bowl, which stands on the table.
+# Tool-use scoop (VLBiMan++ long-horizon task, platform P1): the right arm takes the cranked
+# spoon (the atomic skills of handover.yaml: same tilted handle grasp), scoops beads from the
+# white bowl (lip first, pushed along the floor, lifted level) and turns the spoon over the
+# green bowl, which stands on the table.
 # One recorded demo: tool_use_scoop_demo.npz (record it again with
 # `vlbc demo record tool-use-scoop -o specs/tool_use_scoop_demo.npz`).
 version: 1
@@ -29,11 +30,12 @@ skills:
   - {name: reach_source, arm: right, type: state_conditioned, object: source_bowl}
   - {name: dip, arm: right, type: state_conditioned, object: source_bowl}
   - {name: push, arm: right, type: state_conditioned, object: source_bowl}
-  - {name: tilt_back, arm: right, type: state_conditioned, object: source_bowl}
   - {name: scoop_up, arm: right, type: state_conditioned, object: source_bowl}
-  # The green bowl stands on the table: the spoon is carried over it and turned over it.
+  # The green bowl stands on the table: the spoon is carried over it and turned over it in
+  # two straight motions (tip, dump); the dump's end is split off by a velocity dip, hence the span.
   - {name: carry, arm: right, type: state_conditioned, object: target_bowl}
-  - {name: dump, arm: right, type: state_conditioned, object: target_bowl, segment: {start_s: 20.2, end_s: 23.0}}
+  - {name: tip, arm: right, type: state_conditioned, object: target_bowl}
+  - {name: dump, arm: right, type: state_conditioned, object: target_bowl, segment: {start_s: 19.8, end_s: 21.0}}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010
