@@ -108,6 +108,11 @@ def rotation_angle_rad(R_a: Array, R_b: Array) -> float:
     return float(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
+def tilt_rad(T_world_body: Array) -> float:
+    """Angle (rad) between the body's z axis and the world vertical (0 = upright)."""
+    return float(np.arccos(np.clip(T_world_body[2, 2], -1.0, 1.0)))
+
+
 def wrap_angle_rad(angle_rad: float) -> float:
     """Angle wrapped to (-pi, pi]."""
     return float(np.arctan2(np.sin(angle_rad), np.cos(angle_rad)))

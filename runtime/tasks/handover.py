@@ -28,7 +28,7 @@ from typing import ClassVar
 import mujoco
 import numpy as np
 
-from vlbc.compiler.geometry import Array, make_transform
+from vlbc.compiler.geometry import Array, make_transform, tilt_rad
 from vlbc.runtime.mjcf import BodySpec, GeomSpec, SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks.base import (
@@ -177,7 +177,7 @@ class HandoverTask(Task):
         distance = float(np.linalg.norm(centre - TARGET_XY_M))
         yaw = float(np.arctan2(T[1, 0], T[0, 0]))
         yaw_error = float(np.rad2deg(abs(np.angle(np.exp(1j * (yaw - TARGET_AXIS_YAW_RAD))))))
-        tilt = float(np.rad2deg(np.arccos(np.clip(T[2, 2], -1.0, 1.0))))
+        tilt = float(np.degrees(tilt_rad(T)))
         height = float(T[2, 3])
         checks = {
             f"centre {distance * 100:.1f} cm from the target (max {TARGET_RADIUS_M * 100:.0f} cm)": distance

@@ -30,7 +30,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlbc.compiler.geometry import Array, invert_transform, make_transform
+from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt_rad
 from vlbc.runtime.mjcf import BodySpec, GeomSpec, SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks.base import (
@@ -136,7 +136,7 @@ def pen_in_cup(
     local = T_cup_world[:3, :3] @ lower + T_cup_world[:3, 3]  # (3,)
     radial = float(np.linalg.norm(local[:2]))
     inner_r = cup_shape.radius_m - CUP_WALL_M
-    tilt = float(np.arccos(np.clip(T_world_cup[2, 2], -1.0, 1.0)))
+    tilt = tilt_rad(T_world_cup)
     inside_radius = radial < inner_r
     inside_height = 0.0 < float(local[2]) < cup_shape.height_m
     upright = tilt < float(MAX_CUP_TILT_RAD)

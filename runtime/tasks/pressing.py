@@ -28,7 +28,15 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlbc.compiler.geometry import Array, invert_transform, make_transform, matrix_to_quat, rot_x, rot_z
+from vlbc.compiler.geometry import (
+    Array,
+    invert_transform,
+    make_transform,
+    matrix_to_quat,
+    rot_x,
+    rot_z,
+    tilt_rad,
+)
 from vlbc.runtime.mjcf import BodySpec, GeomSpec, SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks import objects
@@ -240,7 +248,7 @@ class PressingTask(Task):
         rim = (T_cup @ np.array([0.0, 0.0, cup_shape.height_m, 1.0]))[:3]
         offset = float(np.linalg.norm(outlet[:2] - rim[:2]))
         allowed = cup_shape.radius_m - CUP_WALL_M - OPENING_MARGIN_M
-        tilt = float(np.degrees(np.arccos(np.clip(T_cup[2, 2], -1.0, 1.0))))
+        tilt = float(np.degrees(tilt_rad(T_cup)))
         above_floor = bool(outlet[2] > T_cup[2, 3] + CUP_WALL_M)
         pressed = travel >= PRESS_THRESHOLD_M
         under = offset <= allowed and above_floor and tilt <= MAX_CUP_TILT_DEG

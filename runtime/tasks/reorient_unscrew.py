@@ -36,7 +36,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlbc.compiler.geometry import Array, make_transform, matrix_to_quat, rot_x, rot_y, rot_z
+from vlbc.compiler.geometry import Array, make_transform, matrix_to_quat, rot_x, rot_y, rot_z, tilt_rad
 from vlbc.runtime.mjcf import SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks.base import GroundingLabel, ObjectPlacement, Outcome, Placement, Task
@@ -114,7 +114,7 @@ class LyingScrewBottle(ScrewBottle):
 
 def upright_tilt_deg(T_world_bottle: Array) -> float:
     """Angle (deg) between the bottle's axis and the world vertical."""
-    return float(np.degrees(np.arccos(np.clip(T_world_bottle[2, 2], -1.0, 1.0))))
+    return float(np.degrees(tilt_rad(T_world_bottle)))
 
 
 class ReorientUnscrewTask(Task):

@@ -31,7 +31,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vlbc.compiler.geometry import Array, invert_transform, make_transform, matrix_to_quat, rot_y, rot_z
+from vlbc.compiler.geometry import (
+    Array,
+    invert_transform,
+    make_transform,
+    matrix_to_quat,
+    rot_y,
+    rot_z,
+    tilt_rad,
+)
 from vlbc.runtime.mjcf import BodySpec, GeomSpec, SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks import library, objects
@@ -222,10 +230,6 @@ def holder(name: str, xy_m: tuple[float, float]) -> BodySpec:
     return BodySpec(name, geoms, (xy_m[0], xy_m[1], 0.0005), 0.0)
 
 
-def _tilt(T: Array) -> float:
-    return float(np.arccos(np.clip(T[2, 2], -1.0, 1.0)))
-
-
 def judge(
     T_funnel: Array,
     T_bottle: Array,
@@ -239,7 +243,7 @@ def judge(
     tip = T_bottle_world[:3, :3] @ T_funnel[:3, 3] + T_bottle_world[:3, 3]  # (3,)
     tip_radial = float(np.linalg.norm(tip[:2]))
     axis_angle = float(np.arccos(np.clip(float(T_bottle[:3, 2] @ T_funnel[:3, 2]), -1.0, 1.0)))
-    bottle_tilt = _tilt(T_bottle)
+    bottle_tilt = tilt_rad(T_bottle)
     on_bottle = bool(
         tip_radial < inner_r
         and 0.0 < float(tip[2]) < bottle_shape.height_m

@@ -33,7 +33,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vlbc.compiler.geometry import Array, make_transform, matrix_to_quat, rot_z
+from vlbc.compiler.geometry import Array, make_transform, matrix_to_quat, rot_z, tilt_rad
 from vlbc.runtime.mjcf import GeomSpec, SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks import objects
@@ -258,7 +258,7 @@ class UnscrewTask(Task):
         with sim.privileged("evaluator"):
             hinge, slide = cap_state(sim)
             T = sim.object_pose("bottle")
-        tilt = float(np.degrees(np.arccos(np.clip(T[2, 2], -1.0, 1.0))))
+        tilt = float(np.degrees(tilt_rad(T)))
         turned, lifted = hinge >= THREAD_END_RAD, slide >= SUCCESS_LIFT_M
         ok = turned and lifted
         reason = (

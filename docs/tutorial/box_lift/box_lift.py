@@ -38,7 +38,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from vlbc.compiler.geometry import Array, make_transform
+from vlbc.compiler.geometry import Array, make_transform, tilt_rad
 from vlbc.runtime.mjcf import BodySpec, GeomSpec, SceneSpec
 from vlbc.runtime.sim import Simulation
 from vlbc.runtime.tasks.base import (
@@ -132,7 +132,7 @@ MAX_TILT_DEG = 15.0
 def box_lifted(T_world_box: Array, start_z_m: float) -> Outcome:
     """The success predicate from the box's true final pose (4, 4) and its start height."""
     rise_m = float(T_world_box[2, 3] - start_z_m)
-    tilt_deg = float(np.rad2deg(np.arccos(np.clip(T_world_box[2, 2], -1.0, 1.0))))
+    tilt_deg = float(np.degrees(tilt_rad(T_world_box)))
     checks = {
         f"centre {rise_m * 100:.1f} cm above its start (min {MIN_RISE_M * 100:.0f})": rise_m >= MIN_RISE_M,
         f"tilted {tilt_deg:.1f} deg (max {MAX_TILT_DEG:.0f})": tilt_deg < MAX_TILT_DEG,
