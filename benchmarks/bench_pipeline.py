@@ -26,16 +26,16 @@ import mujoco
 from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.demo import load_demo
 from vlbc.compiler.spec_loader import load_spec
-from vlbc.runtime.adaptation import adapt_pose, compensate, state_change
-from vlbc.runtime.context import demo_anchors, skill_pose
-from vlbc.runtime.episode import EpisodeConfig, run_episode
-from vlbc.runtime.kinematics import ArmKinematics, progressive_ik
+from vlbc.robots.description import load_robot
+from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
+from vlbc.runtime.motion.adaptation import adapt_pose, compensate, state_change
+from vlbc.runtime.motion.kinematics import ArmKinematics, progressive_ik
+from vlbc.runtime.motion.timing import time_path
 from vlbc.runtime.perception.anchors import compute_anchor
-from vlbc.runtime.robot_description import load_robot
-from vlbc.runtime.sim import Simulation
-from vlbc.runtime.sim_grounder import SimGrounder
-from vlbc.runtime.tasks.registry import make_task
-from vlbc.runtime.timing import time_path
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.tree.context import demo_anchors, skill_pose
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "pouring.yaml"
 

@@ -19,8 +19,8 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import LAST_TREE, STATE_DIR
 
 if TYPE_CHECKING:
-    from vlbc.runtime.context import RunOptions
-    from vlbc.runtime.episode import EpisodeConfig
+    from vlbc.runtime.evaluation.episode import EpisodeConfig
+    from vlbc.runtime.tree.context import RunOptions
 
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 METHODS = ("vlbiman", "replay")
@@ -52,7 +52,7 @@ def _tree_path(arg: str | None) -> Path:
 
 
 def _options(args: argparse.Namespace) -> RunOptions:
-    from vlbc.runtime.context import RunOptions
+    from vlbc.runtime.tree.context import RunOptions
 
     return RunOptions(
         closed_loop=not args.no_closed_loop,
@@ -64,7 +64,7 @@ def _options(args: argparse.Namespace) -> RunOptions:
 
 
 def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
-    from vlbc.runtime.episode import EpisodeConfig
+    from vlbc.runtime.evaluation.episode import EpisodeConfig
 
     return EpisodeConfig(
         seed=seed,
@@ -77,10 +77,10 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.compiler.tree_ir import load_tree
-    from vlbc.runtime.episode import run_episode
-    from vlbc.runtime.rerun_log import RerunSink, require_rerun
-    from vlbc.runtime.trace import TraceRecorder, TraceSink
-    from vlbc.runtime.video import VideoRecorder
+    from vlbc.runtime.debug.rerun_log import RerunSink, require_rerun
+    from vlbc.runtime.debug.trace import TraceRecorder, TraceSink
+    from vlbc.runtime.debug.video import VideoRecorder
+    from vlbc.runtime.evaluation.episode import run_episode
 
     if args.rerun:
         require_rerun()  # a missing extra is reported before anything is loaded
@@ -128,7 +128,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
-    from vlbc.runtime.evaluate import evaluate_many
+    from vlbc.runtime.evaluation.evaluate import evaluate_many
 
     trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
     base = _config(args, args.seed)
@@ -158,7 +158,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 
 def _report(records: list[dict[str, object]], args: argparse.Namespace) -> None:
-    from vlbc.runtime import report
+    from vlbc.runtime.evaluation import report
 
     tables = f"{report.success_table(records)}\n\nFailures by class:\n\n{report.failure_table(records)}\n"
     print()
@@ -169,7 +169,7 @@ def _report(records: list[dict[str, object]], args: argparse.Namespace) -> None:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
-    from vlbc.runtime.report import latest_records
+    from vlbc.runtime.evaluation.report import latest_records
 
     records: list[dict[str, object]] = []
     for path in args.results:
@@ -206,9 +206,9 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
 def _cmd_demo_record(args: argparse.Namespace) -> int:
     from vlbc.compiler.demo import save_demo
-    from vlbc.runtime.demo_recorder import record_demo
-    from vlbc.runtime.robot_description import load_robot
-    from vlbc.runtime.tasks.registry import make_task
+    from vlbc.robots.description import load_robot
+    from vlbc.runtime.sim.demo_recorder import record_demo
+    from vlbc.runtime.sim.tasks.registry import make_task
 
     task = make_task(args.task)
     demo = record_demo(task, load_robot(args.robot), task.demo_script)
@@ -286,7 +286,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_command_module(sub, "show", "vlbc.compiler.show", "draw a compiled tree (unicode, dot, svg, xml)")
     _add_command_module(sub, "fmt", "vlbc.compiler.fmt", "convert a spec between YAML and the .vlb DSL")
     _add_command_module(sub, "check", "vlbc.compiler.check", "validate spec + demo; print keyposes, segments")
-    _add_command_module(sub, "view", "vlbc.runtime.viewer", "write a self-contained HTML replay of a trace")
+    _add_command_module(
+        sub, "view", "vlbc.runtime.debug.viewer", "write a self-contained HTML replay of a trace"
+    )
     p = sub.add_parser("schema", help="print the spec JSON Schema")
     p.set_defaults(func=_cmd_schema)
     p = sub.add_parser("demo", help="demo tools")
@@ -296,7 +298,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--robot", default="p1")
     p.set_defaults(func=_cmd_demo_record)
-    _add_command_module(demo_sub, "plot", "vlbc.runtime.demo_plot", "plot demo speeds, grippers, keyposes")
+    _add_command_module(
+        demo_sub, "plot", "vlbc.runtime.debug.demo_plot", "plot demo speeds, grippers, keyposes"
+    )
     return parser
 
 

@@ -12,9 +12,9 @@ from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.geometry import make_transform, rot_x
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR
-from vlbc.runtime.episode import EpisodeConfig, run_episode
-from vlbc.runtime.tasks import registry
-from vlbc.runtime.tasks.base import Task
+from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
+from vlbc.runtime.sim.tasks import registry
+from vlbc.runtime.sim.tasks.base import Task
 
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial" / "box_lift"
 

@@ -39,9 +39,9 @@ from typing import ClassVar
 import numpy as np
 
 from vlbc.compiler.geometry import Array, make_transform, tilt_rad
-from vlbc.runtime.mjcf import BodySpec, GeomSpec, SceneSpec
-from vlbc.runtime.sim import Simulation
-from vlbc.runtime.tasks.base import (
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.scene import BodySpec, GeomSpec, SceneSpec
+from vlbc.runtime.sim.tasks.base import (
     GroundingLabel,
     InterferenceSpec,
     ObjectPlacement,
@@ -49,7 +49,7 @@ from vlbc.runtime.tasks.base import (
     Placement,
     Task,
 )
-from vlbc.runtime.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
 # --------------------------------------------------------------------------- the object
 

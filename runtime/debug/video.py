@@ -1,0 +1,102 @@
+"""``vlbc run --video``: the scene camera with the active skill, leaf and perceived anchors overlaid.
+
+The anchors drawn are those the tree's Ground leaves wrote to the blackboard
+(``/objects/<name>/anchor``), projected with the camera calibration: what the robot
+believes, not where the simulator has the objects.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import py_trees
+
+from vlbc.runtime.debug.trace import project_point_px
+from vlbc.runtime.perception.anchors import ObjectAnchor
+from vlbc.runtime.sim.physics import Simulation
+
+ANCHOR_BGR = (0, 220, 255)
+
+
+class VideoRecorder:
+    """Collects frames at ``fps`` from the episode loop and writes an MP4.
+
+    Args:
+        path: output file.
+        camera: camera name.
+        fps: frames per second of simulated time.
+    """
+
+    def __init__(self, path: Path, camera: str = "scene", fps: float = 10.0) -> None:
+        self.path = path
+        self.camera = camera
+        self.fps = fps
+        self._frames: list[np.ndarray] = []
+        self._next_s = 0.0
+
+    def __call__(self, sim: Simulation, tree: py_trees.trees.BehaviourTree) -> None:
+        """Frame hook for :func:`~vlbc.runtime.evaluation.episode.run_episode`."""
+        if sim.time_s + 1e-9 < self._next_s:
+            return
+        self._next_s += 1.0 / self.fps
+        rgb = np.ascontiguousarray(sim.render_rgb(self.camera)[:, :, ::-1])
+        tip = tree.root.tip()
+        skill = getattr(getattr(tip, "skill", None), "name", "")
+        text = (
+            f"t={sim.time_s:5.1f}s  {skill} > {tip.name}"
+            if tip
+            else f"t={sim.time_s:5.1f}s  {tree.root.status.name}"
+        )
+        self._draw_anchors(rgb, sim)
+        cv2.putText(rgb, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
+        self._frames.append(rgb)
+
+    def _draw_anchors(self, bgr: np.ndarray, sim: Simulation) -> None:
+        """Draw each perceived object anchor as a ring with its object's name."""
+        cam = sim.description.camera(self.camera)
+        for name, anchor in perceived_anchors().items():
+            u, v = project_point_px(anchor.position_m, cam.intrinsics, cam.T_world_cam)
+            if not (0 <= u < cam.width and 0 <= v < cam.height):
+                continue
+            centre = (round(u), round(v))
+            cv2.circle(bgr, centre, 7, ANCHOR_BGR, 2, cv2.LINE_AA)
+            cv2.drawMarker(bgr, centre, ANCHOR_BGR, cv2.MARKER_CROSS, 6, 1, cv2.LINE_AA)
+            cv2.putText(
+                bgr,
+                name,
+                (centre[0] + 10, centre[1] - 8),
+                cv2.FONT_HERSHEY_SIMPLEX,
+                0.5,
+                ANCHOR_BGR,
+                1,
+                cv2.LINE_AA,
+            )
+
+    def write(self) -> int:
+        """Write the MP4; returns the number of frames."""
+        if not self._frames:
+            return 0
+        h, w = self._frames[0].shape[:2]
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
+        for frame in self._frames:
+            writer.write(frame)
+        writer.release()
+        return len(self._frames)
+
+
+def perceived_anchors() -> dict[str, ObjectAnchor]:
+    """The anchors the tree has perceived so far, by object (from the blackboard)."""
+    anchors = {}
+    for key, value in py_trees.blackboard.Blackboard.storage.items():
+        parts = key.strip("/").split("/")
+        if (
+            len(parts) == 3
+            and parts[0] == "objects"
+            and parts[2] == "anchor"
+            and isinstance(value, ObjectAnchor)
+        ):
+            anchors[parts[1]] = value
+    return anchors

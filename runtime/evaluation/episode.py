@@ -1,0 +1,257 @@
+"""One episode: a scene for a seed, the tree ticking at the control rate, a judged outcome."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.tree_ir import TreeIR
+from vlbc.robots.description import RobotDescription, load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.perception.grounder import Grounder
+from vlbc.runtime.robot.io import RobotIO
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.interference import Injector, InterferenceEvent
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.tasks.base import Placement, Task
+from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.tree.builder import build_tree
+from vlbc.runtime.tree.context import Repair, RunOptions, RuntimeContext, demo_anchors
+from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
+from vlbc.runtime.tree.replay import ReplayDemo
+
+if TYPE_CHECKING:
+    from vlbc.runtime.debug.trace import TraceRecorder
+
+METHODS = ("vlbiman", "replay")
+CAMERA = "scene"
+SETTLE_BEFORE_S = 0.3
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Everything that decides an episode besides the tree."""
+
+    seed: int = 0
+    setting: str = "id"
+    interference: int = 0
+    method: str = "vlbiman"
+    options: RunOptions = field(default_factory=RunOptions)
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The judged outcome of one episode."""
+
+    seed: int
+    success: bool
+    reason: str
+    failure_class: str | None
+    repairs: int
+    wall_s: float
+    sim_time_s: float
+    tree_status: str
+    failure: str | None
+    repair_log: tuple[Repair, ...]
+    interference_log: tuple[InterferenceEvent, ...]
+
+    def summary(self) -> dict[str, object]:
+        """The JSON record of ``vlbc eval``."""
+        return {
+            "seed": self.seed,
+            "success": bool(self.success),
+            "reason": self.reason,
+            "failure_class": self.failure_class,
+            "repairs": self.repairs,
+            "wall_s": round(self.wall_s, 2),
+            "sim_time_s": round(self.sim_time_s, 2),
+            "tree_status": self.tree_status,
+            "failure": self.failure,
+            "repair_log": [asdict(r) for r in self.repair_log],
+            "interference_log": [asdict(e) for e in self.interference_log],
+        }
+
+
+FrameHook = Callable[[Simulation, py_trees.trees.BehaviourTree], None]
+
+
+@dataclass
+class _Episode:
+    tree_ir: TreeIR
+    demo: Demo
+    task: Task
+    description: RobotDescription
+    config: EpisodeConfig
+    sim: Simulation
+    ctx: RuntimeContext
+    tree: py_trees.trees.BehaviourTree
+    injector: Injector | None
+    placement: Placement
+
+
+def _setup(
+    tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None, trace: TraceRecorder | None = None
+) -> _Episode:
+    task = make_task(tree_ir.task)
+    description = load_robot(tree_ir.robot)
+    demo = demo if demo is not None else load_demo(Path(tree_ir.demo_path))
+    rng = np.random.default_rng(config.seed)
+    placement = task.sample_placement(rng, config.setting)
+    sim = Simulation(description, task.build_scene(placement))
+    grounder: Grounder = SimGrounder(
+        sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32))
+    )
+    if trace is not None:
+        grounder = trace.wrap_grounder(grounder, tree_ir)
+    ctx = RuntimeContext(
+        io=RobotIO(sim, grounder, CAMERA),
+        tree=tree_ir,
+        description=description,
+        kinematics={a: ArmKinematics(description, a) for a in description.arms},
+        demo_anchors=demo_anchors(tree_ir, demo),
+        options=config.options,
+    )
+    if config.method == "replay":
+        py_trees.blackboard.Blackboard.clear()
+        tree = py_trees.trees.BehaviourTree(ReplayDemo(ctx, demo))
+    else:
+        tree = build_tree(ctx)
+    spec = task.interference
+    injector = (
+        Injector(spec, np.random.default_rng(rng.integers(2**32)), config.interference)
+        if (config.interference > 0 and spec is not None)
+        else None
+    )
+    return _Episode(tree_ir, demo, task, description, config, sim, ctx, tree, injector, placement)
+
+
+def run_episode(
+    tree_ir: TreeIR,
+    config: EpisodeConfig,
+    demo: Demo | None = None,
+    on_frame: FrameHook | None = None,
+    trace: TraceRecorder | None = None,
+) -> EpisodeResult:
+    """Run one episode in simulation and judge it from the final sim state.
+
+    Args:
+        tree_ir: the compiled tree.
+        config: seed, setting, interference, method and options.
+        demo: the demo (loaded from the tree's demo path when None).
+        on_frame: called every control period (for video recording).
+        trace: records the episode (``vlbc run --trace``); finished with the result.
+    """
+    wall0 = time.perf_counter()
+    ep = _setup(tree_ir, config, demo, trace)
+    try:
+        if trace is not None:
+            trace.begin(
+                tree_ir,
+                ep.tree,
+                seed=config.seed,
+                setting=config.setting,
+                method=config.method,
+                camera=ep.description.camera(CAMERA),
+                control_dt_s=ep.description.control_period_s,
+                kinematics=ep.ctx.kinematics,
+            )
+        ep.sim.step(SETTLE_BEFORE_S)
+        status = _tick_until_done(ep, on_frame, trace)
+        _settle(ep, on_frame, trace)
+        result = _judge(ep, status, wall0)
+    except BaseException:
+        if trace is not None:
+            trace.close()  # what was recorded stays readable, without a result line
+        raise
+    finally:
+        ep.sim.close()
+    if trace is not None:
+        trace.finish(result)
+    return result
+
+
+def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
+    outcome = ep.task.evaluate(ep.sim, ep.placement)
+    failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
+    if status == Status.RUNNING:
+        failure = failure or f"time limit: the tree was still running after {ep.task.time_limit_s:.0f} s"
+    reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
+    failure_class = None if outcome.success else classify_failure(ep, status)
+    return EpisodeResult(
+        seed=ep.config.seed,
+        success=bool(outcome.success),
+        reason=reason,
+        failure_class=failure_class,
+        repairs=len(ep.ctx.repairs),
+        wall_s=time.perf_counter() - wall0,
+        sim_time_s=ep.sim.time_s,
+        tree_status=status.name,
+        failure=failure,
+        repair_log=tuple(ep.ctx.repairs),
+        interference_log=tuple(ep.injector.events) if ep.injector else (),
+    )
+
+
+def classify_failure(ep: _Episode, status: Status) -> str:
+    """One of :data:`~vlbc.runtime.tree.context.FAILURE_CLASSES` for a failed episode.
+
+    A leaf failure gives its own class (a both-arm skill's execution failure counts as
+    dual-arm coordination); after an interference the failure is one of recovery; a
+    tree that ran to the end but missed the goal failed in execution (coordination when
+    its last skill moves both arms).
+    """
+    disturbed = ep.injector is not None and bool(ep.injector.events)
+    if ep.ctx.failures:
+        first = ep.ctx.failures[0]
+        if disturbed and first.failure_class != "planning/IK":
+            return "recovery"
+        if first.failure_class.startswith("execution") and len(first.arms) > 1:
+            return "dual-arm coordination"
+        return first.failure_class
+    if disturbed:
+        return "recovery"
+    empty_hand = any(float(np.sum(ep.sim.finger_positions_m(a))) < EMPTY_GRASP_M for a in ep.description.arms)
+    if status == Status.RUNNING or empty_hand:
+        return "execution/grasp"
+    last = ep.tree_ir.skills[-1]
+    return "dual-arm coordination" if len(last.arms) > 1 else "execution/grasp"
+
+
+def _tick_until_done(ep: _Episode, on_frame: FrameHook | None, trace: TraceRecorder | None) -> Status:
+    period = ep.description.control_period_s
+    while ep.sim.time_s < ep.task.time_limit_s:
+        if trace is not None:
+            trace.sample(ep.sim)
+        ep.tree.tick()
+        status = ep.tree.root.status
+        if trace is not None:
+            events = ep.injector.events if ep.injector else ()
+            trace.after_tick(ep.tree, ep.sim.time_s, ep.ctx.repairs, events)
+        if status in (Status.SUCCESS, Status.FAILURE):
+            return status
+        if ep.injector is not None:
+            ep.injector.update(ep.sim)
+        ep.task.physics_hook(ep.sim)
+        if on_frame is not None:
+            on_frame(ep.sim, ep.tree)
+        ep.sim.step(period)
+    return Status.RUNNING
+
+
+def _settle(ep: _Episode, on_frame: FrameHook | None, trace: TraceRecorder | None) -> None:
+    period = ep.description.control_period_s
+    for _ in range(round(ep.task.settle_s / period)):
+        ep.task.physics_hook(ep.sim)
+        if trace is not None:
+            trace.sample(ep.sim)
+        if on_frame is not None:
+            on_frame(ep.sim, ep.tree)
+        ep.sim.step(period)

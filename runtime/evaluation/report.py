@@ -1,0 +1,127 @@
+"""Eval reports: the paper's Table B layout, failure classes and CSV, from eval JSON records.
+
+Every function takes the JSON records that ``vlbc eval --json`` writes (one per task ×
+setting × method group), so tables can be rebuilt from saved results with ``vlbc table``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from vlbc.runtime.tree.context import FAILURE_CLASSES, RunOptions
+
+Record = Mapping[str, Any]
+
+_DEFAULTS = RunOptions().__dict__
+_FLAGS = {
+    "closed_loop": "no closed loop",
+    "collision_compensation": "no collision comp.",
+    "state_aware": "no state-aware",
+}
+
+
+def column(record: Record) -> str:
+    """Column label: method, setting, and the switches that differ from the full method."""
+    parts = [record["method"]]
+    options = record.get("options", {})
+    parts += [label for key, label in _FLAGS.items() if options.get(key, _DEFAULTS[key]) != _DEFAULTS[key]]
+    if options.get("interpolation_n"):
+        parts.append(f"n={options['interpolation_n']}")
+    if options.get("mask_noise_px"):
+        parts.append(f"noise {options['mask_noise_px']} px")
+    if record.get("interference"):
+        parts.append(f"interference {record['interference']}")
+    return f"{', '.join(parts)} · {record['setting'].upper()}"
+
+
+def _ordered(values: Sequence[str]) -> list[str]:
+    return list(dict.fromkeys(values))
+
+
+def latest_records(records: Sequence[Record]) -> list[Record]:
+    """The records with one per task and column: a later record supersedes an earlier one.
+
+    ``vlbc table OLD.json NEW.json`` thus shows a task re-measured in ``NEW.json`` once,
+    with its new numbers, in the place its first record had.
+    """
+    latest = {(r["task"], column(r)): r for r in records}
+    return [latest[key] for key in dict.fromkeys((r["task"], column(r)) for r in records)]
+
+
+def success_table(records: Sequence[Record]) -> str:
+    """Markdown: one row per task, one column per method/setting/ablation, and the average row."""
+    cols = _ordered([column(r) for r in records])
+    cells = {(r["task"], column(r)): r for r in records}
+    rows = ["| task | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for task in _ordered([r["task"] for r in records]):
+        rows.append(f"| {task} | " + " | ".join(_fmt(cells.get((task, c))) for c in cols) + " |")
+    rows.append(
+        "| **average** | " + " | ".join(_average([r for r in records if column(r) == c]) for c in cols) + " |"
+    )
+    return "\n".join(rows)
+
+
+def _fmt(record: Record | None) -> str:
+    return "–" if record is None else f"{record['successes']}/{record['trials']}"
+
+
+def _average(group: Sequence[Record]) -> str:
+    rate = sum(r["successes"] for r in group) / max(1, sum(r["trials"] for r in group))
+    return f"**{100 * rate:.1f} %**"
+
+
+def failure_table(records: Sequence[Record]) -> str:
+    """Markdown: failed episodes per task by failure class."""
+    rows = [
+        "| task | " + " | ".join(FAILURE_CLASSES) + " | failed |",
+        "|---|" + "---|" * (len(FAILURE_CLASSES) + 1),
+    ]
+    for task in _ordered([r["task"] for r in records]):
+        failed = [e for r in records if r["task"] == task for e in r["episodes"] if not e["success"]]
+        counts = [sum(e.get("failure_class") == c for e in failed) for c in FAILURE_CLASSES]
+        rows.append(f"| {task} | " + " | ".join(map(str, counts)) + f" | {len(failed)} |")
+    return "\n".join(rows)
+
+
+CSV_COLUMNS = (
+    "task",
+    "column",
+    "seed",
+    "success",
+    "failure_class",
+    "repairs",
+    "sim_time_s",
+    "wall_s",
+    "reason",
+)
+
+
+def episodes_csv(records: Sequence[Record]) -> str:
+    """One CSV row per episode."""
+    out = io.StringIO()
+    writer = csv.writer(out)
+    writer.writerow(CSV_COLUMNS)
+    for r in records:
+        for e in r["episodes"]:
+            writer.writerow(
+                [
+                    r["task"],
+                    column(r),
+                    e["seed"],
+                    int(e["success"]),
+                    e.get("failure_class") or "",
+                    e["repairs"],
+                    e["sim_time_s"],
+                    e["wall_s"],
+                    e["reason"],
+                ]
+            )
+    return out.getvalue()
+
+
+def wall_time_s(records: Sequence[Record]) -> float:
+    """Sum of the episodes' wall times (the CPU time the run cost, before parallelism)."""
+    return float(sum(e["wall_s"] for r in records for e in r["episodes"]))

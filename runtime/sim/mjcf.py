@@ -1,0 +1,149 @@
+"""MJCF generation: the robot from its description, and the scene around it.
+
+Everything the simulator loads is generated here from data (the robot YAML and
+the task's object list), so the pinocchio models and the MuJoCo model can never
+drift apart.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from vlbc.robots.description import CameraSpec, RobotDescription
+from vlbc.runtime.sim.scene import WORLD_CONTACT, SceneSpec, _quat_attr, _vec
+
+# Collision classes: robot links never touch each other; everything else collides.
+ROBOT_CONTACT = 'contype="2" conaffinity="1"'
+
+
+def _arm_body_xml(desc: RobotDescription, arm: str) -> str:
+    model = desc.arm_model
+    mount = desc.arms[arm]
+    r = model.link_radius_m
+    opened: list[str] = []
+    for i, joint in enumerate(model.joints):
+        nxt = model.joints[i + 1].origin.xyz if i + 1 < len(model.joints) else model.flange.xyz
+        lo, hi = joint.limit_rad
+        opened.append(
+            f'<body name="{arm}/{joint.name}" pos="{_vec(joint.origin.xyz)}" '
+            f'quat="{_quat_attr(joint.origin.transform[:3, :3])}" gravcomp="1">\n'
+            f'<joint name="{arm}/{joint.name}" axis="{_vec(joint.axis)}" range="{lo} {hi}" '
+            f'damping="{0.03 * joint.kp:.4g}" armature="0.1"/>\n'
+            f'<geom type="capsule" fromto="0 0 0 {_vec(nxt)}" size="{r * (0.8 if i > 2 else 1.0):.4g}" '
+            f'mass="{joint.mass_kg}" rgba="0.75 0.77 0.8 1" {ROBOT_CONTACT}/>'
+        )
+    closing = "</body>\n" * len(model.joints)
+    base = mount.base
+    return (
+        f'<body name="{arm}/base" pos="{_vec(base.xyz)}" quat="{_quat_attr(base.transform[:3, :3])}">\n'
+        f'<geom type="cylinder" size="0.07 0.06" pos="0 0 0.06" rgba="0.3 0.3 0.35 1" {ROBOT_CONTACT}/>\n'
+        + "\n".join(opened)
+        + "\n"
+        + _gripper_xml(desc, arm)
+        + "\n"
+        + closing
+        + "</body>"
+    )
+
+
+def _gripper_xml(desc: RobotDescription, arm: str) -> str:
+    model, grip = desc.arm_model, desc.gripper
+    tcp = model.tcp_offset_m
+    pad = (
+        f'friction="{grip.pad_friction} 0.02 0.002" condim="4" solref="0.004 1" solimp="0.95 0.99 0.001" '
+        f"{ROBOT_CONTACT}"
+    )
+    fingers = []
+    for side, sign in (("a", 1.0), ("b", -1.0)):
+        fingers.append(
+            f'<body name="{arm}/finger_{side}" pos="0 0 0">\n'
+            f'<joint name="{arm}/finger_{side}" type="slide" axis="0 {sign:g} 0" range="0 {grip.finger_travel_m}" '
+            f'damping="20" armature="0.01"/>\n'
+            f'<geom type="box" size="0.012 0.006 0.045" pos="0 {sign * 0.012:.4g} {tcp - 0.03:.4g}" mass="0.05" '
+            f'rgba="0.2 0.2 0.2 1" {ROBOT_CONTACT}/>\n'
+            f'<geom name="{arm}/pad_{side}" type="box" size="0.012 0.003 0.025" '
+            f'pos="0 {sign * 0.003:.4g} {tcp:.4g}" mass="0.01" rgba="0.9 0.4 0.1 1" {pad}/>\n'
+            f"</body>"
+        )
+    f = model.flange
+    return (
+        f'<body name="{arm}/gripper" pos="{_vec(f.xyz)}" quat="{_quat_attr(f.transform[:3, :3])}" gravcomp="1">\n'
+        f'<geom type="cylinder" size="0.035 0.02" pos="0 0 0.02" mass="0.3" rgba="0.25 0.25 0.28 1" '
+        f"{ROBOT_CONTACT}/>\n"
+        f'<geom type="box" size="0.025 0.085 0.02" pos="0 0 0.06" mass="0.3" rgba="0.25 0.25 0.28 1" '
+        f"{ROBOT_CONTACT}/>\n"
+        f'<site name="{arm}/tcp" pos="0 0 {tcp:.4g}" size="0.005" rgba="1 0 0 0.5"/>\n'
+        + "\n".join(fingers)
+        + "\n</body>"
+    )
+
+
+def _actuators_xml(desc: RobotDescription, arm: str) -> str:
+    lines = []
+    for joint in desc.arm_model.joints:
+        lo, hi = joint.limit_rad
+        lines.append(
+            f'<position name="{arm}/{joint.name}" joint="{arm}/{joint.name}" kp="{joint.kp}" '
+            f'ctrlrange="{lo} {hi}" forcerange="-300 300"/>'
+        )
+    grip = desc.gripper
+    for side in ("a", "b"):
+        lines.append(
+            f'<position name="{arm}/finger_{side}" joint="{arm}/finger_{side}" kp="3000" '
+            f'ctrlrange="0 {grip.finger_travel_m}" forcerange="{-grip.force_n} {grip.force_n}"/>'
+        )
+    return "\n".join(lines)
+
+
+def _camera_xml(cam: CameraSpec) -> str:
+    T = cam.T_world_cam
+    # MuJoCo cameras look along -z with y up: flip the OpenCV y and z axes.
+    R_mj = T[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+    return (
+        f'<camera name="{cam.name}" pos="{_vec(cam.pos)}" quat="{_quat_attr(R_mj)}" fovy="{cam.fovy_deg}"/>'
+    )
+
+
+def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] = ("left", "right")) -> str:
+    """The complete MJCF document of robot + table + scene bodies.
+
+    Args:
+        desc: the robot description.
+        scene: the bodies on the table.
+        arms: which arms to include.
+
+    Returns:
+        The MJCF XML text.
+    """
+    width = max(c.width for c in desc.cameras)
+    height = max(c.height for c in desc.cameras)
+    bodies = "\n".join(b.xml() for b in scene.bodies)
+    return f"""<mujoco model={quoteattr(desc.name)}>
+<compiler angle="radian" autolimits="true"/>
+<option timestep="{scene.timestep_s}" integrator="implicitfast" cone="elliptic" impratio="10" solver="CG" iterations="60" tolerance="1e-7"/>
+<size memory="64M"/>
+<visual><global offwidth="{width}" offheight="{height}"/><quality shadowsize="2048"/></visual>
+<asset>
+<texture name="grid" type="2d" builtin="checker" rgb1="0.55 0.45 0.35" rgb2="0.5 0.4 0.3" width="256" height="256"/>
+<material name="table" texture="grid" texrepeat="6 6"/>
+</asset>
+<worldbody>
+<light pos="0 -0.5 2.0" dir="0 0.3 -1" diffuse="0.8 0.8 0.8" castshadow="false"/>
+<light pos="0 0.8 2.0" dir="0 -0.3 -1" diffuse="0.4 0.4 0.4" castshadow="false"/>
+<geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" rgba="0.3 0.3 0.3 1" {WORLD_CONTACT}/>
+<geom name="table" type="box" size="0.5 0.45 0.02" pos="0 0 -0.02" material="table" friction="0.8 0.01 0.001" {WORLD_CONTACT}/>
+{chr(10).join(_camera_xml(c) for c in desc.cameras)}
+{chr(10).join(_arm_body_xml(desc, a) for a in arms)}
+{bodies}
+</worldbody>
+<equality>
+{chr(10).join(scene.equalities)}
+</equality>
+<actuator>
+{chr(10).join(_actuators_xml(desc, a) for a in arms)}
+</actuator>
+</mujoco>
+"""

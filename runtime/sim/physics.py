@@ -1,0 +1,215 @@
+"""The embedded MuJoCo simulation: physics, cameras and the robot's own I/O.
+
+Object state is private: :meth:`Simulation.object_pose` only answers inside a
+:meth:`Simulation.privileged` block, which only the success evaluator, the
+interference injector and the demo recorder open. The runtime (tree leaves,
+adaptation, planning) gets a :class:`RobotIO`: joint state, commands and camera
+images, nothing else.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.geometry import Array, make_transform
+from vlbc.robots.description import RobotDescription
+from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.sim.mjcf import build_mjcf
+from vlbc.runtime.sim.scene import SceneSpec
+
+PRIVILEGED_ROLES = ("evaluator", "interference", "demo_recorder")
+
+
+class PrivilegedAccessError(VlbcError):
+    """Object state was read outside the evaluator, the injector or the demo recorder."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+        super().__init__(
+            f"{what}: object state is readable only by {', '.join(PRIVILEGED_ROLES)}; "
+            "the runtime must perceive objects through the camera"
+        )
+
+
+class Simulation:
+    """Robot + scene physics with position-controlled arms and grippers.
+
+    Args:
+        description: the robot description.
+        scene: the bodies on the table.
+    """
+
+    def __init__(self, description: RobotDescription, scene: SceneSpec) -> None:
+        self.description = description
+        self.scene = scene
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(description, scene))
+        self.data = mujoco.MjData(self.model)
+        self._role: str | None = None
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._arm_qadr = {a: self._qpos_adr(description.arm_joint_names(a)) for a in description.arms}
+        self._arm_act = {a: self._actuator_ids(description.arm_joint_names(a)) for a in description.arms}
+        self._finger_qadr = {a: self._qpos_adr([f"{a}/finger_a", f"{a}/finger_b"]) for a in description.arms}
+        self._finger_act = {
+            a: self._actuator_ids([f"{a}/finger_a", f"{a}/finger_b"]) for a in description.arms
+        }
+        self.reset_robot()
+
+    # --- construction helpers -------------------------------------------------
+    def _qpos_adr(self, joint_names: Sequence[str]) -> NDArray[np.int64]:
+        return np.array([self.model.joint(n).qposadr[0] for n in joint_names])
+
+    def _actuator_ids(self, names: Sequence[str]) -> NDArray[np.int64]:
+        return np.array([self.model.actuator(n).id for n in names])
+
+    def reset_robot(self) -> None:
+        """Put both arms at home with open grippers, and settle the scene."""
+        for arm, mount in self.description.arms.items():
+            self.data.qpos[self._arm_qadr[arm]] = mount.home_rad
+            self.data.ctrl[self._arm_act[arm]] = mount.home_rad
+            self.set_gripper(arm, closed=False)
+            self.data.qpos[self._finger_qadr[arm]] = self.description.gripper.open_m
+        mujoco.mj_forward(self.model, self.data)
+
+    # --- time -------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        """Simulated time since the start of the episode."""
+        return float(self.data.time)
+
+    def step(self, duration_s: float) -> None:
+        """Advance the physics by ``duration_s`` (a whole number of timesteps)."""
+        steps = max(1, round(duration_s / self.model.opt.timestep))
+        mujoco.mj_step(self.model, self.data, nstep=steps)
+
+    # --- robot I/O --------------------------------------------------------------
+    def arm_q(self, arm: str) -> Array:
+        """Measured joint positions (6,) of one arm."""
+        return self.data.qpos[self._arm_qadr[arm]].copy()
+
+    def command_arm(self, arm: str, q_rad: Array) -> None:
+        """Set one arm's joint position targets (6,)."""
+        self.data.ctrl[self._arm_act[arm]] = q_rad
+
+    def set_gripper(self, arm: str, closed: bool) -> None:
+        """Command one gripper open or closed."""
+        grip = self.description.gripper
+        self.data.ctrl[self._finger_act[arm]] = grip.closed_m if closed else grip.open_m
+
+    def finger_positions_m(self, arm: str) -> Array:
+        """Measured finger positions (2,) of one gripper (0 = closed)."""
+        return self.data.qpos[self._finger_qadr[arm]].copy()
+
+    def finger_speeds_m_s(self, arm: str) -> Array:
+        """Measured finger speeds (2,)."""
+        dof = [self.model.jnt_dofadr[self.model.joint(f"{arm}/finger_{s}").id] for s in ("a", "b")]
+        return self.data.qvel[dof].copy()
+
+    # --- cameras ----------------------------------------------------------------
+    def _renderer(self, width: int, height: int) -> mujoco.Renderer:
+        key = (width, height)
+        if key not in self._renderers:
+            self._renderers[key] = mujoco.Renderer(self.model, height, width)
+        return self._renderers[key]
+
+    def render_rgb(self, camera: str) -> NDArray[np.uint8]:
+        """RGB image (H, W, 3) of a named camera."""
+        cam = self.description.camera(camera)
+        renderer = self._renderer(cam.width, cam.height)
+        renderer.update_scene(self.data, camera)
+        return renderer.render().copy()
+
+    def render_depth(self, camera: str) -> NDArray[np.float32]:
+        """Z-depth image (H, W) in metres."""
+        cam = self.description.camera(camera)
+        renderer = self._renderer(cam.width, cam.height)
+        renderer.enable_depth_rendering()
+        renderer.update_scene(self.data, camera)
+        depth = renderer.render().astype(np.float32)
+        renderer.disable_depth_rendering()
+        return depth
+
+    def render_body_ids(self, camera: str) -> NDArray[np.int32]:
+        """Per-pixel root-body id (H, W) (-1 for background) from the segmentation render."""
+        cam = self.description.camera(camera)
+        renderer = self._renderer(cam.width, cam.height)
+        renderer.enable_segmentation_rendering()
+        renderer.update_scene(self.data, camera)
+        seg = renderer.render()
+        renderer.disable_segmentation_rendering()
+        geom_ids, obj_types = seg[..., 0], seg[..., 1]
+        is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom_ids >= 0)
+        body_of_geom = self.model.body_rootid[self.model.geom_bodyid]
+        return np.where(is_geom, body_of_geom[np.clip(geom_ids, 0, None)], -1).astype(np.int32)
+
+    def observe(self, camera: str, with_rgb: bool = False) -> CameraObservation:
+        """A calibrated camera observation (depth, optional RGB, intrinsics, extrinsics)."""
+        cam = self.description.camera(camera)
+        rgb = self.render_rgb(camera) if with_rgb else None
+        return CameraObservation(
+            depth_m=self.render_depth(camera),
+            K=cam.intrinsics,
+            T_world_cam=cam.T_world_cam,
+            time_s=self.time_s,
+            rgb=rgb,
+        )
+
+    def body_id(self, name: str) -> int:
+        """Id of a named body (for the grounder's segmentation lookup)."""
+        return int(self.model.body(name).id)
+
+    # --- privileged object state --------------------------------------------------
+    @contextmanager
+    def privileged(self, role: str) -> Iterator[Simulation]:
+        """Open object-state access for one of :data:`PRIVILEGED_ROLES`."""
+        if role not in PRIVILEGED_ROLES:
+            raise PrivilegedAccessError(f"role '{role}'")
+        previous, self._role = self._role, role
+        try:
+            yield self
+        finally:
+            self._role = previous
+
+    def _require_privilege(self, what: str) -> None:
+        if self._role is None:
+            raise PrivilegedAccessError(what)
+
+    def object_pose(self, name: str) -> Array:
+        """World pose (4, 4) of a free body (privileged)."""
+        self._require_privilege(f"object_pose('{name}')")
+        body = self.data.body(name)
+        return make_transform(body.xpos.copy(), body.xmat.reshape(3, 3).copy())
+
+    def body_positions(self, names: Sequence[str]) -> Array:
+        """World positions (n, 3) of several bodies (privileged)."""
+        self._require_privilege("body_positions")
+        return np.array([self.data.body(n).xpos for n in names])
+
+    def move_bodies(self, names: Sequence[str], offset_m: Array) -> None:
+        """Translate free bodies by ``offset_m`` (3,) (privileged: declared interference only)."""
+        self._require_privilege("move_bodies")
+        for name in names:
+            adr = self.model.joint(f"{name}/free").qposadr[0]
+            self.data.qpos[adr : adr + 3] += offset_m
+            dof = self.model.jnt_dofadr[self.model.joint(f"{name}/free").id]
+            self.data.qvel[dof : dof + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def tcp_pose(self, arm: str) -> Array:
+        """World pose (4, 4) of an arm's tool centre point as the simulator sees it (for FK cross-checks)."""
+        site = self.data.site(f"{arm}/tcp")
+        return make_transform(site.xpos.copy(), site.xmat.reshape(3, 3).copy())
+
+    def close(self) -> None:
+        """Release the renderers."""
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()

@@ -1,0 +1,1 @@
+"""The prop library: one builder per object family, instances as data."""

@@ -1,0 +1,97 @@
+"""Instantiate a compiled tree IR as a py_trees tree bound to one episode's context."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import py_trees
+from py_trees.behaviour import Behaviour
+
+from vlbc.compiler.tree_ir import NodeIR
+from vlbc.runtime.tree import leaves
+from vlbc.runtime.tree.context import RuntimeContext
+from vlbc.runtime.tree.reobserve import ReObserve
+
+LeafFactory = Callable[[NodeIR, RuntimeContext], Behaviour]
+
+NODE_ID_ATTR = "vlbc_node_id"
+PLAN_SUFFIX = ".plan"
+
+
+def node_id_of(behaviour: Behaviour) -> str | None:
+    """The stable IR node id (:func:`~vlbc.compiler.tree_ir.node_ids`) a behaviour was built from.
+
+    The runtime-only holder inside a ReObserve decorator has its decorator's id plus
+    ``.plan``; behaviours not built from the IR (the replay baseline) have None.
+    """
+    node_id = getattr(behaviour, NODE_ID_ATTR, None)
+    return node_id if isinstance(node_id, str) else None
+
+
+def _tag(behaviour: Behaviour, node_id: str) -> Behaviour:
+    setattr(behaviour, NODE_ID_ATTR, node_id)
+    return behaviour
+
+
+def _skill_leaf(cls: type[leaves.SkillLeaf]) -> LeafFactory:
+    def make(node: NodeIR, ctx: RuntimeContext) -> Behaviour:
+        assert node.skill is not None
+        return cls(node.name, ctx, ctx.tree.skill(node.skill))
+
+    return make
+
+
+def _gripper(node: NodeIR, ctx: RuntimeContext) -> Behaviour:
+    assert node.skill is not None
+    skill = ctx.tree.skill(node.skill)
+    arm = node.arms[0]
+    return leaves.Gripper(node.name, ctx, skill, arm, closed=skill.gripper_events[arm] == "close")
+
+
+LEAF_FACTORIES: dict[str, LeafFactory] = {
+    "ground": _skill_leaf(leaves.Ground),
+    "adapt": _skill_leaf(leaves.Adapt),
+    "compensate": _skill_leaf(leaves.Compensate),
+    "plan_approach": _skill_leaf(leaves.PlanApproach),
+    "plan_replay": _skill_leaf(leaves.PlanReplay),
+    "time": _skill_leaf(leaves.TimeTrajectory),
+    "follow": _skill_leaf(leaves.Follow),
+    "gripper": _gripper,
+}
+
+
+def build_behaviour(node: NodeIR, ctx: RuntimeContext, node_id: str = "0") -> Behaviour:
+    """The py_trees behaviour of an IR node and everything below it.
+
+    Args:
+        node: the IR node.
+        ctx: the episode context.
+        node_id: the node's stable id; each behaviour carries it (see :func:`node_id_of`).
+    """
+    if node.kind in ("sequence", "parallel"):
+        children = [build_behaviour(c, ctx, f"{node_id}.{i}") for i, c in enumerate(node.children)]
+        if node.kind == "sequence":
+            return _tag(py_trees.composites.Sequence(node.name, memory=True, children=children), node_id)
+        policy = py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=True)
+        return _tag(py_trees.composites.Parallel(node.name, policy=policy, children=children), node_id)
+    if node.kind == "reobserve":
+        return _tag(_reobserve(node, ctx, node_id), node_id)
+    return _tag(LEAF_FACTORIES[node.kind](node, ctx), node_id)
+
+
+def _reobserve(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
+    assert node.skill is not None
+    body = node.children[0]
+
+    def rebuild() -> Behaviour:
+        return build_behaviour(body, ctx, f"{node_id}.0")
+
+    holder = py_trees.composites.Sequence(f"current plan of {node.skill}", memory=True, children=[rebuild()])
+    _tag(holder, node_id + PLAN_SUFFIX)
+    return ReObserve(node.name, holder, ctx, ctx.tree.skill(node.skill), rebuild)
+
+
+def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
+    """The whole runnable tree of ``ctx.tree``."""
+    py_trees.blackboard.Blackboard.clear()
+    return py_trees.trees.BehaviourTree(build_behaviour(ctx.tree.root, ctx))

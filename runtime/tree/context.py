@@ -1,0 +1,142 @@
+"""What every leaf of a running tree shares: robot I/O, models, demo anchors, options, logs."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vlbc.compiler.demo import Demo
+from vlbc.compiler.geometry import Array, invert_transform, pose_to_transform, wrap_angle_rad
+from vlbc.compiler.tree_ir import SkillIR, TreeIR
+from vlbc.robots.description import RobotDescription
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.perception.anchors import ObjectAnchor, compute_anchor
+from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.robot.io import RobotIO
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Method switches (the full method by default; ablations turn parts off).
+
+    Attributes:
+        closed_loop: re-observe SC skills and repair on deviation (Eq. 10).
+        interpolation_n: override of the spec's n (Eq. 8); None keeps the spec's.
+        collision_compensation: apply Eq. 9 to pre-grasp goals.
+        state_aware: adapt with orientation and size (Eq. 7); False: position-only rigid transform.
+        speed_scale: fraction of the robot's joint velocity/acceleration limits used for timing.
+        camera_period_s: re-observation period (camera rate).
+        monitor_min_distance_m: re-observation pauses once the TCP is this close to the anchor
+            (the gripper then occludes the object).
+        mask_noise_px: simulated segmentation noise of the grounder.
+    """
+
+    closed_loop: bool = True
+    interpolation_n: int | None = None
+    collision_compensation: bool = True
+    state_aware: bool = True
+    speed_scale: float = 0.5
+    camera_period_s: float = 0.2
+    monitor_min_distance_m: float = 0.09
+    mask_noise_px: int = 0
+
+
+@dataclass(frozen=True)
+class Repair:
+    """One re-composition: which SC subtree was rebuilt, when, and why."""
+
+    skill: str
+    time_s: float
+    deviation_m: float
+    planned_m: tuple[float, float, float]
+    observed_m: tuple[float, float, float]
+
+
+FAILURE_CLASSES = ("perception", "planning/IK", "execution/grasp", "dual-arm coordination", "recovery")
+"""Why an episode failed (the rows of the failure table of ``vlbc eval``)."""
+
+
+@dataclass(frozen=True)
+class LeafFailure:
+    """A leaf that returned FAILURE: where, which class of failure, and what happened."""
+
+    skill: str
+    node: str
+    failure_class: str
+    message: str
+    arms: tuple[str, ...] = ()
+
+    def __str__(self) -> str:
+        return f"{self.skill} / {self.node}: {self.failure_class}: {self.message}"
+
+
+@dataclass
+class RuntimeContext:
+    """Shared state of one episode's tree."""
+
+    io: RobotIO
+    tree: TreeIR
+    description: RobotDescription
+    kinematics: Mapping[str, ArmKinematics]
+    demo_anchors: Mapping[str, ObjectAnchor]  # per skill: its object's anchor at the skill's demo start
+    options: RunOptions
+    repairs: list[Repair] = field(default_factory=list)
+    failures: list[LeafFailure] = field(default_factory=list)
+
+    @property
+    def interpolation_n(self) -> int:
+        """Progressive-IK density n in force."""
+        return self.options.interpolation_n or self.tree.settings.interpolation_n
+
+    def velocity_limits(self, arms: tuple[str, ...]) -> Array:
+        """Scaled joint velocity limits over the given arms' joints."""
+        return np.tile(self.description.velocity_limits_rad_s, len(arms)) * self.options.speed_scale
+
+    def accel_limits(self, arms: tuple[str, ...]) -> Array:
+        """Scaled joint acceleration limits over the given arms' joints."""
+        return np.tile(self.description.accel_limits_rad_s2, len(arms)) * self.options.speed_scale
+
+
+def skill_pose(skill: SkillIR, arm: str, index: int) -> Array:
+    """Demo TCP pose (4, 4) of a skill's segment frame (negative index from the end)."""
+    sample = skill.poses[arm][index]
+    return pose_to_transform(np.array(sample.pos_m), np.array(sample.quat_wxyz))
+
+
+def demo_anchors(tree: TreeIR, demo: Demo) -> dict[str, ObjectAnchor]:
+    """Per skill, the demo anchor of its reference object at the skill's start.
+
+    The demo's first frame shows every object once. An object that a gripper carried
+    in an earlier skill (bind = 1 throughout it) has moved rigidly with that gripper
+    since, so its first-frame anchor is carried along the gripper's demo motion.
+    """
+    f0 = demo.frame0
+    obs = CameraObservation(depth_m=f0.depth_m, K=f0.K, T_world_cam=f0.T_world_cam, time_s=0.0)
+    first = {
+        o.name: compute_anchor(f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt)
+        for o in tree.objects
+    }
+    moved = {name: np.eye(4) for name in first}  # (4, 4) demo motion of each object so far
+    anchors = {}
+    for skill in tree.skills:
+        anchors[skill.name] = carry_anchor(first[skill.object], moved[skill.object])
+        for arm in skill.arms:
+            held = skill.bound_objects.get(arm)
+            if held is not None:
+                T_delta = skill_pose(skill, arm, -1) @ invert_transform(skill_pose(skill, arm, 0))
+                moved[held] = T_delta @ moved[held]
+    return anchors
+
+
+def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:
+    """An anchor moved rigidly by ``T_motion`` (4, 4): position, yaw (if the motion keeps z up), extent."""
+    R = T_motion[:3, :3]
+    position = R @ anchor.position_m + T_motion[:3, 3]
+    keeps_up = R[2, 2] > 0.999
+    yaw = None
+    if anchor.yaw_rad is not None and keeps_up:
+        yaw = wrap_angle_rad(anchor.yaw_rad + float(np.arctan2(R[1, 0], R[0, 0])))
+    extent = np.abs(R) @ anchor.extent_m  # (3,) the box around the turned extents
+    return ObjectAnchor(position, yaw, extent, anchor.n_points)

@@ -1,0 +1,263 @@
+"""Behaviour-tree leaves: ground, adapt, compensate, plan, time, follow, gripper.
+
+Leaves of one skill talk through the skill's blackboard namespace
+(``/<skill>/anchor``, ``/<skill>/goal``, ``/<skill>/waypoints``,
+``/<skill>/trajectory``). Planning and perception failures become FAILURE with
+a feedback message naming the failure class; they never raise out of a tick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+from py_trees.common import Access, Status
+
+from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.geometry import Array
+from vlbc.compiler.tree_ir import SkillIR
+from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
+from vlbc.runtime.motion.kinematics import ik_path, progressive_ik
+from vlbc.runtime.motion.timing import TimedTrajectory, time_path
+from vlbc.runtime.perception.anchors import compute_anchor
+from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, skill_pose
+
+TRACKING_TOL_RAD = 0.02
+SETTLE_TIMEOUT_S = 1.0
+GRIPPER_MIN_S = 0.3
+GRIPPER_MAX_S = 1.2
+EMPTY_GRASP_M = 0.004
+
+
+class SkillLeaf(py_trees.behaviour.Behaviour):
+    """A leaf acting for one skill, with that skill's blackboard namespace.
+
+    Args:
+        name: the node's name (a phrase).
+        ctx: the episode's shared context.
+        skill: the skill it acts for.
+    """
+
+    reads: tuple[str, ...] = ()
+    writes: tuple[str, ...] = ()
+
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name)
+        self.ctx = ctx
+        self.skill = skill
+        self.bb = self.attach_blackboard_client(name=f"{skill.name}/{name}", namespace=f"/{skill.name}")
+        for key in self.reads:
+            self.bb.register_key(key=key, access=Access.READ)
+        for key in self.writes:
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+    def fail(self, failure_class: str, error: Exception | str) -> Status:
+        """Record a named failure and return FAILURE."""
+        self.feedback_message = f"{failure_class}: {error}"
+        failure = LeafFailure(self.skill.name, self.name, failure_class, str(error), self.skill.arms)
+        self.ctx.failures.append(failure)
+        return Status.FAILURE
+
+    def update(self) -> Status:
+        """One tick; VlbcErrors become named failures."""
+        try:
+            return self.act()
+        except VlbcError as exc:
+            return self.fail(self.failure_class, exc)
+
+    failure_class = "execution/grasp"
+
+    def act(self) -> Status:
+        """The leaf's work for one tick."""
+        raise NotImplementedError
+
+
+class Ground(SkillLeaf):
+    """Observe, ground the skill's object by its prompt, and extract its anchor.
+
+    Without the closed loop (ablation) the object is perceived once, at its first
+    Ground, and every later skill reuses that anchor.
+    """
+
+    writes = ("anchor",)
+    failure_class = "perception"
+
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name, ctx, skill)
+        self._object_key = f"/objects/{skill.object}/anchor"
+        self.bb.register_key(key=self._object_key, access=Access.WRITE)
+
+    def act(self) -> Status:
+        obj = self.ctx.tree.object(self.skill.object)
+        if not self.ctx.options.closed_loop and self.bb.exists(self._object_key):
+            self.bb.anchor = self.bb.get(self._object_key)
+            self.feedback_message = f"{obj.name}: first observation reused (open loop)"
+            return Status.SUCCESS
+        obs = self.ctx.io.observe()
+        mask = self.ctx.io.ground(obj.prompt, obs)
+        anchor = compute_anchor(mask, obs, obj.anchor, obj.orientation, prompt=obj.prompt)
+        self.bb.anchor = anchor
+        self.bb.set(self._object_key, anchor)
+        self.feedback_message = f"{obj.name} at {np.round(anchor.position_m, 3).tolist()}"
+        return Status.SUCCESS
+
+
+class Adapt(SkillLeaf):
+    """Eq. 7: move the demo goal with the object's state change.
+
+    A skill whose arm already holds its object reuses the change measured before
+    the grasp (the object moves with the gripper since), so it needs no grounding.
+    """
+
+    reads = ("anchor",)
+    writes = ("goal", "change")
+
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name, ctx, skill)
+        self._object_key = f"/objects/{skill.object}/change"
+        self.bb.register_key(key=self._object_key, access=Access.WRITE)
+
+    def _change(self) -> StateChange:
+        if self.skill.holds_object:
+            change: StateChange = self.bb.get(self._object_key)
+            return change
+        demo = self.ctx.demo_anchors[self.skill.name]
+        aware = self.ctx.options.state_aware
+        tol = self.ctx.tree.settings.geometry_m if aware else np.inf
+        change = state_change(demo, self.bb.anchor, tol, use_yaw=aware)
+        self.bb.set(self._object_key, change)
+        return change
+
+    def act(self) -> Status:
+        change = self._change()
+        self.bb.change = change
+        self.bb.goal = {a: adapt_pose(change, skill_pose(self.skill, a, -1)) for a in self.skill.arms}
+        dx = np.round(change.delta_pos_m, 3).tolist()
+        self.feedback_message = f"dx={dx} m, dtheta={np.rad2deg(change.delta_yaw_rad):.1f} deg"
+        return Status.SUCCESS
+
+
+class Compensate(SkillLeaf):
+    """Eq. 9: proximal and vertical clearance for a pre-grasp goal."""
+
+    reads = ("goal",)
+    writes = ("goal",)
+
+    def act(self) -> Status:
+        if self.ctx.options.collision_compensation:
+            s = self.ctx.tree.settings
+            self.bb.goal = {
+                a: compensate(T, s.compensation_base_m, s.compensation_z_m) for a, T in self.bb.goal.items()
+            }
+            self.feedback_message = (
+                f"+{s.compensation_base_m * 1000:.0f} mm back, +{s.compensation_z_m * 1000:.0f} mm up"
+            )
+        return Status.SUCCESS
+
+
+class PlanApproach(SkillLeaf):
+    """Eq. 8: n interpolated Cartesian waypoints from the current TCP to the goal, IK each."""
+
+    reads = ("goal",)
+    writes = ("waypoints",)
+    failure_class = "planning/IK"
+
+    def act(self) -> Status:
+        n = self.ctx.interpolation_n
+        waypoints = {}
+        for arm in self.skill.arms:
+            kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
+            path = progressive_ik(kin, kin.fk(q_now), self.bb.goal[arm], n, q_now)  # (n, 6)
+            waypoints[arm] = np.vstack([q_now, path])
+        self.bb.waypoints = waypoints
+        self.feedback_message = f"{n} waypoints"
+        return Status.SUCCESS
+
+
+class PlanReplay(SkillLeaf):
+    """SI skills: bridge from the actual pose to the segment start, then the demo segment."""
+
+    writes = ("waypoints",)
+    failure_class = "planning/IK"
+
+    def act(self) -> Status:
+        n = self.ctx.interpolation_n
+        waypoints = {}
+        for arm in self.skill.arms:
+            kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
+            bridge = progressive_ik(kin, kin.fk(q_now), skill_pose(self.skill, arm, 0), n, q_now)  # (n, 6)
+            demo_poses = [skill_pose(self.skill, arm, i) for i in range(1, len(self.skill.poses[arm]))]
+            replay = ik_path(kin, demo_poses, bridge[-1]) if demo_poses else np.empty((0, 6))
+            waypoints[arm] = np.vstack([q_now, bridge, replay])
+        self.bb.waypoints = waypoints
+        self.feedback_message = f"bridge {n} + {len(self.skill.poses[self.skill.arms[0]]) - 1} demo frames"
+        return Status.SUCCESS
+
+
+class TimeTrajectory(SkillLeaf):
+    """TOPP-RA under the joint limits; both arms of a both-arm skill are timed together."""
+
+    reads = ("waypoints",)
+    writes = ("trajectory",)
+    failure_class = "planning/IK"
+
+    def act(self) -> Status:
+        arms = self.skill.arms
+        stacked = np.hstack([self.bb.waypoints[a] for a in arms])  # (m, 6 * len(arms))
+        dt = self.ctx.description.control_period_s
+        traj = time_path(stacked, self.ctx.velocity_limits(arms), self.ctx.accel_limits(arms), dt)
+        self.bb.trajectory = traj
+        self.feedback_message = f"{traj.duration_s:.2f} s"
+        return Status.SUCCESS
+
+
+class Follow(SkillLeaf):
+    """Stream the timed joint trajectory to the arms, then wait for them to settle."""
+
+    reads = ("trajectory",)
+
+    def initialise(self) -> None:
+        self._t0 = self.ctx.io.time_s
+
+    def act(self) -> Status:
+        traj: TimedTrajectory = self.bb.trajectory
+        t = self.ctx.io.time_s - self._t0
+        q = traj.sample(t)
+        for i, arm in enumerate(self.skill.arms):
+            self.ctx.io.command_arm(arm, q[6 * i : 6 * i + 6])
+        if t < traj.duration_s:
+            return Status.RUNNING
+        return self._settled(q, t - traj.duration_s)
+
+    def _settled(self, q_final: Array, overtime_s: float) -> Status:
+        measured = np.hstack([self.ctx.io.arm_q(a) for a in self.skill.arms])
+        error = float(np.max(np.abs(measured - q_final)))
+        if error < TRACKING_TOL_RAD or overtime_s > SETTLE_TIMEOUT_S:
+            self.feedback_message = f"done, tracking error {error:.3f} rad"
+            return Status.SUCCESS
+        return Status.RUNNING
+
+
+class Gripper(SkillLeaf):
+    """Open or close one gripper and wait for the fingers; an empty close is a failed grasp."""
+
+    failure_class = "execution/grasp"
+
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR, arm: str, closed: bool) -> None:
+        super().__init__(name, ctx, skill)
+        self.arm = arm
+        self.closed = closed
+
+    def initialise(self) -> None:
+        self._t0 = self.ctx.io.time_s
+        self.ctx.io.set_gripper(self.arm, self.closed)
+
+    def act(self) -> Status:
+        elapsed = self.ctx.io.time_s - self._t0
+        still = float(np.max(np.abs(self.ctx.io.finger_speeds_m_s(self.arm)))) < 1e-3
+        if elapsed < GRIPPER_MIN_S or (not still and elapsed < GRIPPER_MAX_S):
+            return Status.RUNNING
+        opening = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
+        if self.closed and opening < EMPTY_GRASP_M:
+            return self.fail(self.failure_class, f"the {self.arm} gripper closed on nothing")
+        self.feedback_message = f"fingers {opening * 1000:.0f} mm apart"
+        return Status.SUCCESS

@@ -1,0 +1,76 @@
+"""Real episodes of the pouring task: success, honest perception, repairs, the replay baseline."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+
+from vlbc.compiler.tree_ir import TreeIR
+from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
+from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation
+
+RUNTIME = Path(__file__).resolve().parents[2] / "runtime"
+# Modules that make up the robot's mind: leaves, adaptation, planning, perception.
+RUNTIME_MIND = ["tree", "motion", "perception", "robot"]
+"""The decision core: it knows the world only through the robot and the grounder."""
+
+
+def test_vlbiman_pours_most_water_into_the_mug_at_a_new_placement(pouring_tree: TreeIR) -> None:
+    result = run_episode(pouring_tree, EpisodeConfig(seed=0))
+    assert result.success, result.reason
+    assert result.tree_status == "SUCCESS"
+    assert result.failure is None
+
+
+def test_runtime_reads_no_object_state_from_the_simulator(
+    pouring_tree: TreeIR, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    roles: list[str] = []
+    original = Simulation.privileged
+
+    @contextmanager
+    def evaluator_only(self: Simulation, role: str) -> Iterator[Simulation]:
+        roles.append(role)
+        if role != "evaluator":
+            raise PrivilegedAccessError(f"role '{role}' during a runtime episode")
+        with original(self, role) as sim:
+            yield sim
+
+    monkeypatch.setattr(Simulation, "privileged", evaluator_only)
+    result = run_episode(pouring_tree, EpisodeConfig(seed=1))
+    assert result.success, result.reason
+    assert set(roles) == {"evaluator"}
+
+
+@pytest.mark.parametrize("module", RUNTIME_MIND)
+def test_runtime_modules_do_not_touch_simulator_state(module: str) -> None:
+    paths = sorted((RUNTIME / module).glob("*.py")) if (RUNTIME / module).is_dir() else [RUNTIME / module]
+    for path in paths:
+        text = path.read_text()
+        assert not re.search(
+            r"\.(qpos|qvel|xpos|xquat|xmat)\b|object_pose|body_positions|import mujoco", text
+        ), path
+
+
+def test_interference_triggers_a_repair_and_the_pour_still_succeeds(pouring_tree: TreeIR) -> None:
+    result = run_episode(pouring_tree, EpisodeConfig(seed=2, interference=1))
+    assert len(result.interference_log) == 1
+    assert result.repairs >= 1
+    assert result.repair_log[0].skill == "approach_bottle"
+    assert result.repair_log[0].deviation_m > 0.03
+    assert result.success, result.reason
+
+
+def test_open_loop_replay_fails_on_a_new_placement(pouring_tree: TreeIR) -> None:
+    result = run_episode(pouring_tree, EpisodeConfig(seed=0, method="replay"))
+    assert not result.success
+
+
+def test_same_seed_gives_the_same_episode(pouring_tree: TreeIR) -> None:
+    a = run_episode(pouring_tree, EpisodeConfig(seed=3))
+    b = run_episode(pouring_tree, EpisodeConfig(seed=3))
+    assert (a.success, a.reason, a.sim_time_s) == (b.success, b.reason, b.sim_time_s)

@@ -1,0 +1,179 @@
+"""Tests of the TOPP-RA path timing (runtime/timing.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vlbc.runtime.motion.timing as timing
+from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.geometry import Array
+from vlbc.robots.description import RobotDescription, load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics, progressive_ik
+from vlbc.runtime.motion.timing import TimedTrajectory, TimingError, time_path
+
+DT_S = 0.02
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotDescription:
+    return load_robot("p1")
+
+
+@pytest.fixture(scope="module")
+def vlim(robot: RobotDescription) -> Array:
+    return robot.velocity_limits_rad_s
+
+
+@pytest.fixture(scope="module")
+def alim(robot: RobotDescription) -> Array:
+    return robot.accel_limits_rad_s2
+
+
+def _assert_within_limits(traj: TimedTrajectory, vlim: Array, alim: Array) -> None:
+    assert np.all(np.abs(traj.qd_rad_s) <= 1.02 * vlim)
+    dt = np.diff(traj.t_s)[:, None]
+    assert np.all(np.abs(np.diff(traj.q_rad, axis=0) / dt) <= 1.02 * vlim)
+    assert np.all(np.abs(np.diff(traj.qd_rad_s, axis=0) / dt) <= 1.1 * alim)
+
+
+def _random_path(rng: np.random.Generator, m: int, d: int, spread_rad: float) -> Array:
+    return np.cumsum(rng.normal(0.0, spread_rad, (m, d)), axis=0)  # (m, d)
+
+
+def test_time_path_respects_velocity_and_acceleration_limits(vlim: Array, alim: Array) -> None:
+    rng = np.random.default_rng(0)
+    for m in (2, 5, 20):
+        traj = time_path(_random_path(rng, m, 6, 0.3), vlim, alim, DT_S)
+        _assert_within_limits(traj, vlim, alim)
+
+
+def test_time_path_uses_the_limits_nearly_fully_on_a_long_straight_move(vlim: Array, alim: Array) -> None:
+    W = np.array([np.zeros(6), np.full(6, 2.0)])
+    traj = time_path(W, vlim, alim, DT_S)
+    peak_ratio = np.max(np.abs(traj.qd_rad_s) / vlim)
+    assert 0.9 <= peak_ratio <= 1.02
+    # Bang-coast-bang on the slowest joint: 2 rad at 2 rad/s with 6 rad/s^2 takes 1.333 s.
+    assert traj.duration_s == pytest.approx(2.0 / 2.0 + 2.0 / 6.0, rel=0.05)
+
+
+def test_time_path_starts_and_ends_at_the_waypoints_at_rest(vlim: Array, alim: Array) -> None:
+    rng = np.random.default_rng(1)
+    W = _random_path(rng, 8, 6, 0.25)
+    traj = time_path(W, vlim, alim, DT_S)
+    np.testing.assert_array_equal(traj.q_rad[0], W[0])
+    np.testing.assert_array_equal(traj.q_rad[-1], W[-1])
+    np.testing.assert_allclose(traj.qd_rad_s[0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(traj.qd_rad_s[-1], 0.0, atol=1e-9)
+    # One period in, the velocity is at most what the acceleration limit allows.
+    assert np.all(np.abs(traj.qd_rad_s[1]) <= 1.1 * alim * DT_S)
+    assert np.all(np.abs(traj.qd_rad_s[-2]) <= 1.1 * alim * DT_S)
+
+
+def test_time_path_samples_every_dt_and_passes_through_the_waypoints(vlim: Array, alim: Array) -> None:
+    W = np.array([np.zeros(6), np.full(6, 0.5), np.array([1.0, 0.5, 0.0, 0.5, 1.0, 0.5])])
+    traj = time_path(W, vlim, alim, DT_S)
+    np.testing.assert_allclose(np.diff(traj.t_s), DT_S)
+    assert traj.t_s[0] == 0.0
+    dense = np.array([traj.sample(t) for t in np.linspace(0.0, traj.duration_s, 2000)])
+    for w in W:
+        assert np.min(np.linalg.norm(dense - w, axis=1)) < 0.02
+
+
+def test_time_path_for_two_arms_keeps_both_within_limits_and_synchronised(
+    robot: RobotDescription, vlim: Array, alim: Array
+) -> None:
+    rng = np.random.default_rng(2)
+    W = _random_path(rng, 6, 12, 0.2)
+    vlim12, alim12 = np.tile(vlim, 2), np.tile(alim, 2)
+    traj = time_path(W, vlim12, alim12, DT_S)
+    assert traj.q_rad.shape[1] == 12 and traj.qd_rad_s.shape[1] == 12
+    _assert_within_limits(traj, vlim12, alim12)
+    np.testing.assert_array_equal(traj.q_rad[-1], W[-1])
+    # Both arms start and stop together.
+    np.testing.assert_allclose(traj.qd_rad_s[[0, -1]], 0.0, atol=1e-9)
+
+
+def test_time_path_of_one_waypoint_or_repeated_waypoints_is_a_single_sample(vlim: Array, alim: Array) -> None:
+    q = np.array([0.1, -1.0, 1.5, 0.0, 1.2, 0.0])
+    for W in (q[None, :], np.repeat(q[None, :], 4, axis=0), q):
+        traj = time_path(W, vlim, alim, DT_S)
+        assert traj.t_s.shape == (1,)
+        assert traj.duration_s == 0.0
+        np.testing.assert_array_equal(traj.q_rad, q[None, :])
+        np.testing.assert_array_equal(traj.qd_rad_s, np.zeros((1, 6)))
+        np.testing.assert_array_equal(traj.sample(1.0), q)
+
+
+def test_time_path_merges_consecutive_duplicate_waypoints(vlim: Array, alim: Array) -> None:
+    W = np.array([np.zeros(6), np.zeros(6), np.full(6, 0.5), np.full(6, 0.5), np.full(6, 1.0)])
+    traj = time_path(W, vlim, alim, DT_S)
+    _assert_within_limits(traj, vlim, alim)
+    np.testing.assert_array_equal(traj.q_rad[-1], W[-1])
+
+
+def test_time_path_with_very_close_waypoints_does_not_overshoot(vlim: Array, alim: Array) -> None:
+    W = np.zeros((4, 6))
+    W[1, 0], W[2, 0], W[3, 0] = 1.0, 1.0 + 1e-4, 1.0 + 2e-4
+    W[3, 1] = 1.0
+    traj = time_path(W, vlim, alim, DT_S)
+    _assert_within_limits(traj, vlim, alim)
+    assert np.all(traj.q_rad[:, 0] <= 1.0 + 2e-4 + 0.02)
+    assert np.all(traj.q_rad[:, 0] >= -0.02)
+
+
+def test_time_path_of_a_sharp_corner_stays_within_limits(vlim: Array, alim: Array) -> None:
+    W = np.zeros((3, 6))
+    W[1, 0] = 1.0
+    W[2, 0], W[2, 1] = 1.0, 1.0
+    traj = time_path(W, vlim, alim, DT_S)
+    _assert_within_limits(traj, vlim, alim)
+
+
+def test_time_path_of_a_progressive_ik_segment_is_timed_within_limits(
+    robot: RobotDescription, vlim: Array, alim: Array
+) -> None:
+    kin = ArmKinematics(robot, "right")
+    T_start = kin.fk(kin.home_rad)
+    T_goal = T_start.copy()
+    T_goal[:3, 3] += [0.1, 0.05, 0.1]
+    Q = progressive_ik(kin, T_start, T_goal, 20, kin.home_rad)
+    traj = time_path(np.vstack([kin.home_rad, Q]), vlim, alim, DT_S)
+    _assert_within_limits(traj, vlim, alim)
+    np.testing.assert_array_equal(traj.q_rad[-1], Q[-1])
+    assert 0.1 < traj.duration_s < 5.0
+
+
+def test_sample_is_clamped_and_interpolates_between_samples(vlim: Array, alim: Array) -> None:
+    W = np.array([np.zeros(6), np.full(6, 1.0)])
+    traj = time_path(W, vlim, alim, DT_S)
+    np.testing.assert_array_equal(traj.sample(-1.0), W[0])
+    np.testing.assert_array_equal(traj.sample(traj.duration_s + 5.0), W[-1])
+    t_mid = 0.5 * (traj.t_s[3] + traj.t_s[4])
+    np.testing.assert_allclose(traj.sample(t_mid), 0.5 * (traj.q_rad[3] + traj.q_rad[4]))
+
+
+def test_time_path_rejects_inconsistent_shapes(vlim: Array, alim: Array) -> None:
+    with pytest.raises(ValueError):
+        time_path(np.zeros((3, 6)), vlim[:5], alim, DT_S)
+    with pytest.raises(ValueError):
+        time_path(np.zeros((0, 6)), vlim, alim, DT_S)
+    with pytest.raises(ValueError):
+        time_path(np.zeros((3, 6)), vlim, alim, 0.0)
+
+
+def test_toppra_failure_raises_timing_error_naming_the_path_length(
+    monkeypatch: pytest.MonkeyPatch, vlim: Array, alim: Array
+) -> None:
+    def fail(*_args: object, **_kwargs: object) -> Array:
+        raise RuntimeError("infeasible")
+
+    monkeypatch.setattr(timing, "_toppra", fail)
+    W = np.array([np.zeros(6), np.full(6, 0.5), np.full(6, 1.0)])
+    with pytest.raises(TimingError) as info:
+        time_path(W, vlim, alim, DT_S)
+    assert isinstance(info.value, VlbcError)
+    assert info.value.n_waypoints == 3
+    assert "3 waypoint(s)" in str(info.value)
+    assert f"{np.linalg.norm(np.full(6, 1.0)):.3f} rad" in str(info.value)
+    assert "infeasible" in str(info.value)

@@ -1,0 +1,50 @@
+"""The generated MuJoCo model: one source of truth with the kinematics, no attachments."""
+
+from __future__ import annotations
+
+import re
+
+import mujoco
+import numpy as np
+
+from vlbc.robots.description import load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.sim.mjcf import build_mjcf
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.tasks.registry import make_task
+
+
+def test_scene_has_no_weld_or_connect_constraints() -> None:
+    task = make_task("pouring")
+    xml = build_mjcf(load_robot("p1"), task.build_scene(task.demo_placement()))
+    assert not re.search(r"<(weld|connect)\b", xml)
+    model = mujoco.MjModel.from_xml_string(xml)
+    assert model.neq == 0
+
+
+def test_pinocchio_fk_matches_the_simulator_tcp_for_random_postures() -> None:
+    desc = load_robot("p1")
+    task = make_task("pouring")
+    sim = Simulation(desc, task.build_scene(task.demo_placement()))
+    rng = np.random.default_rng(3)
+    for arm in ("left", "right"):
+        kin = ArmKinematics(desc, arm)
+        for _ in range(5):
+            q = rng.uniform(-2.0, 2.0, 6)
+            sim.data.qpos[sim._arm_qadr[arm]] = q
+            mujoco.mj_forward(sim.model, sim.data)
+            np.testing.assert_allclose(sim.tcp_pose(arm), kin.fk(q), atol=1e-5)
+    sim.close()
+
+
+def test_pouring_scene_holds_fifty_water_particles_inside_the_bottle() -> None:
+    task = make_task("pouring")
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    sim.step(1.0)
+    with sim.privileged("evaluator"):
+        bottle = sim.object_pose("bottle")[:3, 3]
+        water = sim.body_positions(task.particle_names)  # (50, 3)
+    assert len(water) == 50
+    assert np.all(np.linalg.norm(water[:, :2] - bottle[:2], axis=1) < 0.03)
+    assert np.all((water[:, 2] > 0.0) & (water[:, 2] < 0.15))
+    sim.close()

@@ -1,0 +1,86 @@
+"""Leaves turn planning, perception and grasp problems into named FAILURE statuses."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from vlbc.compiler.demo import load_demo
+from vlbc.compiler.geometry import make_transform
+from vlbc.compiler.tree_ir import TreeIR
+from vlbc.robots.description import load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.robot.io import RobotIO
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.tree import leaves
+from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors
+
+
+@pytest.fixture()
+def ctx(pouring_tree: TreeIR) -> Iterator[RuntimeContext]:
+    desc = load_robot("p1")
+    task = make_task("pouring")
+    sim = Simulation(desc, task.build_scene(task.demo_placement()))
+    py_trees.blackboard.Blackboard.clear()
+    yield RuntimeContext(
+        io=RobotIO(sim, SimGrounder(sim, task.labels, "scene"), "scene"),
+        tree=pouring_tree,
+        description=desc,
+        kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
+        demo_anchors=demo_anchors(pouring_tree, load_demo(Path(pouring_tree.demo_path))),
+        options=RunOptions(),
+    )
+    sim.close()
+
+
+def _tick(node: py_trees.behaviour.Behaviour) -> Status:
+    node.tick_once()
+    return node.status
+
+
+def test_ground_then_adapt_finds_the_bottle_where_it_stands(ctx: RuntimeContext) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    ground, adapt = leaves.Ground("ground bottle", ctx, skill), leaves.Adapt("adapt", ctx, skill)
+    assert _tick(ground) == Status.SUCCESS
+    assert _tick(adapt) == Status.SUCCESS
+    # the demo scene: the bottle has not moved, so the adapted goal is the demo's
+    assert np.linalg.norm(adapt.bb.change.delta_pos_m[:2]) < 0.005
+
+
+def test_unreachable_goal_is_a_planning_failure_naming_the_arm(ctx: RuntimeContext) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    plan = leaves.PlanApproach("plan approach", ctx, skill)
+    plan.bb.register_key("goal", access=py_trees.common.Access.WRITE)
+    plan.bb.goal = {"right": make_transform(np.array([2.0, 2.0, 1.0]), np.eye(3))}
+    assert _tick(plan) == Status.FAILURE
+    assert plan.feedback_message.startswith("planning/IK: right arm cannot reach")
+    assert ctx.failures and ctx.failures[0].skill == "approach_bottle"
+    assert ctx.failures[0].failure_class == "planning/IK"
+
+
+def test_an_object_the_grounder_cannot_find_is_a_perception_failure(ctx: RuntimeContext) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    ctx.tree = ctx.tree.model_copy(
+        update={"objects": [o.model_copy(update={"prompt": "the teapot"}) for o in ctx.tree.objects]}
+    )
+    ground = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(ground) == Status.FAILURE
+    assert ground.feedback_message.startswith("perception: object 'the teapot' lost")
+
+
+def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext) -> None:
+    skill = ctx.tree.skill("grasp_bottle")
+    grip = leaves.Gripper("close right gripper", ctx, skill, "right", closed=True)
+    status = Status.RUNNING
+    while status == Status.RUNNING:
+        status = _tick(grip)
+        ctx.io._sim.step(0.02)
+    assert status == Status.FAILURE
+    assert "closed on nothing" in grip.feedback_message
