@@ -11,6 +11,7 @@ from dataclasses import dataclass, replace
 from tqdm import tqdm
 
 from vlbc.compiler.tree_ir import TreeIR
+from vlbc.runtime.evaluation.environment import environment
 from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult, run_episode
 
 
@@ -28,7 +29,8 @@ class EvalReport:
         return int(sum(bool(e.success) for e in self.episodes))
 
     def to_json(self) -> dict[str, object]:
-        """The eval JSON: ``{task, setting, method, interference, trials, successes, episodes}``."""
+        """The eval JSON: ``{task, setting, method, interference, options, trials, successes,
+        environment, episodes}`` (``environment``: :func:`~vlbc.runtime.evaluation.environment.environment`)."""
         return {
             "task": self.task,
             "setting": self.config.setting,
@@ -37,6 +39,7 @@ class EvalReport:
             "options": self.config.options.__dict__,
             "trials": len(self.episodes),
             "successes": self.successes,
+            "environment": environment(),
             "episodes": [e.summary() for e in self.episodes],
         }
 
