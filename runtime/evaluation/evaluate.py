@@ -30,7 +30,7 @@ class EvalReport:
 
     def to_json(self) -> dict[str, object]:
         """The eval JSON: ``{task, setting, method, interference, options, trials, successes,
-        environment, episodes}`` (``environment``: :func:`~vlbc.runtime.evaluation.environment.environment`)."""
+        environment, episodes}``; ``environment`` is :func:`.environment.environment`'s object."""
         return {
             "task": self.task,
             "setting": self.config.setting,

@@ -23,7 +23,8 @@ def test_the_installed_versions_are_the_pinned_ones() -> None:
     constraints = Path(__file__).resolve().parents[2] / "constraints.txt"
     pins = dict(line.split("==") for line in constraints.read_text().split() if "==" in line)
     info = environment()
-    assert (info["mujoco"], info["pinocchio"], info["toppra"]) == (pins["mujoco"], pins["pin"], pins["toppra"])
+    installed = (info["mujoco"], info["pinocchio"], info["toppra"])
+    assert installed == (pins["mujoco"], pins["pin"], pins["toppra"])
 
 
 def test_the_commit_is_unknown_outside_a_git_checkout(tmp_path: Path) -> None:
