@@ -22,7 +22,8 @@ from vlbc.compiler.compile import check_demo_matches
 from vlbc.compiler.decompose import Decomposition, Keypose, SkillSegment, decompose
 from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.errors import VlbcError
-from vlbc.compiler.spec_loader import LoadedSpec, load_spec
+from vlbc.compiler.spec_document import LoadedSpec
+from vlbc.compiler.spec_loader import load_spec
 
 EXIT_OK = 0
 EXIT_INVALID = 2

@@ -38,7 +38,10 @@ from typing import Any, Final
 import lark
 
 from .errors import SourceLocation, SpecError
-from .spec_loader import Loc, SpecDocument
+from .spec_document import Loc, SpecDocument
+
+DSL_SUFFIX: Final = ".vlb"
+"""File suffix of specs written in the DSL."""
 
 # --------------------------------------------------------------------------- grammar
 

@@ -18,10 +18,11 @@ from typing import Any, Final
 
 import yaml
 
-from .dsl import format_dsl, is_printable, number_text, quote
+from .dsl import DSL_SUFFIX, format_dsl, is_printable, number_text, quote
 from .errors import OutputFileError, UsageError
 from .spec import TaskSpec
-from .spec_loader import DSL_SUFFIX, SpecDocument, SpecSyntax, read_document, spec_syntax, validate_document
+from .spec_document import SpecDocument
+from .spec_loader import SpecSyntax, read_document, spec_syntax, validate_document
 
 YAML_SUFFIX: Final = ".yaml"
 

@@ -23,12 +23,10 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from vlbc.compiler.errors import SourceLocation, SpecError
-
-if TYPE_CHECKING:
-    from vlbc.compiler.spec_loader import LoadedSpec
+from .errors import SourceLocation, SpecError
+from .spec_document import LoadedSpec
 
 Locate = Callable[[tuple[str | int, ...]], SourceLocation]
 _LOADING: ContextVar[tuple[Path, ...]] = ContextVar("vlbc_spec_loading", default=())

@@ -23,8 +23,8 @@ import difflib
 import re
 import types
 import typing
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import Any, Final, Literal
@@ -34,17 +34,19 @@ from pydantic import BaseModel, ValidationError
 from pydantic_core import ErrorDetails
 
 from . import spec_include
+from .dsl import DSL_SUFFIX, parse_dsl
 from .errors import SourceLocation, SpecError
 from .spec import TaskSpec
-
-Loc = tuple[str | int, ...]
-"""A path into the spec document: mapping keys and list indices."""
+from .spec_document import LoadedSpec, Loc, SpecDocument
 
 SpecSyntax = Literal["yaml", "dsl"]
 """The two ways to write a spec: YAML or the ``.vlb`` DSL."""
 
-DSL_SUFFIX: Final = ".vlb"
-"""File suffix of specs written in the DSL (:mod:`vlbc.compiler.dsl`)."""
+DocumentParser = Callable[[str, str], SpecDocument]
+"""Parses spec text (and the name used in error locations) into a located document."""
+
+_PARSERS: Final[Mapping[str, DocumentParser]] = {DSL_SUFFIX: parse_dsl}
+"""The parser of each syntax other than YAML, by file suffix."""
 
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
@@ -84,69 +86,6 @@ _MISMATCH_TYPES = frozenset({*_TYPE_EXPECTED, "literal_error", "enum"})
 
 _BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
 _BOUND_CTX = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt", "less_than_equal": "le"}
-
-
-@dataclass(frozen=True)
-class SpecDocument:
-    """A spec file's plain data and where each part was written, before validation.
-
-    Both syntaxes (YAML and the DSL) parse into this, so validation and its error
-    messages are shared.
-
-    Attributes:
-        path: the spec file (``<string>`` for text not read from a file).
-        root: the document as plain data (dicts, lists, strings, numbers, booleans, None).
-        starts: start of every value, keyed by its path in the document; ``()`` is the root.
-        keys: start of every mapping key (DSL: the keyword or token naming the field),
-            keyed by the path of its value.
-        ends: end (line, column) of every mapping, keyed by its path; a missing field
-            sorts there.
-    """
-
-    path: str
-    root: object
-    starts: Mapping[Loc, SourceLocation]
-    keys: Mapping[Loc, SourceLocation]
-    ends: Mapping[Loc, tuple[int, int]]
-
-    def locate(self, loc: Loc) -> SourceLocation:
-        """Where ``loc`` was written, or its nearest written ancestor."""
-        return _nearest(self.starts, loc, self.path)
-
-
-@dataclass(frozen=True)
-class LoadedSpec:
-    """A validated task spec and where each of its parts was written.
-
-    Attributes:
-        spec: the validated spec.
-        path: the spec file (``<string>`` for text not read from a file).
-        locations: start of every value, keyed by its path in the document
-            (e.g. ``("skills", 2, "object")``); ``()`` is the whole document.
-        key_locations: start of every mapping key, keyed by the path of its value.
-    """
-
-    spec: TaskSpec
-    path: Path
-    locations: Mapping[Loc, SourceLocation]
-    key_locations: Mapping[Loc, SourceLocation] = field(default_factory=dict)
-
-    @property
-    def demo_path(self) -> Path:
-        """The demo file, resolved relative to the spec file's directory."""
-        return self.path.parent / self.spec.demo
-
-    def locate(self, loc: Sequence[str | int]) -> SourceLocation:
-        """Where ``loc`` was written, or its nearest written ancestor.
-
-        Args:
-            loc: a path into the document, such as ``("skills", 0, "segment", "end_s")``.
-
-        Returns:
-            The location of that value, falling back to the closest enclosing value
-            (a defaulted field is located at the mapping that omits it).
-        """
-        return _nearest(self.locations, tuple(loc), str(self.path))
 
 
 def load_spec(path: str | Path) -> LoadedSpec:
@@ -223,11 +162,7 @@ def parse_document(text: str, path: str = "<string>") -> SpecDocument:
     Raises:
         SpecError: the text is not valid YAML or DSL.
     """
-    if spec_syntax(path) == "dsl":
-        from .dsl import parse_dsl  # dsl builds SpecDocuments, so it imports this module
-
-        return parse_dsl(text, path)
-    return _parse_yaml(text, path)
+    return _PARSERS.get(Path(path).suffix, _parse_yaml)(text, path)
 
 
 def validate_document(document: SpecDocument) -> LoadedSpec:
@@ -439,14 +374,6 @@ class _Document:
                     _mark_location(node.start_mark, self.path), "the number is too long", "a number"
                 ) from None
         raise SpecError(_mark_location(node.start_mark, self.path), f"unsupported YAML value type {tag}")
-
-
-def _nearest(locations: Mapping[Loc, SourceLocation], loc: Loc, path: str) -> SourceLocation:
-    for n in range(len(loc), -1, -1):
-        found = locations.get(loc[:n])
-        if found is not None:
-            return found
-    return _start(path)
 
 
 # --------------------------------------------------------------------------- validation errors
