@@ -17,11 +17,9 @@ from collections.abc import Sequence
 from vlbc.compiler.decompose import Decomposition, SkillSegment, decompose
 from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.errors import SourceLocation, SpecError
-from vlbc.compiler.spec import SkillType
+from vlbc.compiler.spec import ARMS, SkillType
 from vlbc.compiler.spec_document import LoadedSpec
 from vlbc.compiler.tree_ir import NodeIR, ObjectIR, PoseSample, Settings, SkillIR, TreeIR
-
-ARMS = ("left", "right")
 
 
 def compile_spec(loaded: LoadedSpec) -> TreeIR:

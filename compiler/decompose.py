@@ -20,9 +20,9 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import NDArray
 
-from vlbc.compiler.demo import ARMS, Demo
+from vlbc.compiler.demo import Demo
 from vlbc.compiler.errors import DecompositionError
-from vlbc.compiler.spec import Arm, SegmentOverride, SkillSpec, SkillType, TaskSpec
+from vlbc.compiler.spec import ARMS, Arm, SegmentOverride, SkillSpec, SkillType, TaskSpec
 
 # Why a frame is a keypose; also the order of keyposes sharing a frame.
 KEYPOSE_REASONS: tuple[str, ...] = (

@@ -27,10 +27,10 @@ from numpy.typing import NDArray
 
 from vlbc.compiler.errors import DemoError
 from vlbc.compiler.geometry import pose_to_transform
+from vlbc.compiler.spec import ARMS
 
 DEMO_FORMAT_VERSION = 1
 SUPPORTED_DEMO_VERSIONS: tuple[int, ...] = (1,)
-ARMS: tuple[str, ...] = ("left", "right")
 QUAT_NORM_TOLERANCE = 1e-3
 FPS_TOLERANCE = 0.1  # relative disagreement allowed between fps and the median frame step
 RIGID_TOLERANCE = 1e-3

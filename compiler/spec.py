@@ -44,6 +44,10 @@ class Arm(str, Enum):
     BOTH = "both"
 
 
+ARMS: Final[tuple[str, ...]] = (Arm.LEFT.value, Arm.RIGHT.value)
+"""The two arms of a bimanual robot, in the order demos, trees and robot descriptions list them."""
+
+
 class SkillType(str, Enum):
     """State dependence of a skill (paper Eq. 5)."""
 

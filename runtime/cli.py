@@ -23,8 +23,6 @@ if TYPE_CHECKING:
     from vlbc.runtime.tree.context import RunOptions
 
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
-METHODS = ("vlbiman", "replay")
-SETTINGS = ("id", "ood")
 
 
 def _cmd_compile(args: argparse.Namespace) -> int:
@@ -80,7 +78,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.runtime.debug.rerun_log import RerunSink, require_rerun
     from vlbc.runtime.debug.trace import TraceRecorder, TraceSink
     from vlbc.runtime.debug.video import VideoRecorder
-    from vlbc.runtime.evaluation.episode import run_episode
+    from vlbc.runtime.evaluation.episode import METHODS, run_episode
+    from vlbc.runtime.sim.tasks.base import SETTINGS
 
     if args.rerun:
         require_rerun()  # a missing extra is reported before anything is loaded
@@ -128,7 +127,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
+    from vlbc.runtime.evaluation.episode import METHODS
     from vlbc.runtime.evaluation.evaluate import evaluate_many
+    from vlbc.runtime.sim.tasks.base import SETTINGS
 
     trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
     base = _config(args, args.seed)

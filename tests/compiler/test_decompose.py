@@ -17,9 +17,9 @@ from vlbc.compiler.decompose import (
     detect_keyposes,
     motion_intervals,
 )
-from vlbc.compiler.demo import ARMS, Demo, DemoObservation
+from vlbc.compiler.demo import Demo, DemoObservation
 from vlbc.compiler.errors import DecompositionError
-from vlbc.compiler.spec import SkillType, TaskSpec
+from vlbc.compiler.spec import ARMS, SkillType, TaskSpec
 
 FPS = 10.0
 H, W = 24, 32

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from vlbc.compiler.demo import (
-    ARMS,
     DEMO_FORMAT_VERSION,
     REQUIRED_KEYS,
     Demo,
@@ -19,6 +18,7 @@ from vlbc.compiler.demo import (
     save_demo,
 )
 from vlbc.compiler.errors import DemoError
+from vlbc.compiler.spec import ARMS
 
 FPS = 10.0
 H, W = 24, 32
