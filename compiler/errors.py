@@ -3,6 +3,12 @@
 Every failure a user can cause or meet (a bad spec, a bad demo file, an unreachable
 pose, a lost object) is a subclass of :class:`VlbcError`. Each exception builds its
 own message from the data it carries, so callers never format error text.
+
+This module holds the root, the compiler's errors and the few that the compiler's and
+the runtime's commands both raise (:class:`UsageError`, :class:`MissingToolError`,
+:class:`OutputFileError`). An error only a later stage raises lives with that stage's
+code, e.g. ``ObjectLostError`` in :mod:`vlbc.runtime.perception.errors` and
+``UnknownTaskError`` in :mod:`vlbc.runtime.sim.tasks.registry`.
 """
 
 from __future__ import annotations
@@ -141,20 +147,8 @@ class RobotDescriptionError(VlbcError):
         super().__init__(msg)
 
 
-class UnknownTaskError(VlbcError):
-    """No simulated task is registered under this name."""
-
-    def __init__(self, name: str, choices: Sequence[str]) -> None:
-        self.name = name
-        self.choices = tuple(choices)
-        super().__init__(
-            f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}"
-            " (a task of your own: set VLBC_TASKS=path/to/task.py, see docs/tutorial.md)"
-        )
-
-
 class UsageError(VlbcError):
-    """A command-line option has a value outside its choices."""
+    """A command-line option has a value outside its choices (``vlbc run``, ``vlbc fmt``, ...)."""
 
     def __init__(self, option: str, value: str, choices: Sequence[str]) -> None:
         self.option = option
@@ -167,6 +161,9 @@ class UsageError(VlbcError):
 
 class MissingToolError(VlbcError):
     """An external program or optional package a command needs is not installed.
+
+    Raised by the compiler (``dot`` for ``vlbc show --format svg``) and the runtime
+    (``rerun-sdk`` for ``vlbc run --rerun``).
 
     Args:
         tool: the program's or package's name (e.g. ``dot``, ``rerun-sdk``).

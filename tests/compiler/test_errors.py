@@ -7,7 +7,8 @@ import pickle
 import pytest
 
 from vlbc.compiler import errors
-from vlbc.compiler.errors import SourceLocation, SpecError, UnknownTaskError, VlbcError
+from vlbc.compiler.errors import SourceLocation, SpecError, VlbcError
+from vlbc.runtime.sim.tasks.registry import UnknownTaskError
 
 
 def _subclasses(cls: type[VlbcError]) -> list[type[VlbcError]]:

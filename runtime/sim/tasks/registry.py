@@ -25,11 +25,11 @@ import inspect
 import os
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import ModuleType
 
-from vlbc.compiler.errors import UnknownTaskError, VlbcError
+from vlbc.compiler.errors import VlbcError
 from vlbc.runtime.sim.tasks.base import Task
 
 TASK_MODULES = (
@@ -51,6 +51,18 @@ PLUGIN_ENV_VAR = "VLBC_TASKS"
 _FACTORIES: dict[str, Callable[[], Task]] = {}
 _ORIGINS: dict[str, str] = {}
 _LOADED_PLUGINS: dict[Path, str] = {}
+
+
+class UnknownTaskError(VlbcError):
+    """No simulated task is registered under this name."""
+
+    def __init__(self, name: str, choices: Sequence[str]) -> None:
+        self.name = name
+        self.choices = tuple(choices)
+        super().__init__(
+            f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}"
+            " (a task of your own: set VLBC_TASKS=path/to/task.py, see docs/tutorial.md)"
+        )
 
 
 class TaskPluginError(VlbcError):

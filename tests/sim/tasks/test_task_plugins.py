@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from vlbc.compiler.compile import compile_spec
-from vlbc.compiler.errors import UnknownTaskError, VlbcError
+from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.runtime import cli
 from vlbc.runtime.evaluation.episode import EpisodeConfig
@@ -20,6 +20,7 @@ from vlbc.runtime.sim.tasks.handover import HandoverTask
 from vlbc.runtime.sim.tasks.registry import (
     PLUGIN_ENV_VAR,
     TaskPluginError,
+    UnknownTaskError,
     load_task_plugins,
     make_task,
     task_names,
