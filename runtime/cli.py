@@ -78,7 +78,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.runtime.debug.rerun_log import RerunSink, require_rerun
     from vlbc.runtime.debug.trace import TraceRecorder, TraceSink
     from vlbc.runtime.debug.video import VideoRecorder
-    from vlbc.runtime.evaluation.episode import METHODS, run_episode
+    from vlbc.runtime.evaluation.episode import METHODS, EpisodeObserver, run_episode
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
     if args.rerun:
@@ -90,11 +90,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     sinks: list[TraceSink] = [RerunSink(Path(args.rerun))] if args.rerun else []
     trace_path = Path(args.trace) if args.trace else None
     trace = TraceRecorder(trace_path, sinks=sinks) if (trace_path or sinks) else None
+    observers: list[EpisodeObserver] = [o for o in (trace, video) if o is not None]
     print(
         f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
         flush=True,
     )
-    result = run_episode(tree, _config(args, args.seed), on_frame=video, trace=trace)
+    result = run_episode(tree, _config(args, args.seed), observers=observers)
     for event in result.interference_log:
         print(
             f"interference at {event.time_s:.2f} s: object moved by {[round(v, 3) for v in event.offset_m]} m"

@@ -1,8 +1,10 @@
 """``vlbc run --trace``: record an episode as a ``vlbc-trace`` v1 JSON Lines file.
 
-The :class:`TraceRecorder` is handed to :func:`~vlbc.runtime.evaluation.episode.run_episode`,
-which calls it after every tree tick (node status changes, blackboard writes,
-repairs) and every control period (robot state, camera frames). Besides the file,
+The :class:`TraceRecorder` is an :class:`~vlbc.runtime.evaluation.episode.EpisodeObserver`
+handed to :func:`~vlbc.runtime.evaluation.episode.run_episode`, which calls it after
+every tree tick (node status changes, blackboard writes, repairs) and every control
+sample (robot state and camera frames, read through the
+:class:`~vlbc.runtime.robot.protocol.Robot` protocol). Besides the file,
 it hands every record and every grounded mask to its sinks (:class:`TraceSink`; the
 Rerun logger of ``vlbc run --rerun`` is one). What it records
 of the scene is what the robot perceived: the camera image, the grounder's masks
@@ -17,7 +19,7 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any, Protocol
+from typing import IO, Any, Protocol
 
 import cv2
 import numpy as np
@@ -40,18 +42,15 @@ from vlbc.compiler.trace_format import (
     record_to_json,
 )
 from vlbc.compiler.tree_ir import TreeIR, node_ids
-from vlbc.robots.description import CameraSpec
+from vlbc.runtime.evaluation.episode import EpisodeObserver, EpisodeResult, EpisodeStart, TickReport
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.interference import InterferenceEvent
-from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.tree.builder import node_id_of
 from vlbc.runtime.tree.context import Repair
-
-if TYPE_CHECKING:
-    from vlbc.runtime.evaluation.episode import EpisodeResult
 
 Mask = NDArray[np.bool_]
 ROUND = 4  # decimals kept for metres and radians
@@ -166,7 +165,7 @@ class _NodeTime:
     total_s: float = 0.0
 
 
-class TraceRecorder:
+class TraceRecorder(EpisodeObserver):
     """Write a ``vlbc-trace`` v1 file of one episode while it runs.
 
     Records are written (and flushed) as they happen, so a run cut short still
@@ -209,7 +208,7 @@ class TraceRecorder:
         self._events_seen = 0
         self._next_frame_s = 0.0
         self._next_robot_s = 0.0
-        self._camera: CameraSpec | None = None
+        self._camera: CameraCalibration | None = None
         self._kinematics: Mapping[str, ArmKinematics] = {}
         self._reobserve_m = 0.0
 
@@ -219,21 +218,11 @@ class TraceRecorder:
         self._object_of_prompt = {o.prompt: o.name for o in tree_ir.objects}
         return RecordingGrounder(grounder, self._on_mask)
 
-    def begin(
-        self,
-        tree_ir: TreeIR,
-        tree: py_trees.trees.BehaviourTree,
-        *,
-        seed: int,
-        setting: str,
-        method: str,
-        camera: CameraSpec,
-        control_dt_s: float,
-        kinematics: Mapping[str, ArmKinematics],
-    ) -> None:
+    def begin(self, start: EpisodeStart) -> None:
         """Open the file, write the header and instrument the tree (call before the first tick)."""
+        tree_ir, camera = start.tree_ir, start.camera
         self._camera = camera
-        self._kinematics = kinematics
+        self._kinematics = start.kinematics
         self._reobserve_m = tree_ir.settings.reobserve_m
         self._object_of_skill = {s.name: s.object for s in tree_ir.skills}
         self._reobserve_of_skill = {
@@ -247,39 +236,34 @@ class TraceRecorder:
             name=camera.name,
             width=camera.width,
             height=camera.height,
-            K=np.round(camera.intrinsics, 6).tolist(),
+            K=np.round(camera.K, 6).tolist(),
             T_world_cam=np.round(camera.T_world_cam, 6).tolist(),
         )
         header = HeaderRecord(
             task=tree_ir.task,
-            seed=seed,
-            setting=setting,
-            method=method,
+            seed=start.config.seed,
+            setting=start.config.setting,
+            method=start.config.method,
             tree=tree_ir.model_dump(mode="json"),
             camera=info,
-            control_dt_s=control_dt_s,
+            control_dt_s=start.control_dt_s,
         )
         self._write(header)
         py_trees.blackboard.Blackboard.enable_activity_stream(maximum_size=1_000_000)
-        for node_id, behaviour in _walk(tree.root, "0"):
+        for node_id, behaviour in _walk(start.tree.root, "0"):
             self._instrument(node_id, behaviour)
 
     # --- per tick -------------------------------------------------------------------
-    def after_tick(
-        self,
-        tree: py_trees.trees.BehaviourTree,
-        t_s: float,
-        repairs: Sequence[Repair] = (),
-        interference: Sequence[InterferenceEvent] = (),
-    ) -> None:
+    def after_tick(self, tick: TickReport) -> None:
         """Record what the last tick changed: statuses, blackboard writes, repairs, interference."""
-        nodes = list(_walk(tree.root, "0"))
+        t_s = tick.t_s
+        nodes = list(_walk(tick.tree.root, "0"))
         for node_id, behaviour in nodes:
             for client in behaviour.blackboards:
                 self._client_node[client.id()] = node_id
-        self._record_interference(interference)
+        self._record_interference(tick.interference)
         self._record_blackboard(t_s)
-        self._record_repairs(repairs, t_s)
+        self._record_repairs(tick.repairs, t_s)
         for node_id, behaviour in nodes:
             state = (behaviour.status.name, behaviour.feedback_message or "")
             if self._last.get(node_id, ("INVALID", "")) != state:
@@ -327,32 +311,34 @@ class TraceRecorder:
         self._events_seen = max(self._events_seen, len(events))
 
     # --- per control period -----------------------------------------------------------
-    def sample(self, sim: Simulation) -> None:
-        """Record the robot state and, at the camera rate, a camera frame (call every control period)."""
-        t_s = sim.time_s
+    def on_sample(self, robot: Robot) -> None:
+        """Record the robot state and, at the camera rate, a camera frame (every control sample)."""
+        t_s = robot.time_s
         if t_s + 1e-9 >= self._next_robot_s:
             self._next_robot_s = _next_due(self._next_robot_s, t_s, self.robot_period_s)
-            self._write(self._robot_record(sim, t_s))
+            self._write(self._robot_record(robot, t_s))
         if t_s + 1e-9 >= self._next_frame_s:
             self._next_frame_s = _next_due(self._next_frame_s, t_s, self.frame_period_s)
-            self._write(self._frame_record(sim, t_s))
+            self._write(self._frame_record(robot, t_s))
 
-    def _robot_record(self, sim: Simulation, t_s: float) -> RobotRecord:
-        q = {arm: sim.arm_q(arm) for arm in self._kinematics}
+    def _robot_record(self, robot: Robot, t_s: float) -> RobotRecord:
+        q = {arm: robot.arm_q(arm) for arm in self._kinematics}
         return RobotRecord(
             t_s=round(t_s, 4),
             q_rad={arm: _rounded(qa) for arm, qa in q.items()},
             tcp_m={arm: _rounded(kin.fk(q[arm])[:3, 3]) for arm, kin in self._kinematics.items()},
-            gripper={arm: round(float(np.sum(sim.finger_positions_m(arm))), 5) for arm in self._kinematics},
+            gripper={arm: round(float(np.sum(robot.finger_positions_m(arm))), 5) for arm in self._kinematics},
         )
 
-    def _frame_record(self, sim: Simulation, t_s: float) -> FrameRecord:
+    def _frame_record(self, robot: Robot, t_s: float) -> FrameRecord:
         assert self._camera is not None
         cam = self._camera
-        bgr = np.ascontiguousarray(sim.render_rgb(cam.name)[:, :, ::-1])
+        rgb = robot.observe(cam.name, with_rgb=True).rgb
+        assert rgb is not None
+        bgr = np.ascontiguousarray(rgb[:, :, ::-1])
         ok, jpeg = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         assert ok
-        K, T = cam.intrinsics, cam.T_world_cam
+        K, T = cam.K, cam.T_world_cam
         anchors = {
             obj: {"uv": project_point_px(np.array(pos), K, T), "pos_m": pos, "t_s": round(t, 4)}
             for obj, (pos, t) in self._anchors.items()

@@ -14,14 +14,15 @@ import numpy as np
 import py_trees
 
 from vlbc.runtime.debug.trace import project_point_px
+from vlbc.runtime.evaluation.episode import EpisodeObserver, EpisodeStart
 from vlbc.runtime.perception.anchors import ObjectAnchor
-from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 
 ANCHOR_BGR = (0, 220, 255)
 
 
-class VideoRecorder:
-    """Collects frames at ``fps`` from the episode loop and writes an MP4.
+class VideoRecorder(EpisodeObserver):
+    """An episode observer that collects camera frames at ``fps`` and writes an MP4.
 
     Args:
         path: output file.
@@ -35,29 +36,36 @@ class VideoRecorder:
         self.fps = fps
         self._frames: list[np.ndarray] = []
         self._next_s = 0.0
+        self._tree: py_trees.trees.BehaviourTree | None = None
 
-    def __call__(self, sim: Simulation, tree: py_trees.trees.BehaviourTree) -> None:
-        """Frame hook for :func:`~vlbc.runtime.evaluation.episode.run_episode`."""
-        if sim.time_s + 1e-9 < self._next_s:
+    def begin(self, start: EpisodeStart) -> None:
+        """Remember the tree whose active leaf the frames show."""
+        self._tree = start.tree
+
+    def on_sample(self, robot: Robot) -> None:
+        """Grab a frame when one is due (at ``fps`` of the robot's clock)."""
+        if robot.time_s + 1e-9 < self._next_s or self._tree is None:
             return
         self._next_s += 1.0 / self.fps
-        rgb = np.ascontiguousarray(sim.render_rgb(self.camera)[:, :, ::-1])
-        tip = tree.root.tip()
+        observation = robot.observe(self.camera, with_rgb=True)
+        assert observation.rgb is not None
+        bgr = np.ascontiguousarray(observation.rgb[:, :, ::-1])
+        root = self._tree.root
+        tip = root.tip()
         skill = getattr(getattr(tip, "skill", None), "name", "")
         text = (
-            f"t={sim.time_s:5.1f}s  {skill} > {tip.name}"
+            f"t={robot.time_s:5.1f}s  {skill} > {tip.name}"
             if tip
-            else f"t={sim.time_s:5.1f}s  {tree.root.status.name}"
+            else f"t={robot.time_s:5.1f}s  {root.status.name}"
         )
-        self._draw_anchors(rgb, sim)
-        cv2.putText(rgb, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
-        self._frames.append(rgb)
+        self._draw_anchors(bgr, robot.calibration(self.camera))
+        cv2.putText(bgr, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
+        self._frames.append(bgr)
 
-    def _draw_anchors(self, bgr: np.ndarray, sim: Simulation) -> None:
+    def _draw_anchors(self, bgr: np.ndarray, cam: CameraCalibration) -> None:
         """Draw each perceived object anchor as a ring with its object's name."""
-        cam = sim.description.camera(self.camera)
         for name, anchor in perceived_anchors().items():
-            u, v = project_point_px(anchor.position_m, cam.intrinsics, cam.T_world_cam)
+            u, v = project_point_px(anchor.position_m, cam.K, cam.T_world_cam)
             if not (0 <= u < cam.width and 0 <= v < cam.height):
                 continue
             centre = (round(u), round(v))

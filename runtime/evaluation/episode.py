@@ -1,12 +1,21 @@
-"""One episode: a scene for a seed, the tree ticking at the control rate, a judged outcome."""
+"""One episode: a scene for a seed, the tree ticking at the control rate, a judged outcome.
+
+The episode is the world's side of the robot boundary: it owns the
+:class:`~vlbc.runtime.sim.physics.Simulation` (physics steps, the task's physics hook, the
+interference injector, the success evaluator) and hands the tree only a
+:class:`~vlbc.runtime.robot.io.RobotIO` over a
+:class:`~vlbc.runtime.sim.robot.MujocoRobot`. Debugging tools watch it as
+:class:`EpisodeObserver` s, called uniformly at its begin, every control sample, every
+tick and its end.
+"""
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 import py_trees
@@ -18,18 +27,17 @@ from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.robot.io import RobotIO
+from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import Placement, Task
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree.builder import build_tree
 from vlbc.runtime.tree.context import Repair, RunOptions, RuntimeContext, demo_anchors
 from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
 from vlbc.runtime.tree.replay import ReplayDemo
-
-if TYPE_CHECKING:
-    from vlbc.runtime.debug.trace import TraceRecorder
 
 METHODS = ("vlbiman", "replay")
 CAMERA = "scene"
@@ -80,7 +88,70 @@ class EpisodeResult:
         }
 
 
-FrameHook = Callable[[Simulation, py_trees.trees.BehaviourTree], None]
+@dataclass(frozen=True)
+class EpisodeStart:
+    """What an observer learns when an episode begins (before the first tick).
+
+    Attributes:
+        tree_ir: the compiled tree.
+        tree: the running behaviour tree (repairs swap subtrees inside it).
+        config: seed, setting, interference, method and options.
+        camera: the calibration of the camera the tree observes with.
+        control_dt_s: the control period.
+        kinematics: each arm's kinematic model (forward kinematics of the joint state).
+    """
+
+    tree_ir: TreeIR
+    tree: py_trees.trees.BehaviourTree
+    config: EpisodeConfig
+    camera: CameraCalibration
+    control_dt_s: float
+    kinematics: Mapping[str, ArmKinematics]
+
+
+@dataclass(frozen=True)
+class TickReport:
+    """What one tree tick left behind: the tree's statuses, and the episode's logs so far.
+
+    Attributes:
+        tree: the behaviour tree just ticked.
+        t_s: the robot's clock at the tick.
+        repairs: every repair so far.
+        interference: every interference event so far.
+    """
+
+    tree: py_trees.trees.BehaviourTree
+    t_s: float
+    repairs: Sequence[Repair]
+    interference: Sequence[InterferenceEvent]
+
+
+class EpisodeObserver(Protocol):
+    """Something that watches an episode (the trace, the video, their sinks).
+
+    An observer sees what the robot perceives: the robot through the
+    :class:`~vlbc.runtime.robot.protocol.Robot` protocol, the grounder's masks (it may wrap
+    the grounder) and the tree; never the simulator. Subclass it to inherit no-op hooks.
+    """
+
+    def wrap_grounder(self, grounder: Grounder, tree_ir: TreeIR) -> Grounder:
+        """The grounder the episode should use instead (to see every mask); the same one by default."""
+        return grounder
+
+    def begin(self, start: EpisodeStart) -> None:
+        """The episode is set up; the tree is about to tick for the first time."""
+
+    def on_sample(self, robot: Robot) -> None:
+        """A control sample: the robot at a control instant, before the tree acts on it."""
+
+    def after_tick(self, tick: TickReport) -> None:
+        """The tree has ticked once."""
+
+    def finish(self, result: EpisodeResult) -> None:
+        """The episode ended and was judged (the last call on a finished episode)."""
+
+    def close(self) -> None:
+        """The episode was cut off by an exception: release what is held, without a result."""
 
 
 @dataclass
@@ -91,14 +162,16 @@ class _Episode:
     description: RobotDescription
     config: EpisodeConfig
     sim: Simulation
+    robot: Robot
     ctx: RuntimeContext
     tree: py_trees.trees.BehaviourTree
     injector: Injector | None
     placement: Placement
+    observers: tuple[EpisodeObserver, ...]
 
 
 def _setup(
-    tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None, trace: TraceRecorder | None = None
+    tree_ir: TreeIR, config: EpisodeConfig, demo: Demo | None, observers: tuple[EpisodeObserver, ...]
 ) -> _Episode:
     task = make_task(tree_ir.task)
     description = load_robot(tree_ir.robot)
@@ -106,13 +179,14 @@ def _setup(
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
+    robot = MujocoRobot(sim)
     grounder: Grounder = SimGrounder(
         sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32))
     )
-    if trace is not None:
-        grounder = trace.wrap_grounder(grounder, tree_ir)
+    for observer in observers:
+        grounder = observer.wrap_grounder(grounder, tree_ir)
     ctx = RuntimeContext(
-        io=RobotIO(sim, grounder, CAMERA),
+        io=RobotIO(robot, grounder, CAMERA),
         tree=tree_ir,
         description=description,
         kinematics={a: ArmKinematics(description, a) for a in description.arms},
@@ -130,15 +204,16 @@ def _setup(
         if (config.interference > 0 and spec is not None)
         else None
     )
-    return _Episode(tree_ir, demo, task, description, config, sim, ctx, tree, injector, placement)
+    return _Episode(
+        tree_ir, demo, task, description, config, sim, robot, ctx, tree, injector, placement, observers
+    )
 
 
 def run_episode(
     tree_ir: TreeIR,
     config: EpisodeConfig,
     demo: Demo | None = None,
-    on_frame: FrameHook | None = None,
-    trace: TraceRecorder | None = None,
+    observers: Sequence[EpisodeObserver] = (),
 ) -> EpisodeResult:
     """Run one episode in simulation and judge it from the final sim state.
 
@@ -146,35 +221,33 @@ def run_episode(
         tree_ir: the compiled tree.
         config: seed, setting, interference, method and options.
         demo: the demo (loaded from the tree's demo path when None).
-        on_frame: called every control period (for video recording).
-        trace: records the episode (``vlbc run --trace``); finished with the result.
+        observers: watch the episode (``vlbc run --trace/--video/--rerun``), called in order.
     """
     wall0 = time.perf_counter()
-    ep = _setup(tree_ir, config, demo, trace)
+    ep = _setup(tree_ir, config, demo, tuple(observers))
     try:
-        if trace is not None:
-            trace.begin(
-                tree_ir,
-                ep.tree,
-                seed=config.seed,
-                setting=config.setting,
-                method=config.method,
-                camera=ep.description.camera(CAMERA),
-                control_dt_s=ep.description.control_period_s,
-                kinematics=ep.ctx.kinematics,
-            )
+        start = EpisodeStart(
+            tree_ir,
+            ep.tree,
+            config,
+            ep.robot.calibration(CAMERA),
+            ep.description.control_period_s,
+            ep.ctx.kinematics,
+        )
+        for observer in ep.observers:
+            observer.begin(start)
         ep.sim.step(SETTLE_BEFORE_S)
-        status = _tick_until_done(ep, on_frame, trace)
-        _settle(ep, on_frame, trace)
+        status = _tick_until_done(ep)
+        _settle(ep)
         result = _judge(ep, status, wall0)
     except BaseException:
-        if trace is not None:
-            trace.close()  # what was recorded stays readable, without a result line
+        for observer in ep.observers:
+            observer.close()  # what was recorded stays readable, without a result line
         raise
     finally:
         ep.sim.close()
-    if trace is not None:
-        trace.finish(result)
+    for observer in ep.observers:
+        observer.finish(result)
     return result
 
 
@@ -218,40 +291,42 @@ def classify_failure(ep: _Episode, status: Status) -> str:
         return first.failure_class
     if disturbed:
         return "recovery"
-    empty_hand = any(float(np.sum(ep.sim.finger_positions_m(a))) < EMPTY_GRASP_M for a in ep.description.arms)
+    empty_hand = any(
+        float(np.sum(ep.robot.finger_positions_m(a))) < EMPTY_GRASP_M for a in ep.description.arms
+    )
     if status == Status.RUNNING or empty_hand:
         return "execution/grasp"
     last = ep.tree_ir.skills[-1]
     return "dual-arm coordination" if len(last.arms) > 1 else "execution/grasp"
 
 
-def _tick_until_done(ep: _Episode, on_frame: FrameHook | None, trace: TraceRecorder | None) -> Status:
+def _tick_until_done(ep: _Episode) -> Status:
     period = ep.description.control_period_s
     while ep.sim.time_s < ep.task.time_limit_s:
-        if trace is not None:
-            trace.sample(ep.sim)
+        _sample(ep)
         ep.tree.tick()
         status = ep.tree.root.status
-        if trace is not None:
-            events = ep.injector.events if ep.injector else ()
-            trace.after_tick(ep.tree, ep.sim.time_s, ep.ctx.repairs, events)
+        events = ep.injector.events if ep.injector else ()
+        report = TickReport(ep.tree, ep.sim.time_s, ep.ctx.repairs, events)
+        for observer in ep.observers:
+            observer.after_tick(report)
         if status in (Status.SUCCESS, Status.FAILURE):
             return status
         if ep.injector is not None:
             ep.injector.update(ep.sim)
         ep.task.physics_hook(ep.sim)
-        if on_frame is not None:
-            on_frame(ep.sim, ep.tree)
         ep.sim.step(period)
     return Status.RUNNING
 
 
-def _settle(ep: _Episode, on_frame: FrameHook | None, trace: TraceRecorder | None) -> None:
+def _settle(ep: _Episode) -> None:
     period = ep.description.control_period_s
     for _ in range(round(ep.task.settle_s / period)):
         ep.task.physics_hook(ep.sim)
-        if trace is not None:
-            trace.sample(ep.sim)
-        if on_frame is not None:
-            on_frame(ep.sim, ep.tree)
+        _sample(ep)
         ep.sim.step(period)
+
+
+def _sample(ep: _Episode) -> None:
+    for observer in ep.observers:
+        observer.on_sample(ep.robot)

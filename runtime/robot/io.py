@@ -1,8 +1,10 @@
 """What the runtime may know and do: the robot's own state, its commands, its camera.
 
-Tree leaves, adaptation and planning see the world only through this facade:
-joint and finger positions, the robot's clock, camera observations and the
-grounder's masks. Object poses are not reachable from here.
+Tree leaves, adaptation and planning see the world only through this facade over a
+:class:`~vlbc.runtime.robot.protocol.Robot` and a
+:class:`~vlbc.runtime.perception.grounder.Grounder`: joint and finger positions, the
+robot's clock, camera observations and the grounder's masks. Object poses are not
+reachable from here, and nothing here knows which backend plays the robot.
 """
 
 from __future__ import annotations
@@ -13,20 +15,20 @@ from numpy.typing import NDArray
 from vlbc.compiler.geometry import Array
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.perception.observation import CameraObservation
-from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.robot.protocol import Robot
 
 
 class RobotIO:
     """The robot's sensors and actuators.
 
     Args:
-        sim: the simulation that plays the robot hardware.
+        robot: the platform (a simulated or a real backend).
         grounder: the vision-language grounder.
         camera: name of the calibrated third-person camera.
     """
 
-    def __init__(self, sim: Simulation, grounder: Grounder, camera: str) -> None:
-        self._sim = sim
+    def __init__(self, robot: Robot, grounder: Grounder, camera: str) -> None:
+        self._robot = robot
         self._grounder = grounder
         self.camera = camera
         self._cached: CameraObservation | None = None
@@ -34,32 +36,32 @@ class RobotIO:
     @property
     def time_s(self) -> float:
         """The robot's clock."""
-        return self._sim.time_s
+        return self._robot.time_s
 
     def arm_q(self, arm: str) -> Array:
         """Measured joint positions (6,)."""
-        return self._sim.arm_q(arm)
+        return self._robot.arm_q(arm)
 
     def command_arm(self, arm: str, q_rad: Array) -> None:
         """Joint position targets (6,)."""
-        self._sim.command_arm(arm, q_rad)
+        self._robot.command_arm(arm, q_rad)
 
     def set_gripper(self, arm: str, closed: bool) -> None:
         """Command a gripper."""
-        self._sim.set_gripper(arm, closed)
+        self._robot.set_gripper(arm, closed)
 
     def finger_positions_m(self, arm: str) -> Array:
         """Measured finger positions (2,)."""
-        return self._sim.finger_positions_m(arm)
+        return self._robot.finger_positions_m(arm)
 
     def finger_speeds_m_s(self, arm: str) -> Array:
         """Measured finger speeds (2,)."""
-        return self._sim.finger_speeds_m_s(arm)
+        return self._robot.finger_speeds_m_s(arm)
 
     def observe(self) -> CameraObservation:
         """The current depth frame (one render per robot clock instant)."""
         if self._cached is None or self._cached.time_s != self.time_s:
-            self._cached = self._sim.observe(self.camera)
+            self._cached = self._robot.observe(self.camera)
         return self._cached
 
     def ground(self, prompt: str, observation: CameraObservation) -> NDArray[np.bool_]:

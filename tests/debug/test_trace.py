@@ -34,7 +34,7 @@ Traced = tuple[Trace, EpisodeResult, Path]
 def traced(pouring_tree: TreeIR, tmp_path_factory: pytest.TempPathFactory) -> Traced:
     """One pouring episode with an interference (seed 2 repairs approach_bottle), traced."""
     path = tmp_path_factory.mktemp("trace") / "run.jsonl"
-    result = run_episode(pouring_tree, EpisodeConfig(seed=2, interference=1), trace=TraceRecorder(path))
+    result = run_episode(pouring_tree, EpisodeConfig(seed=2, interference=1), observers=[TraceRecorder(path)])
     return read_trace(path), result, path
 
 

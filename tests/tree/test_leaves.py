@@ -18,26 +18,32 @@ from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree import leaves
 from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors
 
 
 @pytest.fixture()
-def ctx(pouring_tree: TreeIR) -> Iterator[RuntimeContext]:
-    desc = load_robot("p1")
+def sim() -> Iterator[Simulation]:
     task = make_task("pouring")
-    sim = Simulation(desc, task.build_scene(task.demo_placement()))
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    yield sim
+    sim.close()
+
+
+@pytest.fixture()
+def ctx(pouring_tree: TreeIR, sim: Simulation) -> RuntimeContext:
+    desc = sim.description
     py_trees.blackboard.Blackboard.clear()
-    yield RuntimeContext(
-        io=RobotIO(sim, SimGrounder(sim, task.labels, "scene"), "scene"),
+    return RuntimeContext(
+        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, make_task("pouring").labels, "scene"), "scene"),
         tree=pouring_tree,
         description=desc,
         kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
         demo_anchors=demo_anchors(pouring_tree, load_demo(Path(pouring_tree.demo_path))),
         options=RunOptions(),
     )
-    sim.close()
 
 
 def _tick(node: py_trees.behaviour.Behaviour) -> Status:
@@ -75,12 +81,12 @@ def test_an_object_the_grounder_cannot_find_is_a_perception_failure(ctx: Runtime
     assert ground.feedback_message.startswith("perception: object 'the teapot' lost")
 
 
-def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext) -> None:
+def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulation) -> None:
     skill = ctx.tree.skill("grasp_bottle")
     grip = leaves.Gripper("close right gripper", ctx, skill, "right", closed=True)
     status = Status.RUNNING
     while status == Status.RUNNING:
         status = _tick(grip)
-        ctx.io._sim.step(0.02)
+        sim.step(0.02)
     assert status == Status.FAILURE
     assert "closed on nothing" in grip.feedback_message

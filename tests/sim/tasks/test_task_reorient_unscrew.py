@@ -15,6 +15,7 @@ from vlbc.runtime.perception.anchors import compute_anchor
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.reorient_unscrew import BOTTLES, LYING_XY, ReorientUnscrewTask, upright_tilt_deg
@@ -61,7 +62,9 @@ def test_alg1_finds_the_cap_end_of_every_lying_bottle() -> None:
             placement = {"bottle": ObjectPlacement(xy, yaw, variant)}
             sim = Simulation(robot, task.build_scene(placement))
             sim.step(0.3)
-            io = RobotIO(sim, SimGrounder(sim, task.labels, CAMERA, 0, np.random.default_rng(0)), CAMERA)
+            io = RobotIO(
+                MujocoRobot(sim), SimGrounder(sim, task.labels, CAMERA, 0, np.random.default_rng(0)), CAMERA
+            )
             obs = io.observe()
             anchor = compute_anchor(io.ground("the capped bottle", obs), obs, "centroid", True)
             assert anchor.yaw_rad is not None
