@@ -134,19 +134,6 @@ class TraceFileError(VlbcError):
         super().__init__(msg)
 
 
-class RobotDescriptionError(VlbcError):
-    """A robot description YAML is invalid or names an unknown robot."""
-
-    def __init__(self, name: str, problem: str, choices: Sequence[str] = ()) -> None:
-        self.name = name
-        self.problem = problem
-        self.choices = tuple(choices)
-        msg = f"robot '{name}': {problem}"
-        if self.choices:
-            msg += "; valid choices: " + ", ".join(self.choices)
-        super().__init__(msg)
-
-
 class UsageError(VlbcError):
     """A command-line option has a value outside its choices (``vlbc run``, ``vlbc fmt``, ...)."""
 

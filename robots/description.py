@@ -1,33 +1,66 @@
-"""Robot description: arms, base poses, joint chains, limits, gripper, cameras.
+"""Robot description: mounts, the arms' joint chain, the gripper type, camera rigs.
 
-Loaded from ``robots/<name>.yaml``; both the MuJoCo model and the pinocchio
-models are built from it, so the simulator and the planner share one truth.
+Loaded from ``robots/<name>.yaml``; both the MuJoCo model
+(:mod:`vlbc.runtime.sim.mjcf`) and the pinocchio models
+(:mod:`vlbc.runtime.motion.kinematics`) are built from it, so the simulator and the
+planner share one truth. What differs between platforms is data here, not code:
+
+- **mounts**: each arm's base pose, in the world or on a named fixed ``frame`` (a
+  humanoid's torso, a rail), frames nesting on frames;
+- **arm model**: the kinematic chain both arms share (joints, limits, gains, masses);
+- **gripper**: a gripper type with its parameters (``parallel_jaw``: finger travel,
+  force, pad friction, the TCP offset from the flange, the palm, finger and pad boxes);
+- **camera rigs**: rigid mounts of one or more calibrated pinhole cameras (a single
+  third-person camera, or a stereo pair as two cameras offset along the rig's x axis).
+
+World frame: origin at the table-top centre, z up. Units: m, rad, s, kg, N.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from vlbc.compiler.errors import RobotDescriptionError
+from vlbc.compiler.demo import ARMS
+from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array, make_transform, rot_x, rot_y, rot_z, rpy_to_matrix
 
-ARM_NAMES = ("left", "right")
+WORLD = "world"
+"""The name of the world frame, the root every mount hangs from."""
+
+
+class RobotDescriptionError(VlbcError):
+    """A robot description YAML is invalid or names an unknown robot, frame or camera."""
+
+    def __init__(self, name: str, problem: str, choices: Sequence[str] = ()) -> None:
+        self.name = name
+        self.problem = problem
+        self.choices = tuple(choices)
+        msg = f"robot '{name}': {problem}"
+        if self.choices:
+            msg += "; valid choices: " + ", ".join(self.choices)
+        super().__init__(msg)
 
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+Vec3 = tuple[float, float, float]
+
+
 class Origin(_Model):
     """A frame placement: translation (m) and roll-pitch-yaw (rad)."""
 
-    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    xyz: Vec3 = (0.0, 0.0, 0.0)
+    rpy: Vec3 = (0.0, 0.0, 0.0)
 
     @property
     def transform(self) -> Array:
@@ -35,12 +68,18 @@ class Origin(_Model):
         return make_transform(np.array(self.xyz), rpy_to_matrix(np.array(self.rpy)))
 
 
+class Mount(Origin):
+    """A placement in a ``parent`` frame: the world or one of the description's named frames."""
+
+    parent: str = WORLD
+
+
 class JointSpec(_Model):
     """One revolute joint and the body it moves."""
 
     name: str
     origin: Origin
-    axis: tuple[float, float, float]
+    axis: Vec3
     limit_rad: tuple[float, float]
     velocity_rad_s: float = Field(gt=0)
     accel_rad_s2: float = Field(gt=0)
@@ -48,51 +87,101 @@ class JointSpec(_Model):
     mass_kg: float = Field(gt=0)
 
 
+class PedestalSpec(_Model):
+    """The arm's base: a cylinder standing on the mount."""
+
+    radius_m: float = Field(gt=0)
+    half_height_m: float = Field(gt=0)
+
+
 class ArmModel(_Model):
     """The kinematic chain shared by both arms."""
 
     link_radius_m: float
+    pedestal: PedestalSpec
     joints: list[JointSpec] = Field(min_length=1)
     flange: Origin
-    tcp_offset_m: float
 
-    @property
-    def T_last_tcp(self) -> Array:
-        """Tool centre point in the last joint body's frame (4, 4)."""
-        T_tcp = make_transform(np.array([0.0, 0.0, self.tcp_offset_m]), np.eye(3))
-        return self.flange.transform @ T_tcp
+
+class PalmSpec(_Model):
+    """The gripper body on the flange: a cylinder (along the tool z) and a box bridge above it."""
+
+    radius_m: float = Field(gt=0)
+    half_length_m: float = Field(gt=0)
+    bridge_half_m: Vec3
+    mass_kg: float = Field(gt=0)
+
+
+class JawBoxSpec(_Model):
+    """A box of each jaw: half sizes, offset along the closing axis and along the tool z (from the TCP)."""
+
+    half_m: Vec3
+    closing_offset_m: float
+    tcp_offset_m: float = 0.0
+    mass_kg: float = Field(gt=0)
+
+
+class ParallelJawGripper(_Model):
+    """A parallel-jaw gripper: two position-controlled fingers sliding along the tool y axis.
+
+    Attributes:
+        type: the gripper type.
+        tcp_offset_m: the tool centre point's distance from the flange along the tool z.
+        finger_travel_m: each finger's stroke from closed (0).
+        open_m: the per-finger opening commanded to open.
+        closed_m: the per-finger opening commanded to close (force-limited).
+        force_n: each finger actuator's force limit.
+        finger_kp: each finger's position gain (N/m).
+        finger_damping: each finger joint's damping (N s/m).
+        pad_friction: sliding friction of the pads (torsional and rolling are fixed fractions).
+        palm: the body on the flange.
+        finger: each finger's box.
+        pad: each finger's friction pad at the TCP.
+    """
+
+    type: Literal["parallel_jaw"] = "parallel_jaw"
+    tcp_offset_m: float = Field(gt=0)
+    finger_travel_m: float = Field(gt=0)
+    open_m: float
+    closed_m: float
+    force_n: float = Field(gt=0)
+    finger_kp: float = Field(gt=0)
+    finger_damping: float = Field(ge=0)
+    pad_friction: float = Field(gt=0)
+    palm: PalmSpec
+    finger: JawBoxSpec
+    pad: JawBoxSpec
 
 
 class ArmMount(_Model):
     """Where one arm stands and its home posture."""
 
-    base: Origin
+    base: Mount
     home_rad: tuple[float, ...]
 
 
-class GripperSpec(_Model):
-    """Parallel-jaw gripper: per-finger travel (m), force (N), pad friction."""
-
-    finger_travel_m: float
-    open_m: float
-    closed_m: float
-    force_n: float
-    pad_friction: float
-
-
 class CameraSpec(_Model):
-    """A calibrated pinhole camera looking at ``look_at`` from ``pos``."""
+    """One pinhole camera of a rig, placed in the rig's optical frame (OpenCV axes: x right, y down)."""
 
     name: str
-    pos: tuple[float, float, float]
-    look_at: tuple[float, float, float]
-    fovy_deg: float
-    width: int
-    height: int
+    offset: Origin = Origin()
+    fovy_deg: float = Field(gt=0, lt=180)
+    width: int = Field(gt=0)
+    height: int = Field(gt=0)
+
+
+class CameraRig(_Model):
+    """A rigid mount of calibrated cameras at ``pos`` looking at ``look_at`` (in the ``parent`` frame)."""
+
+    name: str
+    parent: str = WORLD
+    pos: Vec3
+    look_at: Vec3
+    cameras: list[CameraSpec] = Field(min_length=1)
 
     @property
-    def T_world_cam(self) -> Array:
-        """Camera pose (4, 4), OpenCV convention: z forward, x right, y down."""
+    def T_parent_rig(self) -> Array:
+        """The rig's optical frame (4, 4) in its parent, OpenCV convention: z forward, x right, y down."""
         pos = np.array(self.pos)
         forward = np.array(self.look_at) - pos
         forward /= np.linalg.norm(forward)
@@ -101,6 +190,27 @@ class CameraSpec(_Model):
         right /= np.linalg.norm(right)
         down = np.cross(forward, right)
         return make_transform(pos, np.column_stack([right, down, forward]))
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A calibrated camera of the platform, resolved from its rig.
+
+    Attributes:
+        name: the camera's name.
+        rig: the rig it belongs to.
+        width: image width in pixels.
+        height: image height in pixels.
+        fovy_deg: vertical field of view in degrees.
+        T_world_cam: (4, 4) camera pose, OpenCV convention: z forward, x right, y down.
+    """
+
+    name: str
+    rig: str
+    width: int
+    height: int
+    fovy_deg: float
+    T_world_cam: Array
 
     @property
     def intrinsics(self) -> Array:
@@ -115,10 +225,70 @@ class RobotDescription(_Model):
     name: str
     description: str = ""
     control_period_s: float = Field(gt=0)
+    frames: dict[str, Mount] = {}
     arms: dict[str, ArmMount]
     arm_model: ArmModel
-    gripper: GripperSpec
-    cameras: list[CameraSpec] = Field(min_length=1)
+    gripper: ParallelJawGripper
+    camera_rigs: list[CameraRig] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _check_references(self) -> RobotDescription:
+        unknown_arms = sorted(set(self.arms) - set(ARMS))
+        if unknown_arms:
+            raise ValueError(f"arms {unknown_arms}: arms are named {', '.join(ARMS)}")
+        known = [WORLD, *self.frames]
+        parents = [m.parent for m in self.frames.values()]
+        parents += [a.base.parent for a in self.arms.values()] + [r.parent for r in self.camera_rigs]
+        for parent in parents:
+            if parent not in known:
+                raise ValueError(f"unknown parent frame '{parent}' (frames: {', '.join(known)})")
+        for name in self.frames:
+            self.T_world_frame(name)  # raises on a cycle
+        n_joints = len(self.arm_model.joints)
+        for arm, mount in self.arms.items():
+            if len(mount.home_rad) != n_joints:
+                raise ValueError(
+                    f"{arm} arm: home_rad has {len(mount.home_rad)} values for {n_joints} joints"
+                )
+        names = [c.name for c in self.cameras]
+        if len(set(names)) != len(names):
+            raise ValueError(f"camera names repeat: {names}")
+        return self
+
+    def T_world_frame(self, frame: str) -> Array:
+        """Pose (4, 4) of a named frame (or of the world) in the world."""
+        chain: list[str] = []
+        while frame != WORLD:
+            if frame in chain:
+                raise ValueError(f"frame '{frame}' hangs from itself: {' <- '.join([*chain, frame])}")
+            chain.append(frame)
+            frame = self.frames[frame].parent
+        T_world = np.eye(4)
+        for name in reversed(chain):
+            T_world = _in_world(T_world, self.frames[name].transform)
+        return T_world
+
+    def T_world_base(self, arm: str) -> Array:
+        """Pose (4, 4) of an arm's base in the world."""
+        base = self.arms[arm].base
+        return _in_world(self.T_world_frame(base.parent), base.transform)
+
+    @property
+    def T_last_tcp(self) -> Array:
+        """Tool centre point in the last joint body's frame (4, 4): flange, then the gripper's TCP offset."""
+        T_tcp = make_transform(np.array([0.0, 0.0, self.gripper.tcp_offset_m]), np.eye(3))
+        return self.arm_model.flange.transform @ T_tcp
+
+    @property
+    def cameras(self) -> tuple[Camera, ...]:
+        """Every camera of every rig, with its world pose."""
+        cameras = []
+        for rig in self.camera_rigs:
+            T_world_rig = _in_world(self.T_world_frame(rig.parent), rig.T_parent_rig)
+            for cam in rig.cameras:
+                T_world_cam = _in_world(T_world_rig, cam.offset.transform)
+                cameras.append(Camera(cam.name, rig.name, cam.width, cam.height, cam.fovy_deg, T_world_cam))
+        return tuple(cameras)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -129,7 +299,7 @@ class RobotDescription(_Model):
         """Simulator-wide joint names of one arm (``<arm>/<joint>``)."""
         return tuple(f"{arm}/{n}" for n in self.joint_names)
 
-    def camera(self, name: str) -> CameraSpec:
+    def camera(self, name: str) -> Camera:
         """The camera called ``name``."""
         for cam in self.cameras:
             if cam.name == name:
@@ -138,18 +308,27 @@ class RobotDescription(_Model):
 
     @property
     def velocity_limits_rad_s(self) -> Array:
-        """Per-joint velocity limits (6,)."""
+        """Per-joint velocity limits (n_joints,)."""
         return np.array([j.velocity_rad_s for j in self.arm_model.joints])
 
     @property
     def accel_limits_rad_s2(self) -> Array:
-        """Per-joint acceleration limits (6,)."""
+        """Per-joint acceleration limits (n_joints,)."""
         return np.array([j.accel_rad_s2 for j in self.arm_model.joints])
 
     @property
     def position_limits_rad(self) -> Array:
-        """Per-joint position limits (6, 2)."""
+        """Per-joint position limits (n_joints, 2)."""
         return np.array([j.limit_rad for j in self.arm_model.joints])
+
+
+def _in_world(T_world_parent: Array, T_parent_child: Array) -> Array:
+    """``T_world_parent @ T_parent_child`` (4, 4), skipping an identity factor (the other, bit for bit)."""
+    if np.array_equal(T_world_parent, np.eye(4)):
+        return T_parent_child
+    if np.array_equal(T_parent_child, np.eye(4)):
+        return T_world_parent
+    return T_world_parent @ T_parent_child
 
 
 def available_robots() -> tuple[str, ...]:
@@ -171,7 +350,11 @@ def load_robot(name: str) -> RobotDescription:
 
 
 def load_robot_file(path: Path) -> RobotDescription:
-    """Load a robot description from a YAML file."""
+    """Load a robot description from a YAML file.
+
+    Raises:
+        RobotDescriptionError: the file is not YAML or does not validate.
+    """
     try:
         data = yaml.safe_load(path.read_text())
         return RobotDescription.model_validate(data)
@@ -179,4 +362,14 @@ def load_robot_file(path: Path) -> RobotDescription:
         raise RobotDescriptionError(path.stem, f"invalid description {path}: {exc}") from None
 
 
-__all__ = ["ARM_NAMES", "RobotDescription", "available_robots", "load_robot", "rot_x", "rot_y", "rot_z"]
+__all__ = [
+    "Camera",
+    "RobotDescription",
+    "RobotDescriptionError",
+    "available_robots",
+    "load_robot",
+    "load_robot_file",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+]

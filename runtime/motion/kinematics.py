@@ -5,7 +5,7 @@ description (``robots/<name>.yaml``), the same source the MuJoCo model is built
 from, so planner and simulator agree on every frame. Each joint's ``origin``
 places the child body in its parent body's frame (like nested MJCF bodies) and
 the joint axis is expressed in the child frame; the ``tcp`` frame sits at
-``ArmModel.T_last_tcp`` in the last body.
+``RobotDescription.T_last_tcp`` (the flange, then the gripper's TCP offset) in the last body.
 
 Also here: Cartesian pose interpolation and the progressive IK of Eq. 8, which
 turns a straight Cartesian segment into a joint-space waypoint chain.
@@ -155,7 +155,7 @@ class ArmKinematics:
         self.description = description
         mount = description.arms[arm]
         joints: list[JointSpec] = list(description.arm_model.joints)
-        self.T_world_base: Array = mount.base.transform  # (4, 4)
+        self.T_world_base: Array = description.T_world_base(arm)  # (4, 4)
         self.joint_names: tuple[str, ...] = tuple(j.name for j in joints)
         self._lower_rad = np.array([j.limit_rad[0] for j in joints])  # (6,)
         self._upper_rad = np.array([j.limit_rad[1] for j in joints])  # (6,)
@@ -170,7 +170,7 @@ class ArmKinematics:
         self._tcp_frame_id = self.model.getFrameId(TCP_FRAME)
         self._p_world_shoulder_m = (self.T_world_base @ joints[0].origin.transform)[:3, 3]  # (3,)
         self._reach_m = sum(float(np.linalg.norm(j.origin.xyz)) for j in joints[1:]) + float(
-            np.linalg.norm(description.arm_model.T_last_tcp[:3, 3])
+            np.linalg.norm(description.T_last_tcp[:3, 3])
         )
 
     def _build_model(self, description: RobotDescription, joints: list[JointSpec]) -> pin.Model:
@@ -202,7 +202,7 @@ class ArmKinematics:
             TCP_FRAME,
             parent_joint,
             parent_frame,
-            _se3(description.arm_model.T_last_tcp),
+            _se3(description.T_last_tcp),
             pin.FrameType.OP_FRAME,
         )
         model.addFrame(tcp, False)

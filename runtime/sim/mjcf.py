@@ -12,16 +12,17 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from vlbc.robots.description import CameraSpec, RobotDescription
+from vlbc.robots.description import Camera, JawBoxSpec, RobotDescription
 from vlbc.runtime.sim.scene import WORLD_CONTACT, SceneSpec, _quat_attr, _vec
 
 # Collision classes: robot links never touch each other; everything else collides.
 ROBOT_CONTACT = 'contype="2" conaffinity="1"'
+FINGER_RGBA = "0.2 0.2 0.2 1"
+PAD_RGBA = "0.9 0.4 0.1 1"
 
 
 def _arm_body_xml(desc: RobotDescription, arm: str) -> str:
     model = desc.arm_model
-    mount = desc.arms[arm]
     r = model.link_radius_m
     opened: list[str] = []
     for i, joint in enumerate(model.joints):
@@ -36,10 +37,12 @@ def _arm_body_xml(desc: RobotDescription, arm: str) -> str:
             f'mass="{joint.mass_kg}" rgba="0.75 0.77 0.8 1" {ROBOT_CONTACT}/>'
         )
     closing = "</body>\n" * len(model.joints)
-    base = mount.base
+    T_world_base = desc.T_world_base(arm)
+    pedestal = model.pedestal
     return (
-        f'<body name="{arm}/base" pos="{_vec(base.xyz)}" quat="{_quat_attr(base.transform[:3, :3])}">\n'
-        f'<geom type="cylinder" size="0.07 0.06" pos="0 0 0.06" rgba="0.3 0.3 0.35 1" {ROBOT_CONTACT}/>\n'
+        f'<body name="{arm}/base" pos="{_vec(T_world_base[:3, 3])}" quat="{_quat_attr(T_world_base[:3, :3])}">\n'
+        f'<geom type="cylinder" size="{_vec((pedestal.radius_m, pedestal.half_height_m))}" '
+        f'pos="0 0 {pedestal.half_height_m:.6g}" rgba="0.3 0.3 0.35 1" {ROBOT_CONTACT}/>\n'
         + "\n".join(opened)
         + "\n"
         + _gripper_xml(desc, arm)
@@ -49,32 +52,39 @@ def _arm_body_xml(desc: RobotDescription, arm: str) -> str:
     )
 
 
+def _jaw_box_xml(box: JawBoxSpec, sign: float, tcp_m: float, attrs: str) -> str:
+    pos = f"0 {sign * box.closing_offset_m:.4g} {tcp_m + box.tcp_offset_m:.4g}"
+    return f'type="box" size="{_vec(box.half_m)}" pos="{pos}" mass="{box.mass_kg:.6g}" {attrs}'
+
+
 def _gripper_xml(desc: RobotDescription, arm: str) -> str:
-    model, grip = desc.arm_model, desc.gripper
-    tcp = model.tcp_offset_m
+    grip = desc.gripper
+    tcp = grip.tcp_offset_m
     pad = (
         f'friction="{grip.pad_friction} 0.02 0.002" condim="4" solref="0.004 1" solimp="0.95 0.99 0.001" '
         f"{ROBOT_CONTACT}"
     )
+    finger_attrs = f'rgba="{FINGER_RGBA}" {ROBOT_CONTACT}'
+    pad_attrs = f'rgba="{PAD_RGBA}" {pad}'
     fingers = []
     for side, sign in (("a", 1.0), ("b", -1.0)):
         fingers.append(
             f'<body name="{arm}/finger_{side}" pos="0 0 0">\n'
             f'<joint name="{arm}/finger_{side}" type="slide" axis="0 {sign:g} 0" range="0 {grip.finger_travel_m}" '
-            f'damping="20" armature="0.01"/>\n'
-            f'<geom type="box" size="0.012 0.006 0.045" pos="0 {sign * 0.012:.4g} {tcp - 0.03:.4g}" mass="0.05" '
-            f'rgba="0.2 0.2 0.2 1" {ROBOT_CONTACT}/>\n'
-            f'<geom name="{arm}/pad_{side}" type="box" size="0.012 0.003 0.025" '
-            f'pos="0 {sign * 0.003:.4g} {tcp:.4g}" mass="0.01" rgba="0.9 0.4 0.1 1" {pad}/>\n'
+            f'damping="{grip.finger_damping:.6g}" armature="0.01"/>\n'
+            f"<geom {_jaw_box_xml(grip.finger, sign, tcp, finger_attrs)}/>\n"
+            f'<geom name="{arm}/pad_{side}" {_jaw_box_xml(grip.pad, sign, tcp, pad_attrs)}/>\n'
             f"</body>"
         )
-    f = model.flange
+    f, palm = desc.arm_model.flange, grip.palm
+    bridge_z_m = 2 * palm.half_length_m + palm.bridge_half_m[2]
     return (
         f'<body name="{arm}/gripper" pos="{_vec(f.xyz)}" quat="{_quat_attr(f.transform[:3, :3])}" gravcomp="1">\n'
-        f'<geom type="cylinder" size="0.035 0.02" pos="0 0 0.02" mass="0.3" rgba="0.25 0.25 0.28 1" '
+        f'<geom type="cylinder" size="{_vec((palm.radius_m, palm.half_length_m))}" '
+        f'pos="0 0 {palm.half_length_m:.6g}" mass="{palm.mass_kg:.6g}" rgba="0.25 0.25 0.28 1" '
         f"{ROBOT_CONTACT}/>\n"
-        f'<geom type="box" size="0.025 0.085 0.02" pos="0 0 0.06" mass="0.3" rgba="0.25 0.25 0.28 1" '
-        f"{ROBOT_CONTACT}/>\n"
+        f'<geom type="box" size="{_vec(palm.bridge_half_m)}" pos="0 0 {bridge_z_m:.6g}" '
+        f'mass="{palm.mass_kg:.6g}" rgba="0.25 0.25 0.28 1" {ROBOT_CONTACT}/>\n'
         f'<site name="{arm}/tcp" pos="0 0 {tcp:.4g}" size="0.005" rgba="1 0 0 0.5"/>\n'
         + "\n".join(fingers)
         + "\n</body>"
@@ -92,32 +102,33 @@ def _actuators_xml(desc: RobotDescription, arm: str) -> str:
     grip = desc.gripper
     for side in ("a", "b"):
         lines.append(
-            f'<position name="{arm}/finger_{side}" joint="{arm}/finger_{side}" kp="3000" '
+            f'<position name="{arm}/finger_{side}" joint="{arm}/finger_{side}" kp="{grip.finger_kp:.6g}" '
             f'ctrlrange="0 {grip.finger_travel_m}" forcerange="{-grip.force_n} {grip.force_n}"/>'
         )
     return "\n".join(lines)
 
 
-def _camera_xml(cam: CameraSpec) -> str:
+def _camera_xml(cam: Camera) -> str:
     T = cam.T_world_cam
     # MuJoCo cameras look along -z with y up: flip the OpenCV y and z axes.
     R_mj = T[:3, :3] @ np.diag([1.0, -1.0, -1.0])
     return (
-        f'<camera name="{cam.name}" pos="{_vec(cam.pos)}" quat="{_quat_attr(R_mj)}" fovy="{cam.fovy_deg}"/>'
+        f'<camera name="{cam.name}" pos="{_vec(T[:3, 3])}" quat="{_quat_attr(R_mj)}" fovy="{cam.fovy_deg}"/>'
     )
 
 
-def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] = ("left", "right")) -> str:
+def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] | None = None) -> str:
     """The complete MJCF document of robot + table + scene bodies.
 
     Args:
         desc: the robot description.
         scene: the bodies on the table.
-        arms: which arms to include.
+        arms: which arms to include (all of the description's by default).
 
     Returns:
         The MJCF XML text.
     """
+    arms = tuple(desc.arms) if arms is None else tuple(arms)
     width = max(c.width for c in desc.cameras)
     height = max(c.height for c in desc.cameras)
     bodies = "\n".join(b.xml() for b in scene.bodies)

@@ -3,8 +3,9 @@
 Object state is private: :meth:`Simulation.object_pose` only answers inside a
 :meth:`Simulation.privileged` block, which only the success evaluator, the
 interference injector and the demo recorder open. The runtime (tree leaves,
-adaptation, planning) gets a :class:`RobotIO`: joint state, commands and camera
-images, nothing else.
+adaptation, planning) never holds a simulation: it gets a
+:class:`~vlbc.runtime.robot.io.RobotIO` over a :class:`~vlbc.runtime.sim.robot.MujocoRobot`,
+which forwards joint state, commands and camera images, nothing else.
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ class MujocoRobot:
         return self._sim.finger_speeds_m_s(arm)
 
     def calibration(self, camera: str) -> CameraCalibration:
-        """The description's calibration of a camera (the simulated camera matches it exactly)."""
+        """The description's calibration of a camera (the simulated camera is built from it)."""
         if camera not in self._calibrations:
             self._sim.description.camera(camera)  # raises, naming the cameras there are
         return self._calibrations[camera]

@@ -37,10 +37,10 @@ def _axis_rotation(axis: Array, angle_rad: float) -> Array:
 
 def _nested_bodies_fk(robot: RobotDescription, arm: str, q_rad: Array) -> Array:
     """Reference FK composing the description like nested MJCF bodies (4, 4)."""
-    T = robot.arms[arm].base.transform
+    T = robot.T_world_base(arm)
     for spec, q in zip(robot.arm_model.joints, q_rad, strict=True):
         T = T @ spec.origin.transform @ make_transform(np.zeros(3), _axis_rotation(np.array(spec.axis), q))
-    return T @ robot.arm_model.T_last_tcp
+    return T @ robot.T_last_tcp
 
 
 def _random_q(kin: ArmKinematics, rng: np.random.Generator) -> Array:

@@ -1,0 +1,145 @@
+"""Robot descriptions as data: another platform's mounts, rigs and gripper build both models.
+
+The ALOHA-class fixture (tests/robot/fixtures/aloha_pair.yaml) mounts two arms of
+another chain facing each other on a named frame, with a top camera and a stereo
+pair; a humanoid-class variant hangs the same arms from a torso frame, rolled onto
+its sides. For each, MuJoCo's TCP (the compiled MJCF) equals pinocchio's forward
+kinematics, and the simulated cameras sit where the description calibrates them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from vlbc.compiler.errors import VlbcError
+from vlbc.robots.description import RobotDescription, RobotDescriptionError, load_robot, load_robot_file
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot
+from vlbc.runtime.sim.scene import SceneSpec
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+def aloha() -> RobotDescription:
+    return load_robot_file(FIXTURES / "aloha_pair.yaml")
+
+
+def torso_mounted() -> RobotDescription:
+    """The ALOHA arms on a humanoid-class torso: shoulders on a chest frame on a torso frame."""
+    data = aloha().model_dump()
+    data["name"] = "torso_pair"
+    data["frames"] = {
+        "torso": {"xyz": (-0.45, 0.0, 0.35), "rpy": (0.0, 0.1, 0.0)},
+        "chest": {"parent": "torso", "xyz": (0.0, 0.0, 0.25), "rpy": (0.0, 0.0, 0.05)},
+    }
+    for arm, sign in (("left", 1.0), ("right", -1.0)):
+        data["arms"][arm]["base"] = {
+            "parent": "chest",
+            "xyz": (0.0, sign * 0.2, 0.0),
+            "rpy": (-sign * 1.2, 0.0, 0.0),
+        }
+    return RobotDescription.model_validate(data)
+
+
+@pytest.fixture(params=["aloha_pair", "torso_pair"])
+def platform(request: pytest.FixtureRequest) -> Iterator[tuple[RobotDescription, Simulation]]:
+    desc = aloha() if request.param == "aloha_pair" else torso_mounted()
+    sim = Simulation(desc, SceneSpec())
+    yield desc, sim
+    sim.close()
+
+
+def test_mujoco_tcp_equals_pinocchio_fk_on_another_platform(
+    platform: tuple[RobotDescription, Simulation],
+) -> None:
+    desc, sim = platform
+    rng = np.random.default_rng(7)
+    for arm in desc.arms:
+        kin = ArmKinematics(desc, arm)
+        for _ in range(5):
+            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
+            sim.data.qpos[sim._arm_qadr[arm]] = q
+            mujoco.mj_forward(sim.model, sim.data)
+            np.testing.assert_allclose(sim.tcp_pose(arm), kin.fk(q), atol=1e-5)
+
+
+def test_the_arms_stand_where_their_mounts_put_them(platform: tuple[RobotDescription, Simulation]) -> None:
+    desc, sim = platform
+    for arm in desc.arms:
+        base = sim.data.body(f"{arm}/base")
+        np.testing.assert_allclose(base.xpos, desc.T_world_base(arm)[:3, 3], atol=1e-5)  # MJCF: 6 digits
+        np.testing.assert_allclose(base.xmat.reshape(3, 3), desc.T_world_base(arm)[:3, :3], atol=1e-5)
+        np.testing.assert_allclose(ArmKinematics(desc, arm).T_world_base, desc.T_world_base(arm))
+
+
+def test_simulated_cameras_sit_where_the_rigs_calibrate_them(
+    platform: tuple[RobotDescription, Simulation],
+) -> None:
+    _, sim = platform
+    robot = MujocoRobot(sim)
+    assert robot.cameras == ("top", "front_left", "front_right")
+    for name in robot.cameras:
+        calibration = robot.calibration(name)
+        cam = sim.data.cam(name)
+        np.testing.assert_allclose(cam.xpos, calibration.T_world_cam[:3, 3], atol=1e-5)
+        R_cv = cam.xmat.reshape(3, 3) @ np.diag([1.0, -1.0, -1.0])  # MuJoCo's -z view to OpenCV's +z
+        np.testing.assert_allclose(R_cv, calibration.T_world_cam[:3, :3], atol=1e-5)
+        assert robot.observe(name).depth_m.shape == (calibration.height, calibration.width)
+    left, right = (robot.calibration(n).T_world_cam for n in ("front_left", "front_right"))
+    baseline = np.linalg.inv(left) @ right  # (4, 4) the right camera in the left one
+    np.testing.assert_allclose(baseline[:3, 3], [0.06, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(baseline[:3, :3], np.eye(3), atol=1e-12)
+
+
+def test_the_gripper_type_sets_the_tcp_and_the_finger_stroke() -> None:
+    desc = aloha()
+    sim = Simulation(desc, SceneSpec())
+    try:
+        np.testing.assert_allclose(desc.T_last_tcp[:3, 3], [0.02 + 0.11, 0.0, 0.0], atol=1e-4)
+        np.testing.assert_allclose(sim.finger_positions_m("left"), [0.037, 0.037])
+        assert sim.model.jnt_range[sim.model.joint("left/finger_a").id][1] == pytest.approx(0.037)
+    finally:
+        sim.close()
+
+
+def test_p1_keeps_one_third_person_camera_on_world_mounts() -> None:
+    p1 = load_robot("p1")
+    assert [c.name for c in p1.cameras] == ["scene"] and p1.frames == {}
+    assert all(mount.base.parent == "world" for mount in p1.arms.values())
+
+
+def _with(update: dict[str, object]) -> dict[str, object]:
+    return {**aloha().model_dump(), **update}
+
+
+@pytest.mark.parametrize(
+    ("update", "words"),
+    [
+        ({"frames": {"torso": {"parent": "pelvis"}}}, ["unknown parent frame 'pelvis'", "world"]),
+        (
+            {"frames": {"table_frame": {"parent": "a"}, "a": {"parent": "b"}, "b": {"parent": "a"}}},
+            ["a <- b <- a"],
+        ),
+        ({"arms": {"middle": aloha().model_dump()["arms"]["left"]}}, ["middle", "left, right"]),
+    ],
+)
+def test_a_bad_description_names_what_is_wrong(update: dict[str, object], words: list[str]) -> None:
+    with pytest.raises(ValueError) as excinfo:
+        RobotDescription.model_validate(_with(update))
+    assert all(w in str(excinfo.value) for w in words)
+
+
+def test_description_errors_live_with_the_description_under_the_one_root(tmp_path: Path) -> None:
+    path = tmp_path / "broken.yaml"
+    path.write_text("name: broken\ncamera_rigs: []\n")
+    with pytest.raises(RobotDescriptionError) as excinfo:
+        load_robot_file(path)
+    assert isinstance(excinfo.value, VlbcError) and excinfo.value.name == "broken"
+    with pytest.raises(RobotDescriptionError, match="valid choices: top, front_left, front_right"):
+        aloha().camera("wrist")
