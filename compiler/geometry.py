@@ -3,12 +3,20 @@
 Conventions: positions in metres, quaternions scalar-first ``(w, x, y, z)`` as in
 MuJoCo, homogeneous transforms ``T_a_b`` (4, 4) mapping points in frame ``b`` to
 frame ``a``.
+
+The quaternion, matrix, roll-pitch-yaw and slerp helpers agree with
+:class:`scipy.spatial.transform.Rotation` and :class:`~scipy.spatial.transform.Slerp`
+to ~1e-15 (tests/compiler/test_geometry.py checks it) but stay written out: they
+feed the demo poses, IK targets, robot model and scene quaternions, and scipy's
+different rounding in the last bit changes simulated episodes (pouring seed 3: 45
+instead of 44 particles poured) and the compiled scenes of the published results.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 Array = NDArray[np.float64]
 
@@ -104,8 +112,7 @@ def quat_slerp(q0_wxyz: Array, q1_wxyz: Array, s: float) -> Array:
 
 def rotation_angle_rad(R_a: Array, R_b: Array) -> float:
     """Geodesic angle between two rotations (3, 3), in radians."""
-    cos = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
-    return float(np.arccos(np.clip(cos, -1.0, 1.0)))
+    return float(Rotation.from_matrix(R_a.T @ R_b).magnitude())
 
 
 def tilt_rad(T_world_body: Array) -> float:
