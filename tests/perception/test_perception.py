@@ -22,7 +22,6 @@ from vlbc.runtime.perception.anchors import (
     linear_quantiles,
     orientation_from_mask,
     rectangle_corners,
-    skeletonize,
     yaw_from_points,
 )
 from vlbc.runtime.perception.errors import ObjectLostError
@@ -520,16 +519,6 @@ def test_linear_quantiles_ignore_a_separate_noise_blob() -> None:
     points = linear_quantiles(img.astype(bool), 3, endpoint=True)
     assert np.abs(points[:, 1] - 100).max() < 2.0
     assert np.abs(points[:, 0] - [100, 300, 500]).max() < 5.0
-
-
-def test_skeletonize_thins_a_thick_bar_to_a_one_pixel_line_along_its_axis() -> None:
-    mask = np.zeros((60, 200), bool)
-    mask[20:31, 10:190] = True
-    skeleton = skeletonize(mask)
-    cols = np.nonzero(skeleton.any(axis=0))[0]
-    assert skeleton[:, 40:160].sum(axis=0).max() == 1
-    assert np.abs(np.nonzero(skeleton[:, 100])[0] - 25).max() <= 1
-    assert cols.min() < 20 and cols.max() > 180
 
 
 def test_linear_quantiles_raise_object_lost_on_an_empty_mask() -> None:

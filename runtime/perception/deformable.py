@@ -1,0 +1,161 @@
+"""Alg. 2: anchors of deformable objects from their masks.
+
+A rectangular object (a towel) is anchored by its four ordered corners; a linear one (a
+cable) by K points at arc-length quantiles along its principal curve: the diameter path
+of the mask's skeleton (scikit-image's thinning, scipy's graph shortest paths).
+Coordinates are image ``(x, y)`` = (column, row).
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import coo_array
+from scipy.sparse.csgraph import dijkstra
+from skimage.morphology import skeletonize
+
+from vlbc.runtime.perception.errors import ObjectLostError
+from vlbc.runtime.perception.orientation import Array, Mask, largest_contour
+
+_NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))  # (d_row, d_col)
+
+
+def smooth_mask(mask: Mask, close_px: int = 2, blur_sigma_px: float = 1.5) -> Mask:
+    """Alg. 2 phase 1: morphological close, Gaussian blur and threshold at one half."""
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * close_px + 1, 2 * close_px + 1))
+    closed = cv2.morphologyEx(mask.astype(np.uint8) * 255, cv2.MORPH_CLOSE, kernel)
+    blurred = cv2.GaussianBlur(closed, (0, 0), blur_sigma_px)
+    return np.asarray(blurred >= 128)
+
+
+def _approx_quad(hull: NDArray[np.int32]) -> Array | None:
+    """Four vertices (4, 2) of ApproxPolyDP on a closed hull, bisecting epsilon; None if none gives 4."""
+    lo, hi = 0.0, cv2.arcLength(hull, True)
+    for _ in range(60):
+        eps = 0.5 * (lo + hi)
+        approx = cv2.approxPolyDP(hull, eps, True).reshape(-1, 2)
+        if len(approx) == 4:
+            return approx.astype(np.float64)
+        lo, hi = (eps, hi) if len(approx) > 4 else (lo, eps)
+    return None
+
+
+def order_corners(corners_xy: Array) -> Array:
+    """Corners (4, 2) sorted by polar angle about their centroid, starting at the one nearest the origin."""
+    d = corners_xy - corners_xy.mean(axis=0)  # (4, 2)
+    ordered = corners_xy[np.argsort(np.arctan2(d[:, 1], d[:, 0]))]
+    return np.roll(ordered, -int(np.argmin(np.linalg.norm(ordered, axis=1))), axis=0)
+
+
+def rectangle_corners(mask: Mask) -> Array:
+    """Alg. 2 (rectangular prior): four ordered corners (4, 2) ``(x, y)`` of a roughly rectangular mask.
+
+    Close, blur and threshold the mask, take the convex hull of its largest external contour,
+    reduce it to 4 vertices with ApproxPolyDP (epsilon found by bisection; the minimum-area
+    rectangle when no epsilon gives exactly 4) and order them (see :func:`order_corners`).
+
+    Raises:
+        ObjectLostError: when the mask is empty.
+    """
+    contour = largest_contour(smooth_mask(mask)).astype(np.int32)  # (N, 2)
+    hull = np.asarray(cv2.convexHull(contour.reshape(-1, 1, 2)), dtype=np.int32)  # (M, 1, 2)
+    quad = _approx_quad(hull)
+    if quad is None:
+        quad = cv2.boxPoints(cv2.minAreaRect(hull)).astype(np.float64)
+    return order_corners(quad)
+
+
+def largest_component(mask: Mask) -> Mask:
+    """The largest 8-connected component (H, W) of a bool mask (the mask itself when empty)."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return mask.copy()
+    return np.asarray(labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA])))
+
+
+def _skeleton_graph(skeleton: Mask) -> tuple[Array, coo_array]:
+    """Pixel graph of a skeleton: node coordinates (N, 2) ``(x, y)`` and the (N, N) 8-neighbour distances."""
+    rows, cols = np.nonzero(skeleton)
+    index = -np.ones(skeleton.shape, int)
+    index[rows, cols] = np.arange(len(rows))
+    padded = np.pad(index, 1, constant_values=-1)
+    edges_i, edges_j, weights = [], [], []
+    for dr, dc in _NEIGHBOURS:
+        neighbours = padded[rows + 1 + dr, cols + 1 + dc]  # (N,) -1 where no skeleton pixel
+        has = neighbours >= 0
+        edges_i.append(np.nonzero(has)[0])
+        edges_j.append(neighbours[has])
+        weights.append(np.full(int(has.sum()), np.hypot(dr, dc)))
+    shape = (len(rows), len(rows))
+    graph = coo_array((np.concatenate(weights), (np.concatenate(edges_i), np.concatenate(edges_j))), shape)
+    return np.column_stack([cols, rows]).astype(np.float64), graph
+
+
+def _farthest(dist: Array) -> int:
+    """The node farthest from the source among those it reaches."""
+    return int(np.argmax(np.where(np.isfinite(dist), dist, -1.0)))
+
+
+def principal_path(skeleton: Mask) -> Array:
+    """The skeleton's longest shortest path (N, 2) ``(x, y)``: diameter by a double Dijkstra sweep.
+
+    The path starts at the end nearer the image origin.
+
+    Raises:
+        ObjectLostError: when the skeleton is empty.
+    """
+    nodes, graph = _skeleton_graph(skeleton)
+    if len(nodes) == 0:
+        raise ObjectLostError("", "the mask has no skeleton")
+    a = _farthest(dijkstra(graph, indices=0))
+    dist, parent = dijkstra(graph, indices=a, return_predecessors=True)
+    chain = [_farthest(dist)]
+    while parent[chain[-1]] >= 0:  # scipy marks the source's predecessor with a negative value
+        chain.append(int(parent[chain[-1]]))
+    path = nodes[chain]
+    return path if np.linalg.norm(path[0]) <= np.linalg.norm(path[-1]) else path[::-1]
+
+
+def smooth_path(path_xy: Array, sigma_px: float = 2.0, step_px: float = 0.5) -> Array:
+    """Densify a polyline (N, 2) to ``step_px`` spacing and Gaussian-smooth it, keeping its endpoints."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path_xy, axis=0), axis=1))])  # (N,)
+    if s[-1] == 0:
+        return path_xy[:1].copy()
+    t = np.linspace(0.0, s[-1], max(2, int(np.ceil(s[-1] / step_px)) + 1))
+    dense = np.column_stack([np.interp(t, s, path_xy[:, 0]), np.interp(t, s, path_xy[:, 1])])  # (M, 2)
+    half = int(np.ceil(3 * sigma_px / step_px))
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * step_px / sigma_px) ** 2)
+    kernel /= kernel.sum()
+    padded = np.pad(dense, ((half, half), (0, 0)), mode="edge")
+    smooth = np.column_stack([np.convolve(padded[:, i], kernel, mode="valid") for i in range(2)])
+    smooth[0], smooth[-1] = dense[0], dense[-1]
+    return smooth
+
+
+def arc_length_quantiles(path_xy: Array, k: int, endpoint: bool = False) -> Array:
+    """K points (K, 2) at arc-length fractions ``(k - 1) / K``, or ``(k - 1) / (K - 1)`` with ``endpoint``."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path_xy, axis=0), axis=1))])  # (M,)
+    fractions = np.arange(k) / (k - 1 if endpoint and k > 1 else k)
+    targets = fractions * s[-1]
+    nearest = np.argmin(np.abs(s[None, :] - targets[:, None]), axis=1)  # (K,) m = argmin |L(m) - l_k|
+    return path_xy[nearest]
+
+
+def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
+    """Alg. 2 (linear prior): K ordered anchors (K, 2) ``(x, y)`` along a cable-like mask.
+
+    Smooth the mask, keep its largest component, thin it (Zhang–Suen, scikit-image), take the skeleton
+    graph's diameter path (starting at the end nearer the image origin), densify and smooth
+    it, and sample it at arc-length fractions ``(k - 1) / K`` as in the paper — the first
+    anchor is an endpoint, the far endpoint is not sampled. With ``endpoint=True`` the
+    fractions are ``(k - 1) / (K - 1)``, so both endpoints are returned. Crossing decoupling
+    at junctions is not implemented: a self-crossing cable gives its longest simple path.
+
+    Raises:
+        ObjectLostError: when the mask is empty.
+    """
+    if k < 1:
+        raise ValueError(f"k must be at least 1, got {k}")
+    path = smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)), method="zhang")))
+    return arc_length_quantiles(path, k, endpoint)
