@@ -25,20 +25,12 @@ import numpy as np
 from vlbc.compiler.geometry import Array, tilt_rad
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
-from vlbc.runtime.sim.props.threaded import SCREW_BOTTLES, THREAD_END_RAD, THREAD_PITCH_M_PER_RAD, cap_state
+from vlbc.runtime.sim.props.threaded import SCREW_BOTTLES, cap_state
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
 SUCCESS_LIFT_M = 0.02
-__all__ = [
-    "SCREW_BOTTLES",
-    "SUCCESS_LIFT_M",
-    "THREAD_END_RAD",
-    "THREAD_PITCH_M_PER_RAD",
-    "UnscrewTask",
-    "cap_state",
-]
 BOTTLE = Prop(
     "bottle",
     threaded.standing_bottle,

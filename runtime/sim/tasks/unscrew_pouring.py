@@ -37,7 +37,6 @@ from vlbc.runtime.sim.props.contents import inside_container
 from vlbc.runtime.sim.props.threaded import (
     GRASP_BACK_M,
     GRASP_Z_M,
-    NECK_INNER_M,
     THREAD_END_RAD,
     WATER_BOTTLES,
     cap_state,
@@ -46,8 +45,6 @@ from vlbc.runtime.sim.scene import SceneElement
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement, jitter_placement, pick_variant
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
-
-__all__ = ["NECK_INNER_M", "WATER_BOTTLES", "UnscrewPouringTask", "cap_state"]
 
 N_PARTICLES = 40
 PARTICLE_RADIUS_M = 0.0045

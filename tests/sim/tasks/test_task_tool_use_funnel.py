@@ -15,16 +15,15 @@ from vlbc.robots.description import load_robot
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props.funnel import FUNNELS, funnel_rest_z
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.tool_use_funnel import (
     BOTTLE_WALL_M,
     BOTTLES,
-    FUNNELS,
     MUGS,
     N_PARTICLES,
     FunnelTask,
-    funnel_rest_z,
     judge,
 )
 

@@ -15,18 +15,14 @@ from vlbc.robots.description import load_robot
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
 from vlbc.runtime.sim.demo_recorder import record_demo
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props.bowls import SOURCE_BOWLS, TARGET_BOWLS, inner_radius_m, particles_inside
+from vlbc.runtime.sim.props.scoop import SPOONS, beads_on_head
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.tool_use_scoop import (
     N_PARTICLES,
-    SOURCE_BOWLS,
-    SPOONS,
     SUCCESS_MIN_PARTICLES,
     TABLE_HALF_SIZE_M,
-    TARGET_BOWLS,
     ScoopTask,
-    beads_on_head,
-    inner_radius_m,
-    particles_inside,
 )
 
 SPEC = Path(__file__).resolve().parents[3] / "specs" / "tool_use_scoop.yaml"

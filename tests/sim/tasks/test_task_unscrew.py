@@ -12,15 +12,9 @@ from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import load_robot
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props.threaded import SCREW_BOTTLES, THREAD_END_RAD, THREAD_PITCH_M_PER_RAD, cap_state
 from vlbc.runtime.sim.tasks.registry import make_task
-from vlbc.runtime.sim.tasks.unscrew import (
-    SCREW_BOTTLES,
-    SUCCESS_LIFT_M,
-    THREAD_END_RAD,
-    THREAD_PITCH_M_PER_RAD,
-    UnscrewTask,
-    cap_state,
-)
+from vlbc.runtime.sim.tasks.unscrew import SUCCESS_LIFT_M, UnscrewTask
 
 SPEC = Path(__file__).resolve().parents[3] / "specs" / "unscrew.yaml"
 

@@ -14,18 +14,16 @@ from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import load_robot
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props.threaded import NECK_INNER_M, WATER_BOTTLES, cap_state
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.unscrew_pouring import (
     MIN_MUG_GAP_X_M,
     MUG_XY,
     MUG_YAW_RAD,
-    NECK_INNER_M,
     PARTICLE_RADIUS_M,
     POUR_ANGLE_RAD,
-    WATER_BOTTLES,
     UnscrewPouringTask,
-    cap_state,
 )
 
 SPECS = Path(__file__).resolve().parents[3] / "specs"
