@@ -24,6 +24,9 @@ ANCHOR_BGR = (0, 220, 255)
 class VideoRecorder(EpisodeObserver):
     """An episode observer that collects camera frames at ``fps`` and writes an MP4.
 
+    Frames are the robot's camera images at control samples (before the tree's tick at
+    that instant), overlaid with the leaf that last ran and the perceived anchors.
+
     Args:
         path: output file.
         camera: camera name.

@@ -10,7 +10,16 @@ from pathlib import Path
 import pytest
 
 from vlbc.compiler.tree_ir import TreeIR
-from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
+from vlbc.runtime.evaluation.episode import (
+    EpisodeConfig,
+    EpisodeObserver,
+    EpisodeResult,
+    EpisodeStart,
+    TickReport,
+    run_episode,
+)
+from vlbc.runtime.perception.grounder import Grounder
+from vlbc.runtime.robot.protocol import Robot
 from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation
 
 RUNTIME = Path(__file__).resolve().parents[2] / "runtime"
@@ -74,3 +83,51 @@ def test_same_seed_gives_the_same_episode(pouring_tree: TreeIR) -> None:
     a = run_episode(pouring_tree, EpisodeConfig(seed=3))
     b = run_episode(pouring_tree, EpisodeConfig(seed=3))
     assert (a.success, a.reason, a.sim_time_s) == (b.success, b.reason, b.sim_time_s)
+
+
+class _CutOffError(Exception):
+    """Raised by a test observer to cut an episode off."""
+
+
+class _Watcher(EpisodeObserver):
+    """Notes every call it gets and cuts the episode off at its third tick."""
+
+    def __init__(self) -> None:
+        self.calls: list[str] = []
+        self.robots: list[object] = []
+
+    def wrap_grounder(self, grounder: Grounder, tree_ir: TreeIR) -> Grounder:
+        self.calls.append("wrap_grounder")
+        return grounder
+
+    def begin(self, start: EpisodeStart) -> None:
+        self.calls.append(f"begin {start.camera.name} {start.camera.width}x{start.camera.height}")
+
+    def on_sample(self, robot: Robot) -> None:
+        self.calls.append("sample")
+        self.robots.append(robot)
+
+    def after_tick(self, tick: TickReport) -> None:
+        self.calls.append("tick")
+        if self.calls.count("tick") == 3:
+            raise _CutOffError
+
+    def finish(self, result: EpisodeResult) -> None:
+        self.calls.append("finish")
+
+    def close(self) -> None:
+        self.calls.append("close")
+
+
+def test_observers_are_called_in_order_see_only_the_robot_and_are_closed_when_cut_off(
+    pouring_tree: TreeIR,
+) -> None:
+    watchers = [_Watcher(), _Watcher()]
+    with pytest.raises(_CutOffError):
+        run_episode(pouring_tree, EpisodeConfig(seed=0), observers=watchers)
+    first, second = watchers
+    assert first.calls == ["wrap_grounder", "begin scene 640x480", *["sample", "tick"] * 3, "close"]
+    assert second.calls == [*first.calls[:-2], "close"]  # the first observer cut the third tick short
+    robot = first.robots[0]
+    assert not isinstance(robot, Simulation)
+    assert not any(hasattr(robot, name) for name in ("object_pose", "body_positions", "privileged", "model"))
