@@ -11,7 +11,6 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from vlbc.compiler.geometry import Array, make_transform, tilt_rad
-from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.boxes import HANDLED_BOXES, handled_box
 from vlbc.runtime.sim.tasks import demo_steps as steps
 from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
@@ -19,10 +18,7 @@ from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclarati
 
 DEMO_AT = ObjectPlacement((0.06, 0.0), np.pi / 2)  # the table centre, the narrow handle towards the left arm
 BOX = Prop("box", handled_box, HANDLED_BOXES, ("box", "crate", "carton"), DEMO_AT)  # words: the grounder's
-DECLARATION = TaskDeclaration(
-    "box_lift", (BOX,), time_limit_s=30.0, settle_s=1.5,
-    interference=InterferenceSpec(body="box", carried=(), arm="right"),  # pushed as the right arm nears
-)  # fmt: skip
+INTERFERENCE = InterferenceSpec(body="box", carried=(), arm="right")  # pushed as the right arm nears it
 MIN_RISE_M = 0.10  # the box's centre must end at least this far above its start
 MAX_TILT_DEG = 15.0  # and its up axis less than this far from vertical (not dangling from one gripper)
 GRASP_IN_M = 0.04  # the TCP sits over the handle, this far out from the box's end face
@@ -45,22 +41,14 @@ def box_lifted(T_world_box: Array, start_z_m: float) -> Outcome:
     return Outcome(ok, ("box lifted: " if ok else "box not lifted: ") + reason, metrics)
 
 
-class BoxLiftTask(DeclaredTask):
-    """A box with two handles between the arms."""
-
-    declaration = DECLARATION
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):  # true poses: only the evaluator (and the teacher) see them
-            T_world_box = sim.object_pose("box")
-        return box_lifted(T_world_box, start_z_m=BOX.shape(placement).height_m / 2)
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[steps.DemoStep]:
-        return box_lift_demo_script(poses["box"])
+def judge(poses: Mapping[str, Array], placement: Placement) -> Outcome:
+    """:func:`box_lifted` on the box's true pose, as the evaluator reads it after the episode."""
+    return box_lifted(poses["box"], start_z_m=BOX.shape(placement).height_m / 2)
 
 
-def box_lift_demo_script(T_world_box: Array) -> Sequence[steps.DemoStep]:
+def box_lift_demo_script(poses: Mapping[str, Array]) -> Sequence[steps.DemoStep]:
     """The teacher's lift from the box's true pose (4, 4): down onto both handles, close, lift."""
+    T_world_box = poses["box"]
     shape, axis = HANDLED_BOXES.demo, np.array([*steps.horizontal_axis(T_world_box), 0.0])
     centre = T_world_box[:3, 3] + np.array([0.0, 0.0, shape.handle_z_m - shape.height_m / 2])
     sides = {"left": 1.0, "right": -1.0}  # the narrow handle (+x) faces the left arm
@@ -74,6 +62,14 @@ def box_lift_demo_script(T_world_box: Array) -> Sequence[steps.DemoStep]:
         *steps.approach_and_grasp(both(PREGRASP_M * steps.UP), both(np.zeros(3))),  # approach_*, grasp_*
         *steps.move_and_hold(both(LIFT_M * steps.UP), 1.6, 1.0),  # lift
     ]
+
+
+class BoxLiftTask(DeclaredTask):
+    """A box with two handles between the arms."""
+
+    declaration = TaskDeclaration(
+        "box_lift", (BOX,), judge, box_lift_demo_script, INTERFERENCE, time_limit_s=30.0, settle_s=1.5
+    )
 
 
 TASK = BoxLiftTask

@@ -5,46 +5,58 @@ builder, its instance catalogue, the grounder's words, the demo placement) gathe
 a :class:`TaskDeclaration` (with the jitter of trials and the interference policy), and
 subclasses :class:`DeclaredTask`, which derives from it the demo placement, the trial
 placements (:meth:`DeclaredTask.sample_placement`), the instance lists, the scene and the
-grounding labels. What stays to write is the success predicate (``evaluate``) and the
-teacher's script (``demo_script``, from :mod:`vlbc.runtime.sim.tasks.demo_steps`)::
+grounding labels, and runs the declared success predicate (``judge``, on the true poses
+the evaluator reads) and the teacher's script (``teacher``, built from
+:mod:`vlbc.runtime.sim.tasks.demo_steps`)::
 
     MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement((0.06, 0.15), 0.0))
 
-    class MyTask(DeclaredTask):
-        declaration = TaskDeclaration("my_task", (MUG,), time_limit_s=30.0, settle_s=1.0)
+    def judge(poses, placement):  # the success predicate on the true poses (4, 4) by body name
+        return mug_lifted(poses["mug"], MUG.shape(placement))
 
-        def evaluate(self, sim, placement): ...
-        def demo_script(self, poses): ...
+    def teacher(poses):  # the scripted teacher: steps from the step library
+        return [*demo_steps.approach_and_grasp(pregrasp, grasp), ...]
+
+    class MyTask(DeclaredTask):
+        declaration = TaskDeclaration("my_task", (MUG,), judge, teacher, time_limit_s=30.0, settle_s=1.0)
 
 Long-horizon tasks compose their parts' :class:`Prop` records (``pouring.MUG``) instead of
 importing their internals. A task whose scene holds more than its props (particles,
-equalities) overrides :meth:`DeclaredTask.extra_bodies` / :meth:`DeclaredTask.equalities`.
+equalities) overrides :meth:`DeclaredTask.extra_bodies` / :meth:`DeclaredTask.equalities`; one
+whose predicate needs more than poses (particle positions, contacts) overrides ``evaluate``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import KW_ONLY, dataclass, replace
 from typing import Any, ClassVar, Generic, TypeVar
 
 import numpy as np
 
+from vlbc.compiler.geometry import Array
+from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.variants import Variants
 from vlbc.runtime.sim.scene import SceneElement, SceneSpec
 from vlbc.runtime.sim.tasks.base import (
     GroundingLabel,
     InterferenceSpec,
     ObjectPlacement,
+    Outcome,
     Placement,
     Task,
     jitter_placement,
     pick_variant,
 )
+from vlbc.runtime.sim.tasks.demo_steps import DemoScript, DemoStep
 
 S = TypeVar("S")
 
 Builder = Callable[[str, tuple[float, float], float, S], SceneElement]
 """A prop family's builder: ``(name, xy_m, yaw_rad, shape) -> scene element``."""
+
+Judge = Callable[[Mapping[str, Array], Placement], Outcome]
+"""A success predicate: the true poses (4, 4) of the judged bodies by name, and the placement."""
 
 
 @dataclass(frozen=True)
@@ -89,20 +101,27 @@ class TaskDeclaration:
     Attributes:
         name: the task's registered name.
         props: its objects, in scene order (also the order of the placement's random draws).
+        judge: the success predicate, given the true poses of the ``judged`` bodies.
+        teacher: the scripted teacher's steps from the objects' true poses (4, 4).
+        interference: what ``--interference 1`` moves, if the task has an interference.
         time_limit_s: episode time limit.
         settle_s: settling time before the success predicate is judged.
         jitter_m / jitter_yaw_rad: every trial moves each object uniformly within ``±jitter_m``
             in x and y and turns it within ``±jitter_yaw_rad`` of its start.
-        interference: what ``--interference 1`` moves, if the task has an interference.
+        judged: the bodies whose true poses ``judge`` gets, if not the props (e.g. a moving part).
     """
 
     name: str
     props: tuple[Prop[Any], ...]
+    judge: Judge | None = None
+    teacher: DemoScript | None = None
+    interference: InterferenceSpec | None = None
+    _: KW_ONLY
     time_limit_s: float
     settle_s: float
     jitter_m: float = 0.08
     jitter_yaw_rad: float = float(np.deg2rad(30.0))
-    interference: InterferenceSpec | None = field(default=None)
+    judged: tuple[str, ...] | None = None
 
     def prop(self, name: str) -> Prop[Any]:
         """The declared object ``name``."""
@@ -115,8 +134,8 @@ class TaskDeclaration:
 
 
 class DeclaredTask(Task):
-    """A :class:`~vlbc.runtime.sim.tasks.base.Task` whose scene, placements and labels derive from
-    :attr:`declaration`; subclasses write ``evaluate`` and ``demo_script``."""
+    """A :class:`~vlbc.runtime.sim.tasks.base.Task` whose scene, placements, labels, success
+    predicate and teacher come from :attr:`declaration`."""
 
     declaration: ClassVar[TaskDeclaration]
 
@@ -153,6 +172,21 @@ class DeclaredTask(Task):
     def equalities(self, placement: Placement) -> tuple[str, ...]:
         """The scene's ``<equality>`` children (e.g. a thread's coupling); default none."""
         return ()
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        """The declared ``judge`` on the true poses of the judged bodies (read as the evaluator)."""
+        d = self.declaration
+        if d.judge is None:
+            raise NotImplementedError(f"task {d.name} declares no judge and does not override evaluate")
+        with sim.privileged("evaluator"):
+            poses = {name: sim.object_pose(name) for name in d.judged or [p.name for p in d.props]}
+        return d.judge(poses, placement)
+
+    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+        """The declared ``teacher``'s steps."""
+        if self.declaration.teacher is None:
+            raise NotImplementedError(f"task {self.declaration.name} declares no teacher")
+        return self.declaration.teacher(poses)
 
     @property
     def labels(self) -> tuple[GroundingLabel, ...]:

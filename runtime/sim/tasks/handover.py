@@ -35,13 +35,7 @@ from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclarati
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep, Grip, Hold, MoveTo
 
 SPOON = Prop("spoon", spoon, SPOONS, ("spoon", "shovel", "scoop"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-DECLARATION = TaskDeclaration(
-    "handover",
-    (SPOON,),
-    time_limit_s=50.0,
-    settle_s=1.0,
-    interference=InterferenceSpec(body="spoon", carried=(), arm="right"),
-)
+INTERFERENCE = InterferenceSpec(body="spoon", carried=(), arm="right")
 
 TARGET_XY_M = np.array([0.06, 0.17])
 TARGET_AXIS_YAW_RAD = -np.pi / 2  # the handle points towards the right arm (world -y)
@@ -78,21 +72,6 @@ def spoon_placed(T: Array, shape: SpoonShape, touching: tuple[str, ...]) -> Outc
         "touching_arms": float(len(touching)),
     }
     return Outcome(ok, ("spoon placed: " if ok else "spoon not placed: ") + reason, metrics)
-
-
-class HandoverTask(DeclaredTask):
-    """A spoon handed from the right gripper to the left; placement jittered ±8 cm, ±30°."""
-
-    declaration = DECLARATION
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T = sim.object_pose("spoon")
-            touching = arms_touching(sim, "spoon")
-        return spoon_placed(T, SPOON.shape(placement), touching)
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return handover_demo_script(poses)
 
 
 def arms_touching(sim: Simulation, body: str) -> tuple[str, ...]:
@@ -168,6 +147,20 @@ def handover_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         *steps.move_and_hold({"left": T(place_l, R_left)}, 1.2, 0.3),  # place_spoon
         *steps.release_and_retreat({"left": back(place_l, R_left, WITHDRAW_M)}, 1.0, 0.5),  # withdraw_left
     ]
+
+
+class HandoverTask(DeclaredTask):
+    """A spoon handed from the right gripper to the left; placement jittered ±8 cm, ±30°."""
+
+    declaration = TaskDeclaration(
+        "handover", (SPOON,), None, handover_demo_script, INTERFERENCE, time_limit_s=50.0, settle_s=1.0
+    )
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        with sim.privileged("evaluator"):
+            T = sim.object_pose("spoon")
+            touching = arms_touching(sim, "spoon")
+        return spoon_placed(T, SPOON.shape(placement), touching)
 
 
 TASK = HandoverTask

@@ -27,7 +27,6 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt_rad
-from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.containers import CUP_LOOK, CUPS, ContainerShape, cup
 from vlbc.runtime.sim.props.pens import PENS, PenShape, pen
 from vlbc.runtime.sim.tasks import demo_steps as steps
@@ -37,13 +36,7 @@ from vlbc.runtime.sim.tasks.demo_steps import DemoStep, side_grasp_rotation
 
 PEN = Prop("pen", pen, PENS, ("pen", "marker"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
 CUP = Prop("cup", cup, CUPS, ("cup", "mug"), ObjectPlacement((0.06, 0.17), 0.0))
-DECLARATION = TaskDeclaration(
-    "inserting",
-    (PEN, CUP),
-    time_limit_s=40.0,
-    settle_s=1.5,
-    interference=InterferenceSpec(body="pen", carried=(), arm="right"),
-)
+INTERFERENCE = InterferenceSpec(body="pen", carried=(), arm="right")
 MAX_CUP_TILT_RAD = np.deg2rad(35.0)
 
 
@@ -79,19 +72,9 @@ def pen_in_cup(
     return Outcome(ok, ("pen in the cup: " if ok else "") + reason, metrics)
 
 
-class InsertingTask(DeclaredTask):
-    """Pen + cup; placements jittered ±8 cm, ±30°."""
-
-    declaration = DECLARATION
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T_pen = sim.object_pose("pen")
-            T_cup = sim.object_pose("cup")
-        return pen_in_cup(T_pen, T_cup, PEN.shape(placement), CUP.shape(placement))
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return inserting_demo_script(poses)
+def judge(poses: Mapping[str, Array], placement: Placement) -> Outcome:
+    """:func:`pen_in_cup` on the true poses of the pen and the cup."""
+    return pen_in_cup(poses["pen"], poses["cup"], PEN.shape(placement), CUP.shape(placement))
 
 
 def pen_vertical_rotation(tilt_rad: float) -> Array:
@@ -156,6 +139,14 @@ def inserting_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         *steps.move_and_hold({"right": inside}, 1.6),
         *steps.release_and_retreat({"right": T(inside[:3, 3] + RETREAT_M * steps.UP, R_vertical)}),
     ]
+
+
+class InsertingTask(DeclaredTask):
+    """Pen + cup; placements jittered ±8 cm, ±30°."""
+
+    declaration = TaskDeclaration(
+        "inserting", (PEN, CUP), judge, inserting_demo_script, INTERFERENCE, time_limit_s=40.0, settle_s=1.5
+    )
 
 
 TASK = InsertingTask

@@ -35,7 +35,6 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from vlbc.compiler.geometry import Array, invert_transform, make_transform
-from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.pens import (
     CAPPED_PENS,
     CAPS,
@@ -55,13 +54,7 @@ PEN = Prop(
     "pen", sliding_pen, PENS, ("pen", "marker", "highlighter"), ObjectPlacement((0.06, 0.15), -np.pi / 2)
 )
 CAP = Prop("cap", cap, CAPS, ("cap", "lid"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-DECLARATION = TaskDeclaration(
-    "plugpen",
-    (PEN, CAP),
-    time_limit_s=45.0,
-    settle_s=1.5,
-    interference=InterferenceSpec(body="cap", carried=(), arm="right"),
-)
+INTERFERENCE = InterferenceSpec(body="cap", carried=(), arm="right")
 MAX_AXIS_ANGLE_DEG = 15.0
 MIN_DEPTH_M = 0.01
 BORE_CLEARANCE_M = 2 * (CAPS.demo.bore_half_m - PENS.demo.tip_half_m)
@@ -101,19 +94,9 @@ def cap_on_pen(T_world_pen: Array, T_world_cap: Array, pen_shape: PenShape, cap_
     return Outcome(ok, reason, metrics)
 
 
-class PlugpenTask(DeclaredTask):
-    """Pen + cap; placements jittered ±8 cm, ±30°."""
-
-    declaration = DECLARATION
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T_pen = sim.object_pose("pen")
-            T_cap = sim.object_pose("cap")
-        return cap_on_pen(T_pen, T_cap, PEN.shape(placement), CAP.shape(placement))
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return plugpen_demo_script(poses)
+def judge(poses: Mapping[str, Array], placement: Placement) -> Outcome:
+    """:func:`cap_on_pen` on the true poses of the pen and the cap."""
+    return cap_on_pen(poses["pen"], poses["cap"], PEN.shape(placement), CAP.shape(placement))
 
 
 GRASP_TILT_RAD = np.deg2rad(45.0)  # approach tilted from vertical towards the table centre (35 deg: the
@@ -158,6 +141,14 @@ def plugpen_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         *steps.move_and_hold({"right": T(pushed_r, R_right)}, 2.0),
         *steps.release_and_retreat({"right": steps.backed_off(pushed_r, R_right, RETREAT_M)}),
     ]
+
+
+class PlugpenTask(DeclaredTask):
+    """Pen + cap; placements jittered ±8 cm, ±30°."""
+
+    declaration = TaskDeclaration(
+        "plugpen", (PEN, CAP), judge, plugpen_demo_script, INTERFERENCE, time_limit_s=45.0, settle_s=1.5
+    )
 
 
 TASK = PlugpenTask

@@ -32,13 +32,7 @@ BOTTLE = Prop(
     "bottle", containers.bottle, containers.BOTTLES, ("bottle",), ObjectPlacement((0.06, -0.15), 0.0)
 )
 MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement((0.06, 0.15), -np.pi / 2))
-DECLARATION = TaskDeclaration(
-    "pouring",
-    (BOTTLE, MUG),
-    time_limit_s=40.0,
-    settle_s=2.0,
-    interference=InterferenceSpec(body="bottle", carried=PARTICLES, arm="right"),
-)
+INTERFERENCE = InterferenceSpec(body="bottle", carried=PARTICLES, arm="right")
 
 
 def water_in(
@@ -65,25 +59,6 @@ def fraction_in_mug(points_m: Array, T_world_mug: Array, mug: containers.Contain
         f"{inside.sum()}/{len(inside)} particles in the mug ({fraction:.0%}, need {SUCCESS_FRACTION:.0%})"
     )
     return Outcome(fraction >= SUCCESS_FRACTION, reason, {"fraction_in_mug": fraction})
-
-
-class PouringTask(DeclaredTask):
-    """Bottle of particles + mug with a handle; placements jittered ±8 cm, ±30°."""
-
-    declaration = DECLARATION
-    particle_names = PARTICLES
-
-    def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
-        return water_in(BOTTLE.shape(placement), placement["bottle"].xy_m, BOTTLE_WALL_M)
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T_mug = sim.object_pose("mug")
-            points = sim.body_positions(PARTICLES)
-        return fraction_in_mug(points, T_mug, MUG.shape(placement))
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return pouring_demo_script(poses)
 
 
 GRASP_HEIGHT_BOTTLE_M = 0.075
@@ -121,6 +96,24 @@ def pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         MoveTo({"right": T(bottle_pour, rot_y(POUR_ANGLE_RAD) @ R_right)}, 2.6),
         Hold(2.0),
     ]
+
+
+class PouringTask(DeclaredTask):
+    """Bottle of particles + mug with a handle; placements jittered ±8 cm, ±30°."""
+
+    declaration = TaskDeclaration(
+        "pouring", (BOTTLE, MUG), None, pouring_demo_script, INTERFERENCE, time_limit_s=40.0, settle_s=2.0
+    )
+    particle_names = PARTICLES
+
+    def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
+        return water_in(BOTTLE.shape(placement), placement["bottle"].xy_m, BOTTLE_WALL_M)
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        with sim.privileged("evaluator"):
+            T_mug = sim.object_pose("mug")
+            points = sim.body_positions(PARTICLES)
+        return fraction_in_mug(points, T_mug, MUG.shape(placement))
 
 
 TASK = PouringTask

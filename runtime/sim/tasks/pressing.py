@@ -23,7 +23,6 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from vlbc.compiler.geometry import Array, invert_transform, make_transform, rot_x, rot_z, tilt_rad
-from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import pumps
 from vlbc.runtime.sim.props.containers import GLASS_LOOK, GLASSES, ContainerShape, glass
 from vlbc.runtime.sim.props.pumps import PUMPS, PumpShape
@@ -37,13 +36,7 @@ PUMP = Prop(
     "pump", pumps.pump_bottle, PUMPS, ("pump", "dispenser", "soap"), ObjectPlacement((0.06, -0.12), 0.0)
 )
 CUP = Prop("cup", glass, CUPS, ("cup", "glass"), ObjectPlacement((0.06, 0.18), 0.0))
-DECLARATION = TaskDeclaration(
-    "pressing",
-    (PUMP, CUP),
-    time_limit_s=40.0,
-    settle_s=1.5,
-    interference=InterferenceSpec(body="cup", carried=(), arm="left"),
-)
+INTERFERENCE = InterferenceSpec(body="cup", carried=(), arm="left")
 PRESS_THRESHOLD_M = 0.012
 OPENING_MARGIN_M = 0.005
 MAX_CUP_TILT_DEG = 25.0
@@ -72,20 +65,11 @@ def pressed_into_cup(
     return Outcome(pressed and under, reason, metrics)
 
 
-class PressingTask(DeclaredTask):
-    """Pump bottle + cup; placements jittered ±8 cm, ±30°."""
-
-    declaration = DECLARATION
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T_pump = sim.object_pose("pump")
-            T_head = sim.object_pose("pump/head")
-            T_cup = sim.object_pose("cup")
-        return pressed_into_cup(T_pump, T_head, T_cup, PUMP.shape(placement), CUP.shape(placement))
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return pressing_demo_script(poses)
+def judge(poses: Mapping[str, Array], placement: Placement) -> Outcome:
+    """:func:`pressed_into_cup` on the true poses of the bottle, its head and the cup."""
+    return pressed_into_cup(
+        poses["pump"], poses["pump/head"], poses["cup"], PUMP.shape(placement), CUP.shape(placement)
+    )
 
 
 TOP_DOWN = np.column_stack([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -130,6 +114,21 @@ def pressing_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         MoveTo({"right": T(grasp_r - np.array([0.0, 0.0, PRESS_DEPTH_M]), R_right)}, 1.2),
         Hold(1.5),
     ]
+
+
+class PressingTask(DeclaredTask):
+    """Pump bottle + cup; placements jittered ±8 cm, ±30°."""
+
+    declaration = TaskDeclaration(
+        "pressing",
+        (PUMP, CUP),
+        judge,
+        pressing_demo_script,
+        INTERFERENCE,
+        time_limit_s=40.0,
+        settle_s=1.5,
+        judged=("pump", "pump/head", "cup"),
+    )
 
 
 TASK = PressingTask
