@@ -1,8 +1,9 @@
 """Exports of a compiled tree: Graphviz DOT / SVG and BehaviorTree.CPP v4 XML.
 
-* :func:`to_dot` draws every skill subtree in a cluster tinted by its state dependence
-  (SC blue, SI green), composites and the re-observation decorator with their own
-  shapes, and, given a run's last statuses, fills each node with its status colour.
+* :func:`to_dot` draws (with the ``graphviz`` package) every skill subtree in a
+  cluster tinted by its state dependence (SC blue, SI green), composites and the
+  re-observation decorator with their own shapes, and, given a run's last statuses,
+  fills each node with its status colour.
 * :func:`to_svg` renders that DOT with Graphviz's ``dot`` program when it is installed.
 * :func:`to_btcpp_xml` writes the tree in the BehaviorTree.CPP v4 XML format
   (``<root BTCPP_format="4">``, one ``<BehaviorTree>`` and a ``<TreeNodesModel>``
@@ -17,17 +18,16 @@ Node ids are the stable ids of :func:`~vlbc.compiler.tree_ir.node_ids`.
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+
+import graphviz
 
 from vlbc.compiler.errors import MissingToolError
 from vlbc.compiler.tree_ir import NodeIR, TreeIR
 
 BTCPP_FORMAT = "4"
-DOT_TIMEOUT_S = 60.0
 
 # --------------------------------------------------------------------------- DOT
 
@@ -35,19 +35,19 @@ SKILL_FILL = {"SC": "#e3effb", "SI": "#e5f4e0"}
 SKILL_PEN = {"SC": "#5b8fc7", "SI": "#5fa35a"}
 STATUS_FILL = {"SUCCESS": "#a5d6a7", "FAILURE": "#ef9a9a", "RUNNING": "#fff59d", "INVALID": "#e0e0e0"}
 _DOT_SHAPES = {
-    "sequence": 'shape=box, style="rounded,filled"',
-    "parallel": 'shape=box, peripheries=2, style="rounded,filled"',
-    "reobserve": "shape=hexagon, style=filled",
+    "sequence": {"shape": "box", "style": "rounded,filled"},
+    "parallel": {"shape": "box", "peripheries": "2", "style": "rounded,filled"},
+    "reobserve": {"shape": "hexagon", "style": "filled"},
 }
-_DOT_LEAF_SHAPE = "shape=ellipse, style=filled"
+_DOT_LEAF_SHAPE = {"shape": "ellipse", "style": "filled"}
 _DOT_FILL = {"reobserve": "#fde6c8"}
 _DOT_DEFAULT_FILL = "#ffffff"
 _DOT_MARKS = {"sequence": "→ ", "parallel": "⇉ ", "reobserve": "◎ "}
 
 
-def _dot_quote(text: str) -> str:
-    """A DOT double-quoted string."""
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+def _dot_text(text: str) -> str:
+    """``text`` as a literal DOT label: backslashes and ``<...>`` lose their meaning, newlines break lines."""
+    return graphviz.nohtml(graphviz.escape(text).replace("\n", "\\n"))
 
 
 def to_dot(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
@@ -62,17 +62,27 @@ def to_dot(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
         DOT text: one node statement per IR node (named by its node id), one edge per
         parent-child link in child order, skill subtrees in ``cluster_<skill>`` clusters.
     """
+    return _digraph(tree, statuses or {}).source
+
+
+def _digraph(tree: TreeIR, statuses: Mapping[str, str]) -> graphviz.Digraph:
     title = f"{tree.task} ({tree.robot}) · {len(tree.skills)} skills · SC blue, SI green"
-    lines = [
-        f"digraph {_dot_quote(tree.task)} {{",
-        f"  graph [rankdir=TB, fontname=Helvetica, fontsize=12, labelloc=t, label={_dot_quote(title)}];",
-        '  node [fontname=Helvetica, fontsize=10, color="#555555"];',
-        '  edge [color="#777777", arrowsize=0.6];',
-    ]
-    _dot_node(tree, tree.root, "0", statuses or {}, lines, "  ", None)
-    lines += _dot_edges(tree.root, "0")
-    lines.append("}")
-    return "\n".join(lines) + "\n"
+    graph = graphviz.Digraph(
+        tree.task,
+        graph_attr={
+            "rankdir": "TB",
+            "fontname": "Helvetica",
+            "fontsize": "12",
+            "labelloc": "t",
+            "label": _dot_text(title),
+        },
+        node_attr={"fontname": "Helvetica", "fontsize": "10", "color": "#555555"},
+        edge_attr={"color": "#777777", "arrowsize": "0.6"},
+    )
+    _dot_node(graph, tree, tree.root, "0", statuses, None)
+    for parent_id, child_id in _dot_links(tree.root, "0"):
+        graph.edge(parent_id, child_id)
+    return graph
 
 
 def _skill_root(node: NodeIR, in_skill: str | None) -> bool:
@@ -81,48 +91,44 @@ def _skill_root(node: NodeIR, in_skill: str | None) -> bool:
 
 
 def _dot_node(
+    graph: graphviz.Digraph,
     tree: TreeIR,
     node: NodeIR,
     node_id: str,
     statuses: Mapping[str, str],
-    lines: list[str],
-    indent: str,
     in_skill: str | None,
 ) -> None:
-    """Append the statement of ``node`` and of its subtree (a cluster when it starts a skill)."""
-    inner = indent
+    """Add ``node`` and its subtree to ``graph`` (in a cluster of its own when it starts a skill)."""
     if _skill_root(node, in_skill):
         assert node.skill is not None
         skill = tree.skill(node.skill)
         label = f"{skill.name} · {skill.type} · {'+'.join(skill.arms)} · {skill.object}"
-        lines += [
-            f"{indent}subgraph {_dot_quote('cluster_' + skill.name)} {{",
-            f'{indent}  label={_dot_quote(label)}; style="rounded,filled"; '
-            f"fillcolor={_dot_quote(SKILL_FILL[skill.type])}; color={_dot_quote(SKILL_PEN[skill.type])};",
-        ]
-        inner, in_skill = indent + "  ", skill.name
-    shape = _DOT_SHAPES.get(node.kind, _DOT_LEAF_SHAPE)
+        cluster_attr = {
+            "style": "rounded,filled",
+            "fillcolor": SKILL_FILL[skill.type],
+            "color": SKILL_PEN[skill.type],
+        }
+        with graph.subgraph(name=f"cluster_{skill.name}", graph_attr=cluster_attr) as cluster:
+            cluster.attr(label=_dot_text(label))
+            _dot_node(cluster, tree, node, node_id, statuses, skill.name)
+        return
     label = _DOT_MARKS.get(node.kind, "") + node.name
     fill = _DOT_FILL.get(node.kind, _DOT_DEFAULT_FILL)
     status = statuses.get(node_id)
     if status:
         fill = STATUS_FILL.get(status, _DOT_DEFAULT_FILL)
         label += f"\n[{status}]"
-    attrs = f"label={_dot_quote(label)}, {shape}, fillcolor={_dot_quote(fill)}"
-    lines.append(f"{inner}{_dot_quote(node_id)} [{attrs}];")
+    graph.node(node_id, _dot_text(label), fillcolor=fill, **_DOT_SHAPES.get(node.kind, _DOT_LEAF_SHAPE))
     for i, child in enumerate(node.children):
-        _dot_node(tree, child, f"{node_id}.{i}", statuses, lines, inner, in_skill)
-    if inner != indent:
-        lines.append(f"{indent}}}")
+        _dot_node(graph, tree, child, f"{node_id}.{i}", statuses, in_skill)
 
 
-def _dot_edges(node: NodeIR, node_id: str) -> list[str]:
-    """Edge statements parent -> child for the whole subtree, depth first."""
+def _dot_links(node: NodeIR, node_id: str) -> list[tuple[str, str]]:
+    """Parent -> child links (node ids) of the whole subtree, depth first."""
     out = []
     for i, child in enumerate(node.children):
         child_id = f"{node_id}.{i}"
-        out.append(f"  {_dot_quote(node_id)} -> {_dot_quote(child_id)};")
-        out += _dot_edges(child, child_id)
+        out += [(node_id, child_id), *_dot_links(child, child_id)]
     return out
 
 
@@ -132,24 +138,16 @@ def to_svg(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
     Raises:
         MissingToolError: Graphviz's ``dot`` is not on the PATH.
     """
-    dot = shutil.which("dot")
-    if dot is None:
+    try:
+        return _digraph(tree, statuses or {}).pipe(format="svg", encoding="utf-8")
+    except graphviz.ExecutableNotFound:
         raise MissingToolError(
             "dot",
             "--format svg",
             ("install graphviz (e.g. `apt install graphviz`)", "use --format dot and render it elsewhere"),
-        )
-    done = subprocess.run(
-        [dot, "-Tsvg"],
-        input=to_dot(tree, statuses),
-        capture_output=True,
-        text=True,
-        timeout=DOT_TIMEOUT_S,
-        check=False,
-    )
-    if done.returncode != 0:
-        raise RuntimeError(f"dot failed on the generated graph: {done.stderr.strip()}")
-    return done.stdout
+        ) from None
+    except graphviz.CalledProcessError as exc:
+        raise RuntimeError(f"dot failed on the generated graph: {exc.stderr}") from None
 
 
 # --------------------------------------------------------------------------- BehaviorTree.CPP v4

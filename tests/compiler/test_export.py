@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import xml.etree.ElementTree as ET
@@ -13,14 +14,14 @@ from vlbc.compiler.errors import MissingToolError
 from vlbc.compiler.export import NODE_TYPES, STATUS_FILL, to_btcpp_xml, to_dot, to_svg
 from vlbc.compiler.tree_ir import TreeIR, node_ids
 
-NODE_STATEMENT = re.compile(r'^\s*"([0-9.]+)" \[(.*)\];$', re.MULTILINE)
-EDGE_STATEMENT = re.compile(r'^\s*"([0-9.]+)" -> "([0-9.]+)";$', re.MULTILINE)
+NODE_STATEMENT = re.compile(r'^\s*"?([0-9.]+)"? \[(.*)\]$', re.MULTILINE)
+EDGE_STATEMENT = re.compile(r'^\s*"?([0-9.]+)"? -> "?([0-9.]+)"?$', re.MULTILINE)
 
 
 def test_dot_has_one_node_per_ir_node_and_one_edge_per_link(pouring_tree: TreeIR) -> None:
     dot = to_dot(pouring_tree)
     ids = node_ids(pouring_tree.root)
-    assert dot.startswith('digraph "pouring" {') and dot.rstrip().endswith("}")
+    assert dot.startswith("digraph pouring {") and dot.rstrip().endswith("}")
     assert dot.count("{") == dot.count("}")
     assert [m.group(1) for m in NODE_STATEMENT.finditer(dot)] == list(ids)
     edges = [(m.group(1), m.group(2)) for m in EDGE_STATEMENT.finditer(dot)]
@@ -30,7 +31,7 @@ def test_dot_has_one_node_per_ir_node_and_one_edge_per_link(pouring_tree: TreeIR
 def test_dot_puts_every_skill_in_a_cluster_coloured_by_si_sc(pouring_tree: TreeIR) -> None:
     dot = to_dot(pouring_tree)
     for skill in pouring_tree.skills:
-        block = dot.split(f'subgraph "cluster_{skill.name}" {{', 1)[1].split("\n  }", 1)[0]
+        block = dot.split(f"subgraph cluster_{skill.name} {{", 1)[1].split("}", 1)[0]
         assert f"· {skill.type} ·" in block
         assert ("#e3effb" if skill.type == "SC" else "#e5f4e0") in block
 
@@ -54,13 +55,13 @@ def test_dot_fills_nodes_with_their_status_colour(pouring_tree: TreeIR) -> None:
 def test_dot_escapes_quotes_in_names(pouring_tree: TreeIR) -> None:
     root = pouring_tree.root.model_copy(update={"name": 'say "hi" \\ now'})
     dot = to_dot(pouring_tree.model_copy(update={"root": root}))
-    assert '"0" [label="→ say \\"hi\\" \\\\ now"' in dot
+    assert '0 [label="→ say \\"hi\\" \\\\ now"' in dot
 
 
 def test_svg_without_graphviz_names_the_missing_program(
-    pouring_tree: TreeIR, monkeypatch: pytest.MonkeyPatch
+    pouring_tree: TreeIR, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setenv("PATH", str(tmp_path))  # no `dot` there
     with pytest.raises(MissingToolError, match=r"install graphviz.*--format dot"):
         to_svg(pouring_tree)
 
@@ -71,7 +72,7 @@ def test_svg_pipes_the_dot_text_through_graphviz(
     fake_dot = tmp_path / "dot"
     fake_dot.write_text('#!/bin/sh\necho "<svg>$(wc -l)</svg>"\n')
     fake_dot.chmod(0o755)
-    monkeypatch.setattr(shutil, "which", lambda name: str(fake_dot) if name == "dot" else None)
+    monkeypatch.setenv("PATH", f"{tmp_path}{os.pathsep}{os.environ['PATH']}")
     svg = to_svg(pouring_tree)
     assert svg.strip() == f"<svg>{to_dot(pouring_tree).count(chr(10))}</svg>"
 

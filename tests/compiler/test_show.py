@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -121,7 +120,7 @@ def test_show_dot_with_a_trace_fills_status_colours(
     assert main(["show", "--trace", str(trace_file), "--format", "dot", "-o", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
     dot = out.read_text()
-    assert '"0" [label="→ perform pouring\\n[FAILURE]"' in dot and "#ef9a9a" in dot
+    assert '0 [label="→ perform pouring\\n[FAILURE]"' in dot and "#ef9a9a" in dot
 
 
 def test_show_xml_writes_a_behaviortree_cpp_v4_file(
@@ -135,9 +134,9 @@ def test_show_xml_writes_a_behaviortree_cpp_v4_file(
 
 
 def test_show_svg_without_graphviz_exits_2_and_suggests_dot(
-    tree_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    tree_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setenv("PATH", str(tmp_path))  # no `dot` there
     assert main(["show", str(tree_file), "--format", "svg"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "graphviz" in err and "--format dot" in err
