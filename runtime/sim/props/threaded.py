@@ -35,6 +35,7 @@ from vlbc.runtime.sim.props.shells import open_cylinder, plate, prism_walls, sla
 from vlbc.runtime.sim.props.variants import Novel, Variants
 from vlbc.runtime.sim.scene import BodySpec, GeomSpec, JointSpec, Quat, quat_of
 from vlbc.runtime.sim.tasks import demo_steps as steps
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Placement
 from vlbc.runtime.sim.tasks.demo_steps import (
     DemoStep,
     Grip,
@@ -371,6 +372,13 @@ def cap_unscrewed(hinge_rad: float, slide_m: float, lift_m: float) -> tuple[bool
     return ok, reason
 
 
+def read_bottle(sim: Simulation, name: str = "bottle") -> tuple[float, float, Array]:
+    """As the evaluator: the cap's (hinge angle, slide travel) and the bottle's world pose (4, 4)."""
+    with sim.privileged("evaluator"):
+        hinge, slide = cap_state(sim, name)
+        return hinge, slide, sim.object_pose(name)
+
+
 def engage_thread(sim: Simulation, name: str = "bottle") -> None:
     """The thread: engaged while the cap has turned less than THREAD_END_RAD (world physics)."""
     hinge, _ = cap_state(sim, name)
@@ -402,6 +410,32 @@ def release_cap(sim: Simulation, name: str = "bottle") -> None:
     sim.data.eq_active[sim.model.equality(f"{name}/thread").id] = locked and hinge < THREAD_END_RAD
 
 
+class CaptiveCapPhysics:
+    """Task mixin for a scene with one closed threaded bottle ``bottle``: its thread's equality and
+    hook (list it before the task base class)."""
+
+    def equalities(self, placement: Placement) -> tuple[str, ...]:
+        """The thread's coupling."""
+        return (thread_equality(),)
+
+    def physics_hook(self, sim: Simulation) -> None:
+        """The thread, engaged below THREAD_END_RAD."""
+        engage_thread(sim)
+
+
+class RemovableCapPhysics:
+    """Task mixin for a scene with one drainable bottle ``bottle``: its thread and cap locks, and
+    the hook that releases the cap (list it before the task base class)."""
+
+    def equalities(self, placement: Placement) -> tuple[str, ...]:
+        """The thread's coupling and the cap's locks."""
+        return (thread_equality(), *lock_equalities())
+
+    def physics_hook(self, sim: Simulation) -> None:
+        """The thread (engaged below THREAD_END_RAD) and the cap's release once it is off the neck."""
+        release_cap(sim)
+
+
 # --------------------------------------------------------------------------- the teacher's handling
 
 UNSCREW_XY = (0.06, -0.215)
@@ -409,6 +443,10 @@ UNSCREW_XY = (0.06, -0.215)
 for y <= -0.17..-0.20 m, the left arm's side grasp only for y >= -0.23 m."""
 FETCH_XY = (0.06, -0.135)
 """Where trials start a standing bottle, 8 cm towards the left arm: it fetches it to :data:`UNSCREW_XY`."""
+AT_UNSCREW_SPOT = ObjectPlacement(UNSCREW_XY, 0.0)
+"""A standing bottle's demo placement (the teacher unscrews it where it stands)."""
+TO_FETCH = ObjectPlacement(FETCH_XY, 0.0)
+"""A standing bottle's start in trials (it is fetched to the unscrew spot first)."""
 
 GRASP_Z_M = 0.06  # the left side grasp's height above the bottle's bottom (on its axis)
 GRASP_BACK_M = 0.008  # the TCP stops this short of the axis (reach); the pads still straddle it

@@ -33,7 +33,7 @@ import numpy as np
 from vlbc.compiler.geometry import Array, make_transform, rot_x, rot_z, tilt_rad
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
-from vlbc.runtime.sim.props.threaded import GRASP_Z_M, LONG_CAP_BOTTLES, UNSCREW_XY, cap_state
+from vlbc.runtime.sim.props.threaded import GRASP_Z_M, LONG_CAP_BOTTLES, UNSCREW_XY
 from vlbc.runtime.sim.tasks import demo_steps as steps
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
@@ -60,21 +60,13 @@ def upright_tilt_deg(T_world_bottle: Array) -> float:
     return float(np.degrees(tilt_rad(T_world_bottle)))
 
 
-class ReorientUnscrewTask(DeclaredTask):
+class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     """A capped bottle lying on the table; it is set upright at the unscrew spot and uncapped."""
 
     declaration = DECLARATION
 
-    def equalities(self, placement: Placement) -> tuple[str, ...]:
-        return (threaded.thread_equality(),)
-
-    def physics_hook(self, sim: Simulation) -> None:
-        threaded.engage_thread(sim)
-
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            hinge, slide = cap_state(sim)
-            T = sim.object_pose("bottle")
+        hinge, slide, T = threaded.read_bottle(sim)
         tilt = upright_tilt_deg(T)
         unscrewed, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
         ok = bool(tilt <= MAX_TILT_DEG and unscrewed)

@@ -25,38 +25,23 @@ import numpy as np
 from vlbc.compiler.geometry import Array, tilt_rad
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
-from vlbc.runtime.sim.props.threaded import SCREW_BOTTLES, cap_state
-from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.props.threaded import AT_UNSCREW_SPOT, SCREW_BOTTLES, TO_FETCH
+from vlbc.runtime.sim.tasks.base import Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
 SUCCESS_LIFT_M = 0.02
-BOTTLE = Prop(
-    "bottle",
-    threaded.standing_bottle,
-    SCREW_BOTTLES,
-    ("bottle",),
-    ObjectPlacement(threaded.UNSCREW_XY, 0.0),
-    start=ObjectPlacement(threaded.FETCH_XY, 0.0),
-)
+BOTTLE = Prop("bottle", threaded.standing_bottle, SCREW_BOTTLES, ("bottle",), AT_UNSCREW_SPOT, start=TO_FETCH)
 DECLARATION = TaskDeclaration("unscrew", (BOTTLE,), time_limit_s=50.0, settle_s=1.0)
 
 
-class UnscrewTask(DeclaredTask):
+class UnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     """Capped bottle on the table; the left arm brings it to the demo spot and holds it."""
 
     declaration = DECLARATION
 
-    def equalities(self, placement: Placement) -> tuple[str, ...]:
-        return (threaded.thread_equality(),)
-
-    def physics_hook(self, sim: Simulation) -> None:
-        threaded.engage_thread(sim)
-
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            hinge, slide = cap_state(sim)
-            T = sim.object_pose("bottle")
+        hinge, slide, T = threaded.read_bottle(sim)
         tilt = float(np.degrees(tilt_rad(T)))
         ok, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
         metrics = {"cap_turn_rad": hinge, "cap_lift_m": slide, "bottle_tilt_deg": tilt}

@@ -35,11 +35,12 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import containers, particles, threaded
 from vlbc.runtime.sim.props.contents import inside_container
 from vlbc.runtime.sim.props.threaded import (
+    AT_UNSCREW_SPOT,
     GRASP_BACK_M,
     GRASP_Z_M,
     THREAD_END_RAD,
+    TO_FETCH,
     WATER_BOTTLES,
-    cap_state,
 )
 from vlbc.runtime.sim.scene import SceneElement
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement, jitter_placement, pick_variant
@@ -64,19 +65,12 @@ MUG_JITTER_M = 0.06
 # +y: a placement is kept only if the mug stands clear of the open fingers, beside the bottle in +x.
 MIN_MUG_GAP_X_M = 0.13
 
-BOTTLE = Prop(
-    "bottle",
-    threaded.water_bottle,
-    WATER_BOTTLES,
-    ("bottle",),
-    ObjectPlacement(threaded.UNSCREW_XY, 0.0),
-    start=ObjectPlacement(threaded.FETCH_XY, 0.0),
-)
+BOTTLE = Prop("bottle", threaded.water_bottle, WATER_BOTTLES, ("bottle",), AT_UNSCREW_SPOT, start=TO_FETCH)
 MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement(MUG_XY, MUG_YAW_RAD))
 DECLARATION = TaskDeclaration("unscrew+pouring", (BOTTLE, MUG), time_limit_s=75.0, settle_s=2.0)
 
 
-class UnscrewPouringTask(DeclaredTask):
+class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
     """Capped bottle of water (started as in unscrew) and a mug on the table."""
 
     declaration = DECLARATION
@@ -106,17 +100,9 @@ class UnscrewPouringTask(DeclaredTask):
             "water", centers, PARTICLE_RADIUS_M, PARTICLE_MASS_KG, solref_s=PARTICLE_SOLREF_S
         )
 
-    def equalities(self, placement: Placement) -> tuple[str, ...]:
-        return (threaded.thread_equality(), *threaded.lock_equalities())
-
-    def physics_hook(self, sim: Simulation) -> None:
-        """The thread (engaged below THREAD_END_RAD) and the cap's release once it is off the neck."""
-        threaded.release_cap(sim)
-
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        hinge, _, T_bottle = threaded.read_bottle(sim)
         with sim.privileged("evaluator"):
-            hinge, _ = cap_state(sim)
-            T_bottle = sim.object_pose("bottle")
             cap_world = sim.data.body("bottle/cap").xpos.copy()
             T_mug = sim.object_pose("mug")
             points = sim.body_positions(PARTICLES)
