@@ -35,16 +35,10 @@ MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlaceme
 INTERFERENCE = InterferenceSpec(body="bottle", carried=PARTICLES, arm="right")
 
 
-def water_in(
-    bottle: containers.ContainerShape, xy_m: tuple[float, float], floor_m: float
-) -> tuple[SceneElement, ...]:
-    """The :data:`N_PARTICLES` water particles packed in a bottle standing at ``xy_m``.
-
-    ``floor_m`` is the height of the bottle's floor.
-    """
-    local = particles.particle_positions(
-        N_PARTICLES, bottle.radius_m - BOTTLE_WALL_M, floor_m, PARTICLE_RADIUS_M
-    )
+def water_in(bottle: containers.ContainerShape, xy_m: tuple[float, float]) -> tuple[SceneElement, ...]:
+    """The :data:`N_PARTICLES` water particles packed in a bottle standing at ``xy_m``."""
+    inner_m = bottle.radius_m - BOTTLE_WALL_M
+    local = particles.particle_positions(N_PARTICLES, inner_m, BOTTLE_WALL_M, PARTICLE_RADIUS_M)
     return particles.particles("water", local + np.array([xy_m[0], xy_m[1], 0.0]), PARTICLE_RADIUS_M, 0.004)
 
 
@@ -107,7 +101,7 @@ class PouringTask(DeclaredTask):
     particle_names = PARTICLES
 
     def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
-        return water_in(BOTTLE.shape(placement), placement["bottle"].xy_m, BOTTLE_WALL_M)
+        return water_in(BOTTLE.shape(placement), placement["bottle"].xy_m)
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         with sim.privileged("evaluator"):
