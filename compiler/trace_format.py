@@ -4,21 +4,27 @@
 ``vlbc show --trace`` read it back with :func:`read_trace`. Every record has a
 ``"type"``; times ``t_s`` are simulated seconds since the episode start and node ids
 are the stable ids of :func:`vlbc.compiler.tree_ir.node_ids`. The format is
-documented in ``docs/trace_format.md``. This module is pure Python (no MuJoCo).
+documented in ``docs/trace_format.md``. The records are frozen dataclasses that the
+writer builds directly; the reader validates each line against them with pydantic
+(strict: JSON numbers for floats, integers for ints, no booleans for numbers). This
+module is pure Python (no MuJoCo).
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from dataclasses import MISSING, asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Final, Literal
+
+from pydantic import TypeAdapter, ValidationError
+from pydantic_core import ErrorDetails
 
 from vlbc.compiler.errors import TraceFileError
 
-TRACE_FORMAT = "vlbc-trace"
-TRACE_VERSION = 1
+TRACE_FORMAT: Final = "vlbc-trace"
+TRACE_VERSION: Final = 1
 
 Status = Literal["INVALID", "RUNNING", "SUCCESS", "FAILURE"]
 STATUSES: tuple[str, ...] = ("INVALID", "RUNNING", "SUCCESS", "FAILURE")
@@ -54,9 +60,9 @@ class HeaderRecord:
     tree: dict[str, Any]
     camera: CameraInfo
     control_dt_s: float
-    format: str = TRACE_FORMAT
-    version: int = TRACE_VERSION
-    type: str = "header"
+    format: Literal["vlbc-trace"] = TRACE_FORMAT
+    version: Literal[1] = TRACE_VERSION
+    type: Literal["header"] = "header"
 
 
 @dataclass(frozen=True)
@@ -67,9 +73,9 @@ class StatusRecord:
     tick: int
     node: str
     name: str
-    status: str
+    status: Status
     feedback: str
-    type: str = "status"
+    type: Literal["status"] = "status"
 
 
 @dataclass(frozen=True)
@@ -80,7 +86,7 @@ class BlackboardRecord:
     node: str
     key: str
     value: Any
-    type: str = "blackboard"
+    type: Literal["blackboard"] = "blackboard"
 
 
 @dataclass(frozen=True)
@@ -92,7 +98,7 @@ class RepairRecord:
     node: str
     deviation_m: float
     cause: str
-    type: str = "repair"
+    type: Literal["repair"] = "repair"
 
 
 @dataclass(frozen=True)
@@ -101,7 +107,7 @@ class InterferenceRecord:
 
     t_s: float
     offset_m: list[float]
-    type: str = "interference"
+    type: Literal["interference"] = "interference"
 
 
 @dataclass(frozen=True)
@@ -123,7 +129,7 @@ class FrameRecord:
     masks: dict[str, list[list[float]]] = field(default_factory=dict)
     anchors: dict[str, dict[str, Any]] = field(default_factory=dict)
     perceived_t_s: dict[str, float] = field(default_factory=dict)
-    type: str = "frame"
+    type: Literal["frame"] = "frame"
 
 
 @dataclass(frozen=True)
@@ -134,7 +140,7 @@ class RobotRecord:
     q_rad: dict[str, list[float]]
     tcp_m: dict[str, list[float]]
     gripper: dict[str, float]
-    type: str = "robot"
+    type: Literal["robot"] = "robot"
 
 
 @dataclass(frozen=True)
@@ -145,7 +151,7 @@ class NodeTimeRecord:
     name: str
     ticks: int
     total_s: float
-    type: str = "node_time"
+    type: Literal["node_time"] = "node_time"
 
 
 @dataclass(frozen=True)
@@ -158,7 +164,7 @@ class ResultRecord:
     failure: str | None
     sim_time_s: float
     wall_s: float
-    type: str = "result"
+    type: Literal["result"] = "result"
 
 
 Record = (
@@ -310,7 +316,11 @@ def _parse_line(path: str, line_no: int, line: str) -> Record:
         raise TraceFileError(path, line_no, f"unknown record type {kind!r}", choices=tuple(RECORD_TYPES))
     if kind == "header":
         _check_header(path, line_no, obj)
-    return _build(path, line_no, RECORD_TYPES[kind], obj)
+    try:
+        record: Record = _ADAPTERS[kind].validate_json(line, strict=True)
+    except ValidationError as exc:
+        raise _field_error(path, line_no, kind, exc.errors(include_url=False)[0]) from None
+    return record
 
 
 def _check_header(path: str, line_no: int, obj: dict[str, Any]) -> None:
@@ -322,48 +332,16 @@ def _check_header(path: str, line_no: int, obj: dict[str, Any]) -> None:
         )
 
 
-_FIELD_CHECKS: dict[str, tuple[type, ...]] = {
-    "float": (int, float),
-    "int": (int,),
-    "str": (str,),
-    "bool": (bool,),
-    "dict[str, Any]": (dict,),
-    "str | None": (str, type(None)),
-}
+_ADAPTERS: dict[str, TypeAdapter[Any]] = {kind: TypeAdapter(cls) for kind, cls in RECORD_TYPES.items()}
+"""Strict validators of the records (JSON numbers for floats, no booleans for numbers)."""
 
 
-def _build(path: str, line_no: int, cls: type[Any], obj: dict[str, Any]) -> Record:
-    kwargs: dict[str, Any] = {}
-    for f in fields(cls):
-        if f.name not in obj:
-            if f.default is not MISSING or f.default_factory is not MISSING:
-                continue
-            raise TraceFileError(path, line_no, f"{obj['type']} record lacks the field {f.name!r}")
-        value = obj[f.name]
-        allowed = _FIELD_CHECKS.get(str(f.type))
-        bad_bool = isinstance(value, bool) and str(f.type) in ("float", "int")
-        if allowed is not None and (not isinstance(value, allowed) or bad_bool):
-            raise TraceFileError(
-                path, line_no, f"{obj['type']} field {f.name!r} is {value!r}, expected {f.type}"
-            )
-        kwargs[f.name] = value
-    if cls is HeaderRecord:
-        kwargs["camera"] = _camera(path, line_no, obj.get("camera"))
-    if cls is StatusRecord and kwargs["status"] not in STATUSES:
-        raise TraceFileError(path, line_no, f"unknown status {kwargs['status']!r}", choices=STATUSES)
-    return cls(**kwargs)
-
-
-def _camera(path: str, line_no: int, obj: Any) -> CameraInfo:
-    if not isinstance(obj, dict):
-        raise TraceFileError(path, line_no, "header field 'camera' is not an object")
-    try:
-        return CameraInfo(
-            name=str(obj["name"]),
-            width=int(obj["width"]),
-            height=int(obj["height"]),
-            K=[[float(v) for v in row] for row in obj["K"]],
-            T_world_cam=[[float(v) for v in row] for row in obj["T_world_cam"]],
-        )
-    except (KeyError, TypeError, ValueError) as exc:
-        raise TraceFileError(path, line_no, f"header field 'camera' is malformed ({exc!r})") from None
+def _field_error(path: str, line_no: int, kind: str, error: ErrorDetails) -> TraceFileError:
+    """The first validation error of a ``kind`` record as a TraceFileError naming the field."""
+    name = ".".join(str(part) for part in error["loc"])
+    if error["type"] == "missing":
+        return TraceFileError(path, line_no, f"{kind} record lacks the field {name!r}")
+    if kind == "status" and error["loc"] == ("status",):
+        return TraceFileError(path, line_no, f"unknown status {error['input']!r}", choices=STATUSES)
+    expected = error["msg"].removeprefix("Input should be ")
+    return TraceFileError(path, line_no, f"{kind} field {name!r} is {error['input']!r}, expected {expected}")
