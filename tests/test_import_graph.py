@@ -1,4 +1,4 @@
-"""The modules of each package import each other without a cycle.
+"""The modules of each package import each other without a cycle, and the compiler imports no later stage.
 
 Every ``import``/``from ... import`` in a module counts, at module level or inside a
 function (a lazy import hides a cycle, it does not remove it).
@@ -14,7 +14,11 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-PACKAGES = {"vlbc.compiler": REPO / "compiler", "vlbc.robots": REPO / "robots"}
+PACKAGES = {
+    "vlbc.compiler": REPO / "compiler",
+    "vlbc.runtime": REPO / "runtime",
+    "vlbc.robots": REPO / "robots",
+}
 
 
 def _modules(package: str, folder: Path) -> dict[str, Path]:
@@ -76,3 +80,15 @@ def test_lazy_and_relative_imports_count() -> None:
 def test_package_import_graph_has_no_cycle(package: str) -> None:
     cycle = find_cycle(import_graph(package, PACKAGES[package]))
     assert cycle is None, "import cycle: " + " -> ".join(cycle or [])
+
+
+def test_the_compiler_imports_no_later_stage() -> None:
+    """The compiler stands alone: neither the runtime, the robot descriptions nor MuJoCo."""
+    forbidden = ("vlbc.runtime", "vlbc.robots", "mujoco")
+    found = sorted(
+        f"{module} imports {name}"
+        for module, path in _modules("vlbc.compiler", PACKAGES["vlbc.compiler"]).items()
+        for name in _imported(module, path)
+        if name.startswith(forbidden)
+    )
+    assert found == []
