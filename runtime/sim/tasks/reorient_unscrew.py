@@ -45,7 +45,6 @@ SUCCESS_LIFT_M = 0.02
 LYING_XY = (0.06, 0.20)  # the demo bottle's grasp point (on its axis, GRASP_Z_M from its bottom)
 LYING_YAW_RAD = -np.pi / 2  # cap end towards -y (the right arm)
 BOTTLE = Prop("bottle", threaded.lying_bottle, BOTTLES, ("bottle",), ObjectPlacement(LYING_XY, LYING_YAW_RAD))
-DECLARATION = TaskDeclaration("reorient+unscrew", (BOTTLE,), time_limit_s=60.0, settle_s=1.0)
 
 GRASP_TILT_RAD = np.deg2rad(5.0)  # the approach leans towards the cap: off the wrist singularity of a
 # straight top-down grasp; more would leave the upright grasp pointing up with its wrist on the table
@@ -58,25 +57,6 @@ SET_DOWN_ABOVE_M = 0.03  # the upright bottle is carried to this height above it
 def upright_tilt_deg(T_world_bottle: Array) -> float:
     """Angle (deg) between the bottle's axis and the world vertical."""
     return float(np.degrees(tilt_rad(T_world_bottle)))
-
-
-class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
-    """A capped bottle lying on the table; it is set upright at the unscrew spot and uncapped."""
-
-    declaration = DECLARATION
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        hinge, slide, T = threaded.read_bottle(sim)
-        tilt = upright_tilt_deg(T)
-        unscrewed, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
-        ok = bool(tilt <= MAX_TILT_DEG and unscrewed)
-        metrics = {"cap_turn_rad": float(hinge), "cap_lift_m": float(slide), "bottle_tilt_deg": float(tilt)}
-        return Outcome(
-            ok, f"bottle tilt {tilt:.0f} deg (upright within {MAX_TILT_DEG:.0f}); {reason}", metrics
-        )
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return reorient_unscrew_demo_script(poses)
 
 
 def upright_grasp_rotation() -> Array:
@@ -123,6 +103,24 @@ def reorient_unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoSte
         ),  # present_bottle
         *threaded.cap_unscrew_steps(shape, spot),
     ]
+
+
+class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
+    """A capped bottle lying on the table; it is set upright at the unscrew spot and uncapped."""
+
+    declaration = TaskDeclaration(
+        "reorient+unscrew", (BOTTLE,), teacher=reorient_unscrew_demo_script, time_limit_s=60.0, settle_s=1.0
+    )
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        hinge, slide, T = threaded.read_bottle(sim)
+        tilt = upright_tilt_deg(T)
+        unscrewed, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
+        ok = bool(tilt <= MAX_TILT_DEG and unscrewed)
+        metrics = {"cap_turn_rad": float(hinge), "cap_lift_m": float(slide), "bottle_tilt_deg": float(tilt)}
+        return Outcome(
+            ok, f"bottle tilt {tilt:.0f} deg (upright within {MAX_TILT_DEG:.0f}); {reason}", metrics
+        )
 
 
 TASK = ReorientUnscrewTask

@@ -68,7 +68,6 @@ MUG_WALL_M = containers.MUG_LOOK.wall_m
 FUNNEL = Prop("funnel", funnel_in_holder, FUNNELS, ("funnel",), ObjectPlacement((0.06, -0.17), 0.0))
 BOTTLE = Prop("bottle", heavy_bottle, BOTTLES, ("bottle",), ObjectPlacement((0.08, 0.0), 0.0))
 MUG = Prop("mug", containers.mug, MUGS, ("mug", "cup"), ObjectPlacement((0.06, 0.16), -np.pi / 2))
-DECLARATION = TaskDeclaration("tool-use-funnel", (FUNNEL, BOTTLE, MUG), time_limit_s=60.0, settle_s=2.0)
 
 
 def judge(
@@ -115,34 +114,6 @@ def bottle_clear(placement: Placement) -> bool:
     """Whether the bottle stands at least :data:`MIN_GAP_M` from the funnel and from the mug."""
     b = np.array(placement["bottle"].xy_m)
     return all(np.linalg.norm(np.array(placement[k].xy_m) - b) >= MIN_GAP_M for k in ("funnel", "mug"))
-
-
-class FunnelTask(DeclaredTask):
-    """Funnel (in its holder) + bottle + mug with particles; placements jittered ±8 cm, ±30°."""
-
-    declaration = DECLARATION
-    particle_names = PARTICLES
-
-    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        return sample_accepted(self, rng, setting, bottle_clear)
-
-    def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
-        m, mug = placement["mug"], MUG.shape(placement)
-        local = particles.particle_positions(
-            N_PARTICLES, mug.radius_m - MUG_WALL_M, MUG_WALL_M, PARTICLE_RADIUS_M
-        )
-        centers = local + np.array([m.xy_m[0], m.xy_m[1], 0.0])
-        return particles.particles("water", centers, PARTICLE_RADIUS_M, PARTICLE_MASS_KG)
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T_funnel = sim.object_pose("funnel")
-            T_bottle = sim.object_pose("bottle")
-            points = sim.body_positions(PARTICLES)
-        return judge(T_funnel, T_bottle, points, FUNNEL.shape(placement), BOTTLE.shape(placement))
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return funnel_demo_script(poses)
 
 
 PREGRASP_BACKOFF_M = 0.10
@@ -206,6 +177,33 @@ def funnel_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         MoveTo({"left": T(pour, rot_y(a) @ R_left)}, 3.5),
         Hold(2.0),
     ]
+
+
+class FunnelTask(DeclaredTask):
+    """Funnel (in its holder) + bottle + mug with particles; placements jittered ±8 cm, ±30°."""
+
+    declaration = TaskDeclaration(
+        "tool-use-funnel", (FUNNEL, BOTTLE, MUG), teacher=funnel_demo_script, time_limit_s=60.0, settle_s=2.0
+    )
+    particle_names = PARTICLES
+
+    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
+        return sample_accepted(self, rng, setting, bottle_clear)
+
+    def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
+        m, mug = placement["mug"], MUG.shape(placement)
+        local = particles.particle_positions(
+            N_PARTICLES, mug.radius_m - MUG_WALL_M, MUG_WALL_M, PARTICLE_RADIUS_M
+        )
+        centers = local + np.array([m.xy_m[0], m.xy_m[1], 0.0])
+        return particles.particles("water", centers, PARTICLE_RADIUS_M, PARTICLE_MASS_KG)
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        with sim.privileged("evaluator"):
+            T_funnel = sim.object_pose("funnel")
+            T_bottle = sim.object_pose("bottle")
+            points = sim.body_positions(PARTICLES)
+        return judge(T_funnel, T_bottle, points, FUNNEL.shape(placement), BOTTLE.shape(placement))
 
 
 TASK = FunnelTask

@@ -81,84 +81,6 @@ SOURCE = Prop(
 TARGET = Prop(
     "target_bowl", target_bowl, TARGET_BOWLS, ("green", "target"), ObjectPlacement((0.08, -0.14), 0.0)
 )
-DECLARATION = TaskDeclaration(
-    "tool-use-scoop",
-    (SPOON, SOURCE, TARGET),
-    time_limit_s=70.0,
-    settle_s=1.5,
-    interference=InterferenceSpec(body="spoon", carried=(), arm="right"),
-)
-
-
-class ScoopTask(DeclaredTask):
-    """Spoon, a bowl of beads and an empty bowl; placements jittered ±8 cm, ±30°.
-
-    OOD episodes draw a novel spoon (wider or deeper head, thicker handle) and novel bowls
-    (square or hexagonal source; wider, taller or square target).
-    """
-
-    declaration = DECLARATION
-    particle_names = PARTICLES
-
-    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
-        """Placements drawn again (up to :data:`PLACEMENT_TRIES` times) until :meth:`separated`."""
-        return sample_accepted(self, rng, setting, self.separated, PLACEMENT_TRIES)
-
-    def separated(self, placement: Placement) -> bool:
-        """Whether the spoon lies on the table and it and the two bowls keep :data:`MIN_GAP_M` apart.
-
-        Bowls count as their circumcircles, the spoon as points along its axis.
-        """
-        s, src, tgt = placement["spoon"], placement["source_bowl"], placement["target_bowl"]
-        r_src = circumradius_m(SOURCE.shape(placement))
-        r_tgt = circumradius_m(TARGET.shape(placement))
-        shape = SPOON.shape(placement)
-        axis = np.array([np.cos(s.yaw_rad), np.sin(s.yaw_rad)])
-        xs = np.linspace(-shape.head_length_m, shape.handle_length_m, 12)
-        spoon_pts = np.array(s.xy_m) + xs[:, None] * axis  # (12, 2)
-        half_w = shape.head_width_m / 2
-        d_bowls = np.linalg.norm(np.subtract(src.xy_m, tgt.xy_m))
-        d_src = np.min(np.linalg.norm(spoon_pts - np.array(src.xy_m), axis=1))
-        d_tgt = np.min(np.linalg.norm(spoon_pts - np.array(tgt.xy_m), axis=1))
-        on_table = np.all(np.abs(spoon_pts) < np.array(TABLE_HALF_SIZE_M) - TABLE_MARGIN_M)
-        return bool(
-            on_table
-            and d_bowls > r_src + r_tgt + MIN_GAP_M
-            and d_src > r_src + half_w + MIN_GAP_M
-            and d_tgt > r_tgt + half_w + MIN_GAP_M
-            and _scoop_trail_distance_m(np.array(src.xy_m), np.array(tgt.xy_m)) > r_tgt + MIN_GAP_M
-        )
-
-    def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
-        src, shape = placement["source_bowl"], SOURCE.shape(placement)
-        local = particles.particle_positions(
-            N_PARTICLES, inner_radius_m(shape) - 0.002, BOWL_WALL_M, scoop.BEAD_RADIUS_M
-        )
-        return scoop.beads(local + np.array([src.xy_m[0], src.xy_m[1], 0.0005]))
-
-    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        with sim.privileged("evaluator"):
-            T_target = sim.object_pose("target_bowl")
-            T_source = sim.object_pose("source_bowl")
-            points = sim.body_positions(PARTICLES)
-            T_spoon = sim.object_pose("spoon")
-        on_spoon = beads_on_head(points, T_spoon, SPOON.shape(placement))
-        n_target = int(particles_inside(points, T_target, TARGET.shape(placement)).sum())
-        n_source = int(particles_inside(points, T_source, SOURCE.shape(placement)).sum())
-        reason = (
-            f"{n_target}/{N_PARTICLES} beads in the target bowl (need {SUCCESS_MIN_PARTICLES}), "
-            f"{n_source} left in the source bowl, {int(on_spoon.sum())} on the spoon"
-        )
-        metrics = {
-            "particles_in_target": float(n_target),
-            "particles_in_source": float(n_source),
-            "fraction_in_target": float(n_target / N_PARTICLES),
-            "particles_on_spoon": float(on_spoon.sum()),
-        }
-        return Outcome(n_target >= SUCCESS_MIN_PARTICLES, reason, metrics)
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return scoop_demo_script(poses)
 
 
 def _scoop_trail_distance_m(source_xy_m: Array, target_xy_m: Array) -> float:
@@ -247,6 +169,81 @@ def scoop_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
         MoveTo({"right": tcp_for(DUMP_PITCH_DEG, carry_centre, centre_body, DUMP_ROLL_DEG)}, 1.2),  # dump
         Hold(1.5),
     ]
+
+
+class ScoopTask(DeclaredTask):
+    """Spoon, a bowl of beads and an empty bowl; placements jittered ±8 cm, ±30°.
+
+    OOD episodes draw a novel spoon (wider or deeper head, thicker handle) and novel bowls
+    (square or hexagonal source; wider, taller or square target).
+    """
+
+    declaration = TaskDeclaration(
+        "tool-use-scoop",
+        (SPOON, SOURCE, TARGET),
+        teacher=scoop_demo_script,
+        interference=InterferenceSpec(body="spoon", carried=(), arm="right"),
+        time_limit_s=70.0,
+        settle_s=1.5,
+    )
+    particle_names = PARTICLES
+
+    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
+        """Placements drawn again (up to :data:`PLACEMENT_TRIES` times) until :meth:`separated`."""
+        return sample_accepted(self, rng, setting, self.separated, PLACEMENT_TRIES)
+
+    def separated(self, placement: Placement) -> bool:
+        """Whether the spoon lies on the table and it and the two bowls keep :data:`MIN_GAP_M` apart.
+
+        Bowls count as their circumcircles, the spoon as points along its axis.
+        """
+        s, src, tgt = placement["spoon"], placement["source_bowl"], placement["target_bowl"]
+        r_src = circumradius_m(SOURCE.shape(placement))
+        r_tgt = circumradius_m(TARGET.shape(placement))
+        shape = SPOON.shape(placement)
+        axis = np.array([np.cos(s.yaw_rad), np.sin(s.yaw_rad)])
+        xs = np.linspace(-shape.head_length_m, shape.handle_length_m, 12)
+        spoon_pts = np.array(s.xy_m) + xs[:, None] * axis  # (12, 2)
+        half_w = shape.head_width_m / 2
+        d_bowls = np.linalg.norm(np.subtract(src.xy_m, tgt.xy_m))
+        d_src = np.min(np.linalg.norm(spoon_pts - np.array(src.xy_m), axis=1))
+        d_tgt = np.min(np.linalg.norm(spoon_pts - np.array(tgt.xy_m), axis=1))
+        on_table = np.all(np.abs(spoon_pts) < np.array(TABLE_HALF_SIZE_M) - TABLE_MARGIN_M)
+        return bool(
+            on_table
+            and d_bowls > r_src + r_tgt + MIN_GAP_M
+            and d_src > r_src + half_w + MIN_GAP_M
+            and d_tgt > r_tgt + half_w + MIN_GAP_M
+            and _scoop_trail_distance_m(np.array(src.xy_m), np.array(tgt.xy_m)) > r_tgt + MIN_GAP_M
+        )
+
+    def extra_bodies(self, placement: Placement) -> tuple[SceneElement, ...]:
+        src, shape = placement["source_bowl"], SOURCE.shape(placement)
+        local = particles.particle_positions(
+            N_PARTICLES, inner_radius_m(shape) - 0.002, BOWL_WALL_M, scoop.BEAD_RADIUS_M
+        )
+        return scoop.beads(local + np.array([src.xy_m[0], src.xy_m[1], 0.0005]))
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        with sim.privileged("evaluator"):
+            T_target = sim.object_pose("target_bowl")
+            T_source = sim.object_pose("source_bowl")
+            points = sim.body_positions(PARTICLES)
+            T_spoon = sim.object_pose("spoon")
+        on_spoon = beads_on_head(points, T_spoon, SPOON.shape(placement))
+        n_target = int(particles_inside(points, T_target, TARGET.shape(placement)).sum())
+        n_source = int(particles_inside(points, T_source, SOURCE.shape(placement)).sum())
+        reason = (
+            f"{n_target}/{N_PARTICLES} beads in the target bowl (need {SUCCESS_MIN_PARTICLES}), "
+            f"{n_source} left in the source bowl, {int(on_spoon.sum())} on the spoon"
+        )
+        metrics = {
+            "particles_in_target": float(n_target),
+            "particles_in_source": float(n_source),
+            "fraction_in_target": float(n_target / N_PARTICLES),
+            "particles_on_spoon": float(on_spoon.sum()),
+        }
+        return Outcome(n_target >= SUCCESS_MIN_PARTICLES, reason, metrics)
 
 
 TASK = ScoopTask

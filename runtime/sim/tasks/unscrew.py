@@ -32,13 +32,20 @@ from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
 SUCCESS_LIFT_M = 0.02
 BOTTLE = Prop("bottle", threaded.standing_bottle, SCREW_BOTTLES, ("bottle",), AT_UNSCREW_SPOT, start=TO_FETCH)
-DECLARATION = TaskDeclaration("unscrew", (BOTTLE,), time_limit_s=50.0, settle_s=1.0)
+
+
+def unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+    """The teacher: left grasps, lifts and sets the bottle down; right grasps the cap, twists, lifts."""
+    shape, xy = SCREW_BOTTLES.demo, poses["bottle"][:2, 3]
+    return [*threaded.pick_and_present_steps(shape, xy), *threaded.cap_unscrew_steps(shape, xy)]
 
 
 class UnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     """Capped bottle on the table; the left arm brings it to the demo spot and holds it."""
 
-    declaration = DECLARATION
+    declaration = TaskDeclaration(
+        "unscrew", (BOTTLE,), teacher=unscrew_demo_script, time_limit_s=50.0, settle_s=1.0
+    )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         hinge, slide, T = threaded.read_bottle(sim)
@@ -46,11 +53,6 @@ class UnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
         ok, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
         metrics = {"cap_turn_rad": hinge, "cap_lift_m": slide, "bottle_tilt_deg": tilt}
         return Outcome(ok, f"{reason}; bottle tilt {tilt:.0f} deg", metrics)
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        """The teacher: left grasps, lifts and sets the bottle down; right grasps the cap, twists, lifts."""
-        shape, xy = SCREW_BOTTLES.demo, poses["bottle"][:2, 3]
-        return [*threaded.pick_and_present_steps(shape, xy), *threaded.cap_unscrew_steps(shape, xy)]
 
 
 TASK = UnscrewTask

@@ -67,13 +67,51 @@ MIN_MUG_GAP_X_M = 0.13
 
 BOTTLE = Prop("bottle", threaded.water_bottle, WATER_BOTTLES, ("bottle",), AT_UNSCREW_SPOT, start=TO_FETCH)
 MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement(MUG_XY, MUG_YAW_RAD))
-DECLARATION = TaskDeclaration("unscrew+pouring", (BOTTLE, MUG), time_limit_s=75.0, settle_s=2.0)
+
+
+POUR_ANGLE_RAD = np.deg2rad(-150.0)  # the bottle axis 60 deg below horizontal: a wide bottle drains in ~2 s
+MOUTH_ABOVE_RIM_M = 0.04
+CARRY_Z_M = 0.26  # the bottle's bottom passes ~5 cm above a tall mug's rim on the way
+CAP_ASIDE_M = np.array([0.0, -0.12, -0.03])
+RAISE_M = 0.03
+
+
+def unscrew_pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+    """The teacher: unscrew's steps, then drop the cap aside, carry the bottle over the mug, tilt it."""
+    shape = WATER_BOTTLES.demo
+    T = make_transform
+    xy = poses["bottle"][:2, 3]
+    cap_lifted = threaded.lifted_cap_pose(shape, xy)
+    presented = threaded.left_present_pose(xy)
+    raised = T(presented[:3, 3] + np.array([0.0, 0.0, RAISE_M]), presented[:3, :3])
+    R_left = threaded.left_side_rotation()
+    axis = rot_y(POUR_ANGLE_RAD)[:, 2]  # the bottle's axis once tilted
+    mouth_along_axis = shape.cap_bottom_m + 0.008 - GRASP_Z_M
+    mouth = np.array([*poses["mug"][:2, 3], MUG.variants.demo.height_m + MOUTH_ABOVE_RIM_M])
+    tcp_pour = mouth - mouth_along_axis * axis + np.array([0.0, GRASP_BACK_M, 0.0])
+    tcp_carry = np.array([tcp_pour[0], tcp_pour[1], CARRY_Z_M])
+    return [
+        *threaded.pick_and_present_steps(shape, xy),
+        *threaded.cap_unscrew_steps(shape, xy)[:-1],
+        Hold(0.4),
+        # drop_cap (both arms: the left raises the bottle off the table meanwhile, and the left arm
+        # does not leave before the right arm has let go of the cap)
+        MoveTo({"right": T(cap_lifted[:3, 3] + CAP_ASIDE_M, cap_lifted[:3, :3]), "left": raised}, 1.6),
+        Hold(0.3),
+        Grip({"right": False}, 0.8),
+        MoveTo({"left": T(tcp_carry, R_left)}, 3.0),  # carry_bottle
+        Hold(0.4),
+        MoveTo({"left": T(tcp_pour, rot_y(POUR_ANGLE_RAD) @ R_left)}, 2.6),  # pour_water
+        Hold(2.5),
+    ]
 
 
 class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
     """Capped bottle of water (started as in unscrew) and a mug on the table."""
 
-    declaration = DECLARATION
+    declaration = TaskDeclaration(
+        "unscrew+pouring", (BOTTLE, MUG), teacher=unscrew_pouring_demo_script, time_limit_s=75.0, settle_s=2.0
+    )
     particle_names = PARTICLES
 
     def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
@@ -120,46 +158,6 @@ class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
         )
         metrics = {"cap_turn_rad": float(hinge), "cap_off_m": cap_dist, "fraction_in_mug": fraction}
         return Outcome(ok, reason, metrics)
-
-    def demo_script(self, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-        return unscrew_pouring_demo_script(poses)
-
-
-POUR_ANGLE_RAD = np.deg2rad(-150.0)  # the bottle axis 60 deg below horizontal: a wide bottle drains in ~2 s
-MOUTH_ABOVE_RIM_M = 0.04
-CARRY_Z_M = 0.26  # the bottle's bottom passes ~5 cm above a tall mug's rim on the way
-CAP_ASIDE_M = np.array([0.0, -0.12, -0.03])
-RAISE_M = 0.03
-
-
-def unscrew_pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
-    """The teacher: unscrew's steps, then drop the cap aside, carry the bottle over the mug, tilt it."""
-    shape = WATER_BOTTLES.demo
-    T = make_transform
-    xy = poses["bottle"][:2, 3]
-    cap_lifted = threaded.lifted_cap_pose(shape, xy)
-    presented = threaded.left_present_pose(xy)
-    raised = T(presented[:3, 3] + np.array([0.0, 0.0, RAISE_M]), presented[:3, :3])
-    R_left = threaded.left_side_rotation()
-    axis = rot_y(POUR_ANGLE_RAD)[:, 2]  # the bottle's axis once tilted
-    mouth_along_axis = shape.cap_bottom_m + 0.008 - GRASP_Z_M
-    mouth = np.array([*poses["mug"][:2, 3], MUG.variants.demo.height_m + MOUTH_ABOVE_RIM_M])
-    tcp_pour = mouth - mouth_along_axis * axis + np.array([0.0, GRASP_BACK_M, 0.0])
-    tcp_carry = np.array([tcp_pour[0], tcp_pour[1], CARRY_Z_M])
-    return [
-        *threaded.pick_and_present_steps(shape, xy),
-        *threaded.cap_unscrew_steps(shape, xy)[:-1],
-        Hold(0.4),
-        # drop_cap (both arms: the left raises the bottle off the table meanwhile, and the left arm
-        # does not leave before the right arm has let go of the cap)
-        MoveTo({"right": T(cap_lifted[:3, 3] + CAP_ASIDE_M, cap_lifted[:3, :3]), "left": raised}, 1.6),
-        Hold(0.3),
-        Grip({"right": False}, 0.8),
-        MoveTo({"left": T(tcp_carry, R_left)}, 3.0),  # carry_bottle
-        Hold(0.4),
-        MoveTo({"left": T(tcp_pour, rot_y(POUR_ANGLE_RAD) @ R_left)}, 2.6),  # pour_water
-        Hold(2.5),
-    ]
 
 
 TASK = UnscrewPouringTask
