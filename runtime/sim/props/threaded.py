@@ -8,17 +8,18 @@ and its friction gives the thread resistance, so the cap cannot be pulled off be
 turned. Once the cap has turned :data:`THREAD_END_RAD` (about 92 deg) the thread ends:
 :func:`engage_thread` (a task's physics hook) switches the coupling off.
 
-Two builds share the cap and the thread:
+The builders share the cap and the thread:
 
-- :func:`threaded_bottle`: a closed body; the cap slides up to :data:`SLIDE_RANGE_M` off
-  the neck and stays captive.
+- :func:`standing_bottle` and :func:`lying_bottle` (on its side): a closed body; the cap
+  slides up to :data:`SLIDE_RANGE_M` off the neck and stays captive (:class:`CaptiveCapPhysics`).
 - :func:`water_bottle`: a drainable body (a smooth conical shoulder narrowing to a hollow
   neck of inner radius :data:`NECK_INNER_M`, a thick inner floor) and a removable cap, which
   also has x/y slides and two tilt hinges held by ``<name>/lock_*`` equalities until
-  :func:`release_cap` lets it go.
+  :func:`release_cap` lets it go (:class:`RemovableCapPhysics`).
 
-The module also holds the teacher's cap handling (:func:`cap_unscrew_steps`) and the left
-arm's side grasp that presents a standing bottle to it, shared by the tasks that unscrew.
+The module also holds the teacher's handling, shared by the tasks that unscrew: the left
+arm fetching a standing bottle to the unscrew spot (:func:`pick_and_present_steps`) and the
+right arm's cap twist (:func:`cap_unscrew_steps`).
 """
 
 from __future__ import annotations
@@ -110,10 +111,8 @@ centroid's height change *and* scales its height by the size ratio, which puts a
 of a 27 %-taller bottle ~2 cm too high (and of a shorter one onto its shoulder).
 """
 
-LONG_CAP_RADIUS_M = (
-    0.016  # narrower than the screw bottles' (0.02): with the neck under a quarter of the length
-)
-LONG_CAP_HEIGHT_M = 0.045  # taller (0.022): cap + neck reach past the end zone Alg. 1 measures
+LONG_CAP_RADIUS_M = 0.016  # narrower than 0.02: with the neck under a quarter of the length
+LONG_CAP_HEIGHT_M = 0.045  # taller than 0.022: cap + neck reach past the end zone Alg. 1 measures
 MIN_CAP_RADIUS_M = 0.0145  # just wider than the neck (NECK_RADIUS_M)
 _CAP_SCALE = LONG_CAP_RADIUS_M / SCREW_BOTTLES["demo"].cap_radius_m
 
@@ -281,14 +280,6 @@ def _bottle(
     return BodySpec(name, body, pos, yaw_rad, quat=quat, joints=(JointSpec(f"{name}/free"),), children=(cap,))
 
 
-def _placed_bottle(
-    name: str, shape: ThreadedBottleShape, body: tuple[GeomSpec, ...], joints: tuple[JointSpec, ...], T: Array
-) -> BodySpec:
-    """The bottle body (its frame at the bottom's centre, z along its axis) at world pose ``T`` (4, 4)."""
-    pos = (float(T[0, 3]), float(T[1, 3]), float(T[2, 3]))
-    return _bottle(name, shape, body, joints, pos, 0.0, quat_of(T[:3, :3]))
-
-
 def _captive(name: str) -> tuple[JointSpec, ...]:
     return (_hinge(name, 6.3), _slide(name, SLIDE_RANGE_M))
 
@@ -314,9 +305,9 @@ def lying_bottle(
     name: str, xy_m: tuple[float, float], yaw_rad: float, shape: ThreadedBottleShape
 ) -> BodySpec:
     """A closed threaded bottle lying on its side (see :func:`lying_pose`), resting on a wall face."""
-    return _placed_bottle(
-        name, shape, closed_body_geoms(shape), _captive(name), lying_pose(xy_m, yaw_rad, shape)
-    )
+    T = lying_pose(xy_m, yaw_rad, shape)
+    pos = (float(T[0, 3]), float(T[1, 3]), float(T[2, 3]))
+    return _bottle(name, shape, closed_body_geoms(shape), _captive(name), pos, 0.0, quat_of(T[:3, :3]))
 
 
 def water_bottle(
