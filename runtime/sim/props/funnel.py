@@ -1,9 +1,10 @@
-"""Funnels: a tubular spout, a cone widening upwards and a cylindrical collar on top, and the
-heavy holder a funnel stands in.
+"""Funnels (a tubular spout, a cone widening upwards, a cylindrical collar on top), the heavy
+holder a funnel stands in and the heavy open bottle it is set on.
 
-The body frame sits at the spout's lower end on the funnel's axis; +z points up through
-the funnel. Walls are rings of boxes; the cone's boxes are tilted outwards. Instances are
-data (:class:`FunnelShape`), with what differs in each novel one.
+A funnel's body frame sits at the spout's lower end on its axis; +z points up through the
+funnel. Walls are rings of boxes; the cone's boxes are tilted outwards. Instances are data
+(:class:`FunnelShape`, :class:`~vlbc.runtime.sim.props.containers.ContainerShape`), with
+what differs in each novel one.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vlbc.runtime.sim.props.containers import SETTLE_GAP_M, ContainerLook, ContainerShape, container
+from vlbc.runtime.sim.props.containers import BOTTLES, SETTLE_GAP_M, ContainerLook, ContainerShape, container
 from vlbc.runtime.sim.props.shells import RGBA, open_cylinder, plate, prism_walls, slab_ring
 from vlbc.runtime.sim.props.variants import Novel, Variants
 from vlbc.runtime.sim.scene import BodySpec, GeomSpec
@@ -138,9 +139,9 @@ HEAVY_BOTTLE_FLOOR_M = 0.02
 HEAVY_BOTTLE_RGBA: RGBA = (0.85, 0.9, 0.95, 1.0)
 
 HEAVY_BOTTLES: Variants[ContainerShape] = Variants(
-    ContainerShape(0.033, 0.15),
+    BOTTLES.demo,
     wide=Novel(ContainerShape(0.0415, 0.15), "radius_m", "+26 % radius"),
-    square=Novel(ContainerShape(0.030, 0.15, sides=4), "sides", "square section"),
+    square=BOTTLES.novel["square"],
     slim=Novel(ContainerShape(0.0245, 0.15), "radius_m", "-26 % radius"),
 )
 """Open bottles a funnel is set on: the pouring bottles' demo and square ones, a wide and a slim one."""
