@@ -170,14 +170,57 @@ class CameraSpec(_Model):
     height: int = Field(gt=0)
 
 
+class StereoPair(_Model):
+    """Two cameras of one rig forming a rectified stereo pair (the left one is the reference view)."""
+
+    left: str
+    right: str
+
+
 class CameraRig(_Model):
-    """A rigid mount of calibrated cameras at ``pos`` looking at ``look_at`` (in the ``parent`` frame)."""
+    """A rigid mount of calibrated cameras at ``pos`` looking at ``look_at`` (in the ``parent`` frame).
+
+    ``stereo`` names a rectified pair among them: same image size and field of view, same
+    orientation, the right camera offset from the left along the rig's +x only (the baseline).
+    """
 
     name: str
     parent: str = WORLD
     pos: Vec3
     look_at: Vec3
     cameras: list[CameraSpec] = Field(min_length=1)
+    stereo: StereoPair | None = None
+
+    @model_validator(mode="after")
+    def _check_stereo(self) -> CameraRig:
+        if self.stereo is not None:
+            self.baseline_m  # noqa: B018 (raises on a pair that is not rectified)
+        return self
+
+    def spec(self, name: str) -> CameraSpec:
+        """The camera called ``name`` in this rig."""
+        for cam in self.cameras:
+            if cam.name == name:
+                return cam
+        raise ValueError(
+            f"rig '{self.name}' has no camera '{name}' (cameras: {[c.name for c in self.cameras]})"
+        )
+
+    @property
+    def baseline_m(self) -> float:
+        """Distance between the stereo pair's optical centres (0 without a pair)."""
+        if self.stereo is None:
+            return 0.0
+        left, right = self.spec(self.stereo.left), self.spec(self.stereo.right)
+        if (left.width, left.height, left.fovy_deg) != (right.width, right.height, right.fovy_deg):
+            raise ValueError(f"stereo pair {left.name}/{right.name}: image size and fovy must match")
+        dx, dy, dz = np.subtract(right.offset.xyz, left.offset.xyz)
+        if left.offset.rpy != right.offset.rpy or abs(dy) > 1e-9 or abs(dz) > 1e-9 or dx <= 0:
+            raise ValueError(
+                f"stereo pair {left.name}/{right.name}: the right camera must sit along the left one's +x"
+                " with the same orientation (a rectified pair)"
+            )
+        return float(dx)
 
     @property
     def T_parent_rig(self) -> Array:
@@ -298,6 +341,13 @@ class RobotDescription(_Model):
     def arm_joint_names(self, arm: str) -> tuple[str, ...]:
         """Simulator-wide joint names of one arm (``<arm>/<joint>``)."""
         return tuple(f"{arm}/{n}" for n in self.joint_names)
+
+    def stereo_partner(self, name: str) -> tuple[Camera, float] | None:
+        """The right camera and the baseline (m) of the stereo pair whose left camera is ``name``."""
+        for rig in self.camera_rigs:
+            if rig.stereo is not None and rig.stereo.left == name:
+                return self.camera(rig.stereo.right), rig.baseline_m
+        return None
 
     def camera(self, name: str) -> Camera:
         """The camera called ``name``."""

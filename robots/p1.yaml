@@ -59,5 +59,10 @@ camera_rigs:
   - name: third_person
     pos: [0.80, 0.0, 0.95]
     look_at: [0.02, 0.0, 0.0]
+    # A ZED-class stereo pair (12 cm baseline, the paper's P1 has a third-person stereo
+    # camera): `scene` is the left, reference view; realistic perception matches it with
+    # `scene_right` (OpenCV SGBM), the oracle reads `scene`'s depth buffer.
     cameras:
       - {name: scene, fovy_deg: 55.0, width: 640, height: 480}
+      - {name: scene_right, offset: {xyz: [0.12, 0.0, 0.0]}, fovy_deg: 55.0, width: 640, height: 480}
+    stereo: {left: scene, right: scene_right}

@@ -70,6 +70,7 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
         interference=args.interference,
         method=args.method,
         options=_options(args),
+        perception=args.perception,
     )
 
 
@@ -78,7 +79,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.runtime.debug.rerun_log import RerunSink, require_rerun
     from vlbc.runtime.debug.trace import TraceRecorder, TraceSink
     from vlbc.runtime.debug.video import VideoRecorder
-    from vlbc.runtime.evaluation.episode import METHODS, EpisodeObserver, run_episode
+    from vlbc.runtime.evaluation.episode import METHODS, PERCEPTION_MODES, EpisodeObserver, run_episode
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
     if args.rerun:
@@ -86,6 +87,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     tree = load_tree(_tree_path(args.tree))
     _choices(args.setting, SETTINGS, "--setting")
     _choices(args.method, METHODS, "--method")
+    _choices(args.perception, PERCEPTION_MODES, "--perception")
     video = VideoRecorder(Path(args.video)) if args.video else None
     sinks: list[TraceSink] = [RerunSink(Path(args.rerun))] if args.rerun else []
     trace_path = Path(args.trace) if args.trace else None
@@ -128,15 +130,16 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
-    from vlbc.runtime.evaluation.episode import METHODS
+    from vlbc.runtime.evaluation.episode import METHODS, PERCEPTION_MODES
     from vlbc.runtime.evaluation.evaluate import evaluate_many
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
     trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
     base = _config(args, args.seed)
     groups = [
-        (tree, replace(base, setting=setting, method=method))
+        (tree, replace(base, setting=setting, method=method, perception=perception))
         for tree in trees
+        for perception in _choices(args.perception, PERCEPTION_MODES, "--perception")
         for method in _choices(args.method, METHODS, "--method")
         for setting in _choices(args.setting, SETTINGS, "--setting")
     ]
@@ -237,6 +240,12 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-collision-compensation", action="store_true", help="ablation: no Eq. 9")
     p.add_argument("--no-state-aware", action="store_true", help="ablation: position-only rigid transform")
     p.add_argument("--mask-noise", type=int, default=0, metavar="PX", help="grounder mask noise in pixels")
+    p.add_argument(
+        "--perception",
+        default="oracle",
+        help="oracle (exact depth and masks) or realistic (stereo SGBM depth, segmenter errors);"
+        " eval takes a comma list",
+    )
 
 
 def _add_command_module(sub: Any, name: str, module: str, help_text: str) -> None:

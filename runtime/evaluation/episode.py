@@ -26,10 +26,12 @@ from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.grounder import Grounder
+from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent
+from vlbc.runtime.sim.mask_errors import MaskErrorModel
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import Placement, Task
@@ -40,6 +42,9 @@ from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
 from vlbc.runtime.tree.replay import ReplayDemo
 
 METHODS = ("vlbiman", "replay")
+PERCEPTION_MODES = ("oracle", "realistic")
+"""``oracle``: the renderer's exact depth and segmentation; ``realistic``: depth by stereo
+matching of the rig's pair and masks degraded by a real segmenter's error model."""
 CAMERA = "scene"
 SETTLE_BEFORE_S = 0.3
 
@@ -53,6 +58,7 @@ class EpisodeConfig:
     interference: int = 0
     method: str = "vlbiman"
     options: RunOptions = field(default_factory=RunOptions)
+    perception: str = "oracle"
 
 
 @dataclass(frozen=True)
@@ -70,6 +76,7 @@ class EpisodeResult:
     failure: str | None
     repair_log: tuple[Repair, ...]
     interference_log: tuple[InterferenceEvent, ...]
+    mask_errors: Mapping[str, int] = field(default_factory=dict)
 
     def summary(self) -> dict[str, object]:
         """The JSON record of ``vlbc eval``."""
@@ -85,6 +92,7 @@ class EpisodeResult:
             "failure": self.failure,
             "repair_log": [asdict(r) for r in self.repair_log],
             "interference_log": [asdict(e) for e in self.interference_log],
+            "mask_errors": dict(self.mask_errors),
         }
 
 
@@ -168,6 +176,7 @@ class _Episode:
     injector: Injector | None
     placement: Placement
     observers: tuple[EpisodeObserver, ...]
+    grounder: SimGrounder
 
 
 def _setup(
@@ -179,10 +188,17 @@ def _setup(
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
-    robot = MujocoRobot(sim)
-    grounder: Grounder = SimGrounder(
-        sim, task.labels, CAMERA, config.options.mask_noise_px, np.random.default_rng(rng.integers(2**32))
+    realistic = config.perception == "realistic"
+    robot = MujocoRobot(sim, stereo=StereoParams() if realistic else None)
+    sim_grounder = SimGrounder(
+        sim,
+        task.labels,
+        CAMERA,
+        config.options.mask_noise_px,
+        np.random.default_rng(rng.integers(2**32)),
+        errors=MaskErrorModel() if realistic else None,
     )
+    grounder: Grounder = sim_grounder
     for observer in observers:
         grounder = observer.wrap_grounder(grounder, tree_ir)
     ctx = RuntimeContext(
@@ -205,7 +221,19 @@ def _setup(
         else None
     )
     return _Episode(
-        tree_ir, demo, task, description, config, sim, robot, ctx, tree, injector, placement, observers
+        tree_ir,
+        demo,
+        task,
+        description,
+        config,
+        sim,
+        robot,
+        ctx,
+        tree,
+        injector,
+        placement,
+        observers,
+        sim_grounder,
     )
 
 
@@ -270,6 +298,7 @@ def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
         failure=failure,
         repair_log=tuple(ep.ctx.repairs),
         interference_log=tuple(ep.injector.events) if ep.injector else (),
+        mask_errors={k: v for k, v in sorted(ep.grounder.events.items()) if k != "boundary"},
     )
 
 

@@ -29,13 +29,14 @@ class EvalReport:
         return int(sum(bool(e.success) for e in self.episodes))
 
     def to_json(self) -> dict[str, object]:
-        """The eval JSON: ``{task, setting, method, interference, options, trials, successes,
+        """The eval JSON: ``{task, setting, method, interference, perception, options, trials, successes,
         environment, episodes}``; ``environment`` is :func:`.environment.environment`'s object."""
         return {
             "task": self.task,
             "setting": self.config.setting,
             "method": self.config.method,
             "interference": self.config.interference,
+            "perception": self.config.perception,
             "options": self.config.options.__dict__,
             "trials": len(self.episodes),
             "successes": self.successes,

@@ -34,6 +34,8 @@ def column(record: Record) -> str:
         parts.append(f"noise {options['mask_noise_px']} px")
     if record.get("interference"):
         parts.append(f"interference {record['interference']}")
+    if record.get("perception", "oracle") != "oracle":
+        parts.append(f"{record['perception']} perception")
     return f"{', '.join(parts)} · {record['setting'].upper()}"
 
 

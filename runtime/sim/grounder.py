@@ -2,12 +2,15 @@
 
 Given a language prompt it picks the scene object whose label words occur in the
 prompt (open-vocabulary matching by words) and returns that object's visible
-pixels, optionally perturbed like a real segmenter's mask.
+pixels: exactly (the oracle), perturbed by a uniform erosion/dilation (``--mask-noise``),
+or degraded like a real segmenter's mask by a
+:class:`~vlbc.runtime.sim.mask_errors.MaskErrorModel` (realistic perception).
 """
 
 from __future__ import annotations
 
 import re
+from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
@@ -16,6 +19,7 @@ from numpy.typing import NDArray
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.grounder import perturb_mask
 from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.sim.mask_errors import MaskErrorModel, MaskScene, Rgb, degrade
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.base import GroundingLabel
 
@@ -28,7 +32,11 @@ class SimGrounder:
         labels: the scene bodies it can recognise, by words.
         camera: the camera the observations come from.
         noise_px: maximum mask erosion/dilation in pixels (0: exact masks).
-        rng: randomness for the mask noise.
+        rng: randomness for the mask noise and the error model.
+        errors: a real segmenter's errors to play (None: none beyond ``noise_px``).
+
+    Attributes:
+        events: how often each error of the model happened (``missed``, ``merged``, ...).
     """
 
     def __init__(
@@ -38,12 +46,18 @@ class SimGrounder:
         camera: str,
         noise_px: int = 0,
         rng: np.random.Generator | None = None,
+        errors: MaskErrorModel | None = None,
     ) -> None:
         self._sim = sim
         self._labels = tuple(labels)
         self._camera = camera
         self._noise_px = noise_px
         self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._errors = errors
+        self._objects = tuple(sim.body_id(b.name) for b in sim.scene.bodies)
+        self._colours = {i: _mean_colour(sim, i) for i in self._objects} if errors is not None else {}
+        self._largest_px: dict[int, int] = {}
+        self.events: Counter[str] = Counter()
 
     def _match(self, prompt: str) -> GroundingLabel:
         words = set(re.findall(r"[a-z]+", prompt.lower()))
@@ -61,9 +75,27 @@ class SimGrounder:
         """
         label = self._match(prompt)
         body_ids = self._sim.render_body_ids(self._camera)
-        mask = body_ids == self._sim.body_id(label.body)
+        target = self._sim.body_id(label.body)
+        mask = body_ids == target if self._errors is None else self._degraded(body_ids, target, self._errors)
         if self._noise_px > 0:
             mask = perturb_mask(mask, self._rng, self._noise_px)
         if not mask.any():
             raise ObjectLostError(prompt, "the object is not visible from the camera")
         return mask
+
+    def _degraded(
+        self, body_ids: NDArray[np.int32], target: int, errors: MaskErrorModel
+    ) -> NDArray[np.bool_]:
+        area_px = int((body_ids == target).sum())
+        self._largest_px[target] = max(self._largest_px.get(target, 0), area_px)
+        scene = MaskScene(body_ids, self._objects, self._colours)
+        out = degrade(errors, scene, target, self._largest_px[target], self._rng)
+        self.events.update(out.events)
+        return out.mask
+
+
+def _mean_colour(sim: Simulation, body_id: int) -> Rgb:
+    """The mean RGB of the geoms of a root body (what a look-alike is judged by)."""
+    geoms = sim.model.body_rootid[sim.model.geom_bodyid] == body_id
+    r, g, b = sim.model.geom_rgba[geoms, :3].mean(axis=0)
+    return (float(r), float(g), float(b))

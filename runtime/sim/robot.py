@@ -3,16 +3,41 @@
 :class:`MujocoRobot` holds its :class:`~vlbc.runtime.sim.physics.Simulation` privately
 and forwards only what the real hardware would offer (joint state, commands, grippers,
 clock, calibrated cameras), so whatever holds the robot holds no handle on object state.
+
+Its depth comes either from the renderer's depth buffer (the oracle) or, as on the real
+P1, from stereo matching of the rig's left and right colour images
+(:class:`~vlbc.runtime.perception.stereo.StereoMatcher`).
 """
 
 from __future__ import annotations
 
+from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.perception.stereo import StereoMatcher, StereoParams, StereoRig
 from vlbc.runtime.robot.protocol import CameraCalibration
 from vlbc.runtime.sim.physics import Simulation
 
-__all__ = ["MujocoRobot"]
+__all__ = ["MujocoRobot", "NoStereoPairError"]
+
+
+class NoStereoPairError(VlbcError):
+    """Stereo depth was asked of a camera that is not the left camera of a stereo pair.
+
+    Args:
+        camera: the camera asked for.
+        robot: the robot description's name.
+        choices: the left cameras of the description's stereo pairs.
+    """
+
+    def __init__(self, camera: str, robot: str, choices: tuple[str, ...]) -> None:
+        self.camera = camera
+        self.choices = choices
+        pairs = ", ".join(choices) if choices else "none: add `stereo: {left, right}` to a camera rig"
+        super().__init__(
+            f"robot {robot}: camera '{camera}' has no stereo partner for realistic depth"
+            f" (stereo pairs: {pairs})"
+        )
 
 
 class MujocoRobot:
@@ -20,10 +45,13 @@ class MujocoRobot:
 
     Args:
         sim: the simulation; its physics is stepped by whoever runs the world (the episode).
+        stereo: depth by stereo matching with these parameters; None: the renderer's exact depth.
     """
 
-    def __init__(self, sim: Simulation) -> None:
+    def __init__(self, sim: Simulation, stereo: StereoParams | None = None) -> None:
         self._sim = sim
+        self._stereo = stereo
+        self._matchers: dict[str, tuple[str, StereoMatcher]] = {}
         description = sim.description
         self._arms = tuple(description.arms)
         self._cameras = tuple(c.name for c in description.cameras)
@@ -74,5 +102,33 @@ class MujocoRobot:
         return self._calibrations[camera]
 
     def observe(self, camera: str, with_rgb: bool = False) -> CameraObservation:
-        """A rendered depth frame (and RGB when asked) with the camera's calibration."""
-        return self._sim.observe(camera, with_rgb=with_rgb)
+        """A depth frame (and RGB when asked) with the camera's calibration.
+
+        Raises:
+            NoStereoPairError: stereo depth is on and ``camera`` is not a stereo pair's left camera.
+        """
+        if self._stereo is None:
+            return self._sim.observe(camera, with_rgb=with_rgb)
+        right, matcher = self._matcher(camera, self._stereo)
+        left_rgb, right_rgb = self._sim.render_rgb(camera), self._sim.render_rgb(right)
+        calibration = self.calibration(camera)
+        return CameraObservation(
+            depth_m=matcher.depth_m(left_rgb, right_rgb),
+            K=calibration.K,
+            T_world_cam=calibration.T_world_cam,
+            time_s=self.time_s,
+            rgb=left_rgb if with_rgb else None,
+        )
+
+    def _matcher(self, camera: str, params: StereoParams) -> tuple[str, StereoMatcher]:
+        """The right camera's name and the matcher of the pair whose left camera is ``camera``."""
+        if camera not in self._matchers:
+            description = self._sim.description
+            pair = description.stereo_partner(camera)
+            if pair is None:
+                lefts = tuple(r.stereo.left for r in description.camera_rigs if r.stereo is not None)
+                raise NoStereoPairError(camera, description.name, lefts)
+            right, baseline_m = pair
+            rig = StereoRig(K=self.calibration(camera).K, baseline_m=baseline_m)
+            self._matchers[camera] = (right.name, StereoMatcher(rig, params))
+        return self._matchers[camera]

@@ -131,3 +131,12 @@ def test_observers_are_called_in_order_see_only_the_robot_and_are_closed_when_cu
     robot = first.robots[0]
     assert not isinstance(robot, Simulation)
     assert not any(hasattr(robot, name) for name in ("object_pose", "body_positions", "privileged", "model"))
+
+
+def test_pouring_succeeds_under_realistic_perception_and_records_mask_errors(
+    pouring_tree: TreeIR,
+) -> None:
+    result = run_episode(pouring_tree, EpisodeConfig(seed=101, perception="realistic"))
+    assert result.success, result.reason
+    assert set(result.mask_errors) <= {"partial", "missed", "merged", "false_positive"}
+    assert result.summary()["mask_errors"] == dict(result.mask_errors)

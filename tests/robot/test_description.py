@@ -17,7 +17,13 @@ import numpy as np
 import pytest
 
 from vlbc.compiler.errors import VlbcError
-from vlbc.robots.description import RobotDescription, RobotDescriptionError, load_robot, load_robot_file
+from vlbc.robots.description import (
+    CameraRig,
+    RobotDescription,
+    RobotDescriptionError,
+    load_robot,
+    load_robot_file,
+)
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.robot import MujocoRobot
@@ -108,10 +114,25 @@ def test_the_gripper_type_sets_the_tcp_and_the_finger_stroke() -> None:
         sim.close()
 
 
-def test_p1_keeps_one_third_person_camera_on_world_mounts() -> None:
+def test_p1_has_one_third_person_stereo_pair_on_world_mounts() -> None:
     p1 = load_robot("p1")
-    assert [c.name for c in p1.cameras] == ["scene"] and p1.frames == {}
+    assert [c.name for c in p1.cameras] == ["scene", "scene_right"] and p1.frames == {}
     assert all(mount.base.parent == "world" for mount in p1.arms.values())
+    right, baseline_m = p1.stereo_partner("scene") or (None, 0.0)
+    assert right is not None and right.name == "scene_right" and baseline_m == pytest.approx(0.12)
+    T_left, T_right = p1.camera("scene").T_world_cam, right.T_world_cam
+    np.testing.assert_allclose(T_left[:3, :3], T_right[:3, :3])
+    np.testing.assert_allclose(
+        T_left[:3, :3].T @ (T_right[:3, 3] - T_left[:3, 3]), [0.12, 0.0, 0.0], atol=1e-12
+    )
+    assert p1.stereo_partner("scene_right") is None
+
+
+def test_a_stereo_pair_that_is_not_rectified_is_refused() -> None:
+    rig = load_robot("p1").model_dump()["camera_rigs"][0]
+    rig["cameras"][1]["offset"] = {"xyz": [0.12, 0.01, 0.0], "rpy": [0.0, 0.0, 0.0]}
+    with pytest.raises(ValueError, match="rectified pair"):
+        CameraRig.model_validate(rig)
 
 
 def _with(update: dict[str, object]) -> dict[str, object]:

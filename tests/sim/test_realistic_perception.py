@@ -1,0 +1,67 @@
+"""Realistic perception in the simulation: stereo depth from the P1 rig and a segmenter's errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vlbc.robots.description import load_robot
+from vlbc.runtime.perception.stereo import StereoParams
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.mask_errors import MaskErrorModel
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot, NoStereoPairError
+from vlbc.runtime.sim.tasks.registry import make_task
+
+
+@pytest.fixture(scope="module")
+def pouring_sim() -> Simulation:
+    task = make_task("pouring")
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    sim.step(0.3)
+    return sim
+
+
+def test_stereo_depth_finds_the_objects_within_a_centimetre(pouring_sim: Simulation) -> None:
+    exact = pouring_sim.render_depth("scene")
+    stereo = MujocoRobot(pouring_sim, stereo=StereoParams()).observe("scene").depth_m
+    ids = pouring_sim.render_body_ids("scene")
+    for name in ("bottle", "mug"):
+        on_object = ids == pouring_sim.body_id(name)
+        valid = on_object & (stereo > 0)
+        assert valid.sum() > 0.9 * on_object.sum(), name
+        assert np.median(np.abs(stereo[valid] - exact[valid])) < 0.01, name
+
+
+def test_stereo_depth_is_not_the_depth_buffer(pouring_sim: Simulation) -> None:
+    exact = pouring_sim.render_depth("scene")
+    stereo = MujocoRobot(pouring_sim, stereo=StereoParams()).observe("scene").depth_m
+    valid = stereo > 0
+    assert 0.3 < valid.mean() < 0.95  # holes where matching fails (background, borders)
+    assert np.abs(stereo[valid] - exact[valid]).max() > 0.01
+
+
+def test_a_camera_without_a_stereo_partner_is_a_named_error(pouring_sim: Simulation) -> None:
+    robot = MujocoRobot(pouring_sim, stereo=StereoParams())
+    with pytest.raises(NoStereoPairError, match="stereo pairs: scene"):
+        robot.observe("scene_right")
+
+
+def test_the_oracle_robot_reads_the_depth_buffer(pouring_sim: Simulation) -> None:
+    observed = MujocoRobot(pouring_sim).observe("scene").depth_m
+    assert np.array_equal(observed, pouring_sim.render_depth("scene"))
+
+
+def test_the_grounder_with_errors_returns_a_close_mask_and_counts_what_happened(
+    pouring_sim: Simulation,
+) -> None:
+    labels = make_task("pouring").labels
+    grounder = SimGrounder(
+        pouring_sim, labels, "scene", rng=np.random.default_rng(3), errors=MaskErrorModel()
+    )
+    robot = MujocoRobot(pouring_sim)
+    truth = pouring_sim.render_body_ids("scene") == pouring_sim.body_id("mug")
+    mask = grounder.ground("the red mug", robot.observe("scene"))
+    iou = (mask & truth).sum() / (mask | truth).sum()
+    assert 0.7 < iou < 1.0
+    assert grounder.events["boundary"] == 1
