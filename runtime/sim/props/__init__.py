@@ -14,5 +14,9 @@ catalogue each of their objects uses (:mod:`vlbc.runtime.sim.tasks.declaration`)
 - :mod:`~vlbc.runtime.sim.props.pens`: pens and pen caps;
 - :mod:`~vlbc.runtime.sim.props.spoons`: spoons and shovels lying flat;
 - :mod:`~vlbc.runtime.sim.props.pumps`: pump bottles with a sprung head;
-- :mod:`~vlbc.runtime.sim.props.boxes`: boxes with two carrying handles.
+- :mod:`~vlbc.runtime.sim.props.boxes`: boxes with two carrying handles;
+- :mod:`~vlbc.runtime.sim.props.threaded`: bottles with a screw cap on a thread;
+- :mod:`~vlbc.runtime.sim.props.funnel`: funnels, their holder and the bottle they stand on;
+- :mod:`~vlbc.runtime.sim.props.scoop` / :mod:`~vlbc.runtime.sim.props.bowls`: the scoop spoon, bowls;
+- :mod:`~vlbc.runtime.sim.props.contents`: what lies inside an open container.
 """
