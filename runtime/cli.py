@@ -54,6 +54,7 @@ def _options(args: argparse.Namespace) -> RunOptions:
 
     return RunOptions(
         closed_loop=not args.no_closed_loop,
+        repair=not args.no_repair,
         interpolation_n=args.n,
         collision_compensation=not args.no_collision_compensation,
         state_aware=not args.no_state_aware,
@@ -235,7 +236,14 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--method", default="vlbiman", help="vlbiman or replay (open-loop demo replay); eval: a comma list"
     )
-    p.add_argument("--no-closed-loop", action="store_true", help="ablation: no re-observation (Eq. 10)")
+    p.add_argument(
+        "--no-closed-loop", action="store_true", help="ablation: perceive each object once (no Eq. 10)"
+    )
+    p.add_argument(
+        "--no-repair",
+        action="store_true",
+        help="ablation: ground at each skill but never rebuild a running subtree",
+    )
     p.add_argument("--n", type=int, default=None, help="override the interpolation density n (Eq. 8)")
     p.add_argument("--no-collision-compensation", action="store_true", help="ablation: no Eq. 9")
     p.add_argument("--no-state-aware", action="store_true", help="ablation: position-only rigid transform")

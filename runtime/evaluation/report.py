@@ -18,6 +18,7 @@ Record = Mapping[str, Any]
 _DEFAULTS = RunOptions().__dict__
 _FLAGS = {
     "closed_loop": "no closed loop",
+    "repair": "no repair",
     "collision_compensation": "no collision comp.",
     "state_aware": "no state-aware",
 }

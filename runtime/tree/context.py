@@ -22,7 +22,10 @@ class RunOptions:
     """Method switches (the full method by default; ablations turn parts off).
 
     Attributes:
-        closed_loop: re-observe SC skills and repair on deviation (Eq. 10).
+        closed_loop: ground each SC skill's object when the skill starts, re-observe it during the
+            approach and repair on deviation (Eq. 10); False: perceive each object once (ablation).
+        repair: with the closed loop, rebuild a running SC subtree when its object moved past the
+            tolerance; False: ground at each skill but never rebuild (ablation ``--no-repair``).
         interpolation_n: override of the spec's n (Eq. 8); None keeps the spec's.
         collision_compensation: apply Eq. 9 to pre-grasp goals.
         state_aware: adapt with orientation and size (Eq. 7); False: position-only rigid transform.
@@ -34,6 +37,7 @@ class RunOptions:
     """
 
     closed_loop: bool = True
+    repair: bool = True
     interpolation_n: int | None = None
     collision_compensation: bool = True
     state_aware: bool = True

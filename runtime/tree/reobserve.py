@@ -58,7 +58,7 @@ class ReObserve(py_trees.decorators.Decorator):
 
     def update(self) -> Status:
         status = self.decorated.status
-        if status != Status.RUNNING or not self.ctx.options.closed_loop:
+        if status != Status.RUNNING or not (self.ctx.options.closed_loop and self.ctx.options.repair):
             return status
         if self.ctx.io.time_s + 1e-9 < self._next_s:
             return Status.RUNNING

@@ -21,6 +21,7 @@ from vlbc.runtime.evaluation.episode import (
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.robot.protocol import Robot
 from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation
+from vlbc.runtime.tree.context import RunOptions
 
 RUNTIME = Path(__file__).resolve().parents[2] / "runtime"
 # Modules that make up the robot's mind: leaves, adaptation, planning, perception.
@@ -140,3 +141,10 @@ def test_pouring_succeeds_under_realistic_perception_and_records_mask_errors(
     assert result.success, result.reason
     assert set(result.mask_errors) <= {"partial", "missed", "merged", "false_positive"}
     assert result.summary()["mask_errors"] == dict(result.mask_errors)
+
+
+def test_without_repair_the_moved_object_is_struck_but_no_subtree_is_rebuilt(pouring_tree: TreeIR) -> None:
+    config = EpisodeConfig(seed=2, interference=1, options=RunOptions(repair=False))
+    result = run_episode(pouring_tree, config)
+    assert len(result.interference_log) == 1
+    assert result.repairs == 0
