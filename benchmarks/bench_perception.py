@@ -1,0 +1,106 @@
+"""Per-frame cost of perception at the camera resolution: oracle against realistic.
+
+Run: ``python benchmarks/bench_perception.py [--repeats R]``. On the pouring demo scene
+it prints, in milliseconds (median over repeats), each stage of one observation + one
+grounding + one anchor, for both perception modes:
+
+- oracle: depth-buffer render, segmentation render, anchor;
+- realistic: left + right colour renders, SGBM depth, segmentation render + the segmenter
+  error model, anchor.
+
+The budget of the issue is 30 ms per frame for what realistic perception adds on top of
+rendering the images (the renders stand in for the camera driver, which a real
+system does not pay for in software): ``SGBM + error model``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
+
+import argparse
+import platform
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from vlbc.robots.description import load_robot
+from vlbc.runtime.perception.anchors import compute_anchor
+from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.perception.stereo import StereoMatcher, StereoParams, StereoRig
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.mask_errors import MaskErrorModel
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.tasks.registry import make_task
+
+CAMERA = "scene"
+
+
+def _median_ms(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append((time.perf_counter() - t0) * 1000)
+    return statistics.median(times), out
+
+
+def _scene() -> Simulation:
+    task = make_task("pouring")
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    sim.step(0.3)
+    return sim
+
+
+def bench(repeats: int) -> None:
+    """Print the stage timings of both modes."""
+    sim = _scene()
+    labels = make_task("pouring").labels
+    cam = sim.description.camera(CAMERA)
+    pair = sim.description.stereo_partner(CAMERA)
+    assert pair is not None, "the P1 rig has a stereo pair"
+    right, baseline_m = pair
+    matcher = StereoMatcher(StereoRig(cam.intrinsics, baseline_m), StereoParams())
+    oracle = SimGrounder(sim, labels, CAMERA)
+    realistic = SimGrounder(sim, labels, CAMERA, rng=np.random.default_rng(0), errors=MaskErrorModel())
+
+    rows: list[tuple[str, float]] = []
+    t, depth = _median_ms(lambda: sim.render_depth(CAMERA), repeats)
+    rows.append(("oracle: depth render", t))
+    obs = CameraObservation(depth, cam.intrinsics, cam.T_world_cam, sim.time_s)
+    t, mask = _median_ms(lambda: oracle.ground("the mug", obs), repeats)
+    rows.append(("oracle: segmentation render (grounding)", t))
+    t, _ = _median_ms(lambda: compute_anchor(mask, obs, "centroid", True, prompt="mug"), repeats)
+    rows.append(("oracle: anchor", t))
+
+    t, images = _median_ms(lambda: (sim.render_rgb(CAMERA), sim.render_rgb(right.name)), repeats)
+    rows.append(("realistic: left + right colour renders", t))
+    t_sgbm, stereo_depth = _median_ms(lambda: matcher.depth_m(*images), repeats)
+    rows.append(("realistic: SGBM depth + filtering", t_sgbm))
+    t_seg, _ = _median_ms(lambda: sim.render_body_ids(CAMERA), repeats)
+    t_ground, mask_r = _median_ms(lambda: realistic.ground("the mug", obs), repeats)
+    rows.append(("realistic: segmentation render + error model", t_ground))
+    obs_r = CameraObservation(stereo_depth, cam.intrinsics, cam.T_world_cam, sim.time_s)
+    t, _ = _median_ms(lambda: compute_anchor(mask_r, obs_r, "centroid", True, prompt="mug"), repeats)
+    rows.append(("realistic: anchor", t))
+
+    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {cam.width}x{cam.height}")
+    for name, ms in rows:
+        print(f"{name:48s} {ms:7.1f} ms")
+    added = t_sgbm + max(t_ground - t_seg, 0.0)
+    print(f"{'realistic adds (SGBM + error model)':48s} {added:7.1f} ms  (budget 30 ms)")
+    sim.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=20)
+    bench(parser.parse_args().repeats)
+
+
+if __name__ == "__main__":
+    main()
