@@ -100,9 +100,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     result = run_episode(tree, _config(args, args.seed), observers=observers)
     for event in result.interference_log:
-        print(
-            f"interference at {event.time_s:.2f} s: object moved by {[round(v, 3) for v in event.offset_m]} m"
-        )
+        offset = [round(v, 3) for v in event.offset_m]
+        print(f"interference at {event.time_s:.2f} s: {event.body} moved by {offset} m")
+    for event in result.strikes_skipped:
+        print(f"interference at {event.time_s:.2f} s on {event.body} skipped: {event.skipped}")
     for rep in result.repair_log:
         print(
             f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt, anchor moved {rep.deviation_m * 1000:.0f} mm"

@@ -30,12 +30,12 @@ from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.grounder import SimGrounder
-from vlbc.runtime.sim.interference import Injector, InterferenceEvent
+from vlbc.runtime.sim.interference import Injector, InterferenceEvent, NoInterferenceError, Workspace
 from vlbc.runtime.sim.mask_errors import MaskErrorModel
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import Placement, Task
-from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.sim.tasks.registry import make_task, task_names
 from vlbc.runtime.tree.builder import build_tree
 from vlbc.runtime.tree.context import Repair, RunOptions, RuntimeContext, demo_anchors
 from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
@@ -77,6 +77,12 @@ class EpisodeResult:
     repair_log: tuple[Repair, ...]
     interference_log: tuple[InterferenceEvent, ...]
     mask_errors: Mapping[str, int] = field(default_factory=dict)
+    strikes_skipped: tuple[InterferenceEvent, ...] = ()
+
+    @property
+    def strikes(self) -> int:
+        """Disturbances delivered (an object moved)."""
+        return len(self.interference_log)
 
     def summary(self) -> dict[str, object]:
         """The JSON record of ``vlbc eval``."""
@@ -91,7 +97,9 @@ class EpisodeResult:
             "tree_status": self.tree_status,
             "failure": self.failure,
             "repair_log": [asdict(r) for r in self.repair_log],
+            "strikes": self.strikes,
             "interference_log": [asdict(e) for e in self.interference_log],
+            "strikes_skipped": [asdict(e) for e in self.strikes_skipped],
             "mask_errors": dict(self.mask_errors),
         }
 
@@ -214,12 +222,7 @@ def _setup(
         tree = py_trees.trees.BehaviourTree(ReplayDemo(ctx, demo))
     else:
         tree = build_tree(ctx)
-    spec = task.interference
-    injector = (
-        Injector(spec, np.random.default_rng(rng.integers(2**32)), config.interference)
-        if (config.interference > 0 and spec is not None)
-        else None
-    )
+    injector = _injector(task, config, rng) if config.interference > 0 else None
     return _Episode(
         tree_ir,
         demo,
@@ -234,6 +237,20 @@ def _setup(
         placement,
         observers,
         sim_grounder,
+    )
+
+
+def _injector(task: Task, config: EpisodeConfig, rng: np.random.Generator) -> Injector:
+    """The interference of ``config`` for ``task``; its generator is the episode's next draw."""
+    if not task.interference:
+        capable = [name for name in task_names() if make_task(name).interference]
+        raise NoInterferenceError(task.name, capable)
+    centres = task.trial_centres()
+    workspaces = {
+        s.body: Workspace.around(centres[s.body], task.jitter_m, s.max_offset_m) for s in task.interference
+    }
+    return Injector(
+        task.interference, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces
     )
 
 
@@ -298,6 +315,7 @@ def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
         failure=failure,
         repair_log=tuple(ep.ctx.repairs),
         interference_log=tuple(ep.injector.events) if ep.injector else (),
+        strikes_skipped=tuple(ep.injector.skipped) if ep.injector else (),
         mask_errors={k: v for k, v in sorted(ep.grounder.events.items()) if k != "boundary"},
     )
 

@@ -1,69 +1,208 @@
-"""The interference injector: moves an object once during an arm's approach.
+"""The interference injector: a person moving the task's objects while the robot works.
+
+As the paper defines it, **one interference disturbs every object of the task once**;
+``--interference K`` disturbs each declared object K times. Each object's strikes fire at
+seeded random points of the approach of the arm that will take it (the fraction of that
+arm's initial distance to the object it has covered, uniform in ``[0, max_progress]``),
+so they land while the object still rests before the approach begins, early or late in it,
+not bunched at the start; two strikes on one object are at least
+:data:`MIN_GAP_S` apart, so each can be seen.
+
+A strike moves the object (and what it carries, e.g. the water in a bottle) 4–8 cm in a
+seeded random direction, on the table top, only while the object rests (slower than
+:data:`REST_SPEED_M_S`) and has not been touched by a gripper, and only to a spot that stays
+on the table, inside the task's workspace (the region trial placements are drawn from,
+widened by the largest offset), clear of the other objects and of the grippers. A strike
+that finds no such spot, or whose object was taken first, is recorded as skipped.
 
 It is part of the evaluator, not of the runtime: it reads true poses (the
-``interference`` privilege) to decide when to strike, and is the only code
+``interference`` privilege) to decide when and where to strike, and is the only code
 allowed to displace an object during an episode.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
+from vlbc.runtime.sim.mjcf import TABLE_HALF_XY_M
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.tasks.base import InterferenceSpec
+from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement
+
+MIN_GAP_S = 0.6
+"""Least time between two strikes on one object (three camera periods)."""
+REST_SPEED_M_S = 0.02
+"""An object moving faster is not at rest and is not struck."""
+EDGE_MARGIN_M = 0.02
+CLEARANCE_M = 0.01
+GRIPPER_CLEARANCE_M = 0.04
+OFFSET_TRIES = 30
+
+
+class NoInterferenceError(VlbcError):
+    """``--interference`` was asked of a task that declares no way to disturb its objects.
+
+    Args:
+        task: the task's name.
+        choices: the tasks that declare disturbances.
+    """
+
+    def __init__(self, task: str, choices: Sequence[str]) -> None:
+        self.task = task
+        self.choices = tuple(choices)
+        super().__init__(
+            f"task {task} declares no disturbances, so --interference cannot apply"
+            f" (tasks that do: {', '.join(self.choices)})"
+        )
 
 
 @dataclass(frozen=True)
 class InterferenceEvent:
-    """What the injector did: when, and by how much."""
+    """One strike: when, which object, by how much (or why it was skipped)."""
 
     time_s: float
     offset_m: tuple[float, float, float]
+    body: str = ""
+    skipped: str = ""
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Where a displaced object may land: a box in x and y (the trial region + the largest offset)."""
+
+    lo_xy_m: tuple[float, float]
+    hi_xy_m: tuple[float, float]
+
+    @staticmethod
+    def around(start: ObjectPlacement, jitter_m: float, max_offset_m: float) -> Workspace:
+        """The trial region of an object placed at ``start`` with ``±jitter_m``, widened by the offset."""
+        reach = jitter_m + max_offset_m
+        x, y = start.xy_m
+        return Workspace((x - reach, y - reach), (x + reach, y + reach))
+
+    def contains(self, xy_m: Array, radius_m: float) -> bool:
+        """Whether a footprint of ``radius_m`` at ``xy_m`` is inside the workspace and on the table."""
+        table = np.asarray(TABLE_HALF_XY_M) - radius_m - EDGE_MARGIN_M
+        inside_table = bool(np.all(np.abs(xy_m) <= table))
+        return inside_table and bool(np.all(xy_m >= self.lo_xy_m) and np.all(xy_m <= self.hi_xy_m))
+
+
+@dataclass
+class _Target:
+    spec: InterferenceSpec
+    workspace: Workspace
+    progress: list[float]  # the strikes still due, as approach fractions, ascending
+    start_dist_m: float | None = None
+    last_strike_s: float = -np.inf
+    taken: bool = False
 
 
 class Injector:
-    """Displace ``spec.body`` (and what it carries) by 4–8 cm once the arm is part-way there.
+    """Disturb each declared object ``count`` times during the episode.
 
     Args:
-        spec: the task's declared interference.
-        rng: the episode's randomness.
-        count: how many displacements to apply (``--interference K``).
+        specs: the task's declared disturbances, one per object.
+        rng: the episode's randomness for interference.
+        count: K of ``--interference K``.
+        workspaces: per object body, where it may be moved to.
     """
 
-    def __init__(self, spec: InterferenceSpec, rng: np.random.Generator, count: int) -> None:
-        self.spec = spec
+    def __init__(
+        self,
+        specs: Sequence[InterferenceSpec],
+        rng: np.random.Generator,
+        count: int,
+        workspaces: Mapping[str, Workspace],
+    ) -> None:
         self.rng = rng
-        self.remaining = count
         self.events: list[InterferenceEvent] = []
-        self._start_dist_m: float | None = None
-
-    def _distance_m(self, sim: Simulation) -> float:
-        p_obj = sim.object_pose(self.spec.body)[:3, 3]
-        return float(np.linalg.norm(sim.tcp_pose(self.spec.arm)[:3, 3] - p_obj))
+        self.skipped: list[InterferenceEvent] = []
+        self._targets = [
+            _Target(s, workspaces[s.body], sorted(rng.uniform(0.0, s.max_progress, size=count).tolist()))
+            for s in specs
+        ]
+        self.planned = count * len(self._targets)
 
     def update(self, sim: Simulation) -> None:
-        """Check the trigger and strike (called by the episode loop every control period)."""
-        if self.remaining <= 0:
-            return
+        """Strike what is due (called by the episode loop every control period)."""
         with sim.privileged("interference"):
-            dist = self._distance_m(sim)
-            if self._start_dist_m is None:
-                self._start_dist_m = dist
-            progress = 1.0 - dist / self._start_dist_m
-            done = len(self.events)
-            if progress >= self.spec.trigger_fraction * (done + 1) / (self.remaining + done):
-                self._strike(sim)
+            for target in self._targets:
+                if target.progress:
+                    self._update_target(sim, target)
 
-    def _offset(self) -> Array:
-        angle = self.rng.uniform(-np.pi, np.pi)
-        length = self.rng.uniform(self.spec.min_offset_m, self.spec.max_offset_m)
-        return np.array([length * np.cos(angle), length * np.sin(angle), 0.0])
+    def _update_target(self, sim: Simulation, target: _Target) -> None:
+        spec = target.spec
+        if sim.touching(spec.body, f"{spec.arm}/") or sim.touching(spec.body, f"{_other(spec.arm)}/"):
+            target.taken = True
+        if target.taken:
+            self._skip_all(sim, target, "the object was already taken by a gripper")
+            return
+        dist_m = float(np.linalg.norm(sim.tcp_pose(spec.arm)[:3, 3] - sim.object_pose(spec.body)[:3, 3]))
+        if target.start_dist_m is None:
+            target.start_dist_m = dist_m
+        progress = 1.0 - dist_m / target.start_dist_m
+        due = progress >= target.progress[0] and sim.time_s - target.last_strike_s >= MIN_GAP_S
+        if due and sim.body_speed_m_s(spec.body) < REST_SPEED_M_S:
+            target.progress.pop(0)
+            self._strike(sim, target)
 
-    def _strike(self, sim: Simulation) -> None:
-        offset = self._offset()
-        sim.move_bodies((self.spec.body, *self.spec.carried), offset)
-        self.events.append(InterferenceEvent(sim.time_s, tuple(float(v) for v in offset)))  # type: ignore[arg-type]
-        self.remaining -= 1
+    def _strike(self, sim: Simulation, target: _Target) -> None:
+        spec = target.spec
+        offset = self._free_offset(sim, target)
+        if offset is None:
+            self._record_skip(sim, spec.body, "no free spot on the table within the workspace")
+            return
+        sim.move_bodies((spec.body, *spec.carried), offset)
+        target.last_strike_s = sim.time_s
+        self.events.append(InterferenceEvent(sim.time_s, _triple(offset), spec.body))
+
+    def _free_offset(self, sim: Simulation, target: _Target) -> Array | None:
+        """A random 4–8 cm horizontal offset that lands the object on a free spot (None: none found)."""
+        spec = target.spec
+        xy_m = sim.object_pose(spec.body)[:2, 3]
+        radius_m = sim.footprint_radius_m(spec.body)
+        for _ in range(OFFSET_TRIES):
+            angle = self.rng.uniform(-np.pi, np.pi)
+            length = self.rng.uniform(spec.min_offset_m, spec.max_offset_m)
+            offset = np.array([length * np.cos(angle), length * np.sin(angle), 0.0])
+            new_xy = xy_m + offset[:2]
+            if target.workspace.contains(new_xy, radius_m) and self._clear(sim, spec, new_xy, radius_m):
+                return offset
+        return None
+
+    def _clear(self, sim: Simulation, spec: InterferenceSpec, new_xy: Array, radius_m: float) -> bool:
+        """No other object's footprint and no low gripper within clearance of the new footprint."""
+        for other in self._targets:
+            body = other.spec.body
+            if body == spec.body:
+                continue
+            gap = np.linalg.norm(sim.object_pose(body)[:2, 3] - new_xy) - sim.footprint_radius_m(body)
+            if gap < radius_m + CLEARANCE_M:
+                return False
+        top_z_m = sim.object_pose(spec.body)[2, 3] + 2 * radius_m
+        for arm in (spec.arm, _other(spec.arm)):
+            p_tcp = sim.tcp_pose(arm)[:3, 3]
+            low = p_tcp[2] < top_z_m + GRIPPER_CLEARANCE_M
+            if low and np.linalg.norm(p_tcp[:2] - new_xy) < radius_m + GRIPPER_CLEARANCE_M:
+                return False
+        return True
+
+    def _skip_all(self, sim: Simulation, target: _Target, why: str) -> None:
+        for _ in target.progress:
+            self._record_skip(sim, target.spec.body, why)
+        target.progress.clear()
+
+    def _record_skip(self, sim: Simulation, body: str, why: str) -> None:
+        self.skipped.append(InterferenceEvent(sim.time_s, (0.0, 0.0, 0.0), body, why))
+
+
+def _other(arm: str) -> str:
+    return "right" if arm == "left" else "left"
+
+
+def _triple(v: Array) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))

@@ -17,6 +17,9 @@ from vlbc.runtime.sim.scene import WORLD_CONTACT, SceneSpec, _quat_attr, _vec
 
 # Collision classes: robot links never touch each other; everything else collides.
 ROBOT_CONTACT = 'contype="2" conaffinity="1"'
+TABLE_HALF_XY_M = (0.5, 0.45)
+"""Half extents of the table top in x and y; its top is the world's z = 0."""
+TABLE_HALF_THICKNESS_M = 0.02
 FINGER_RGBA = "0.2 0.2 0.2 1"
 PAD_RGBA = "0.9 0.4 0.1 1"
 
@@ -145,7 +148,7 @@ def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] | N
 <light pos="0 -0.5 2.0" dir="0 0.3 -1" diffuse="0.8 0.8 0.8" castshadow="false"/>
 <light pos="0 0.8 2.0" dir="0 -0.3 -1" diffuse="0.4 0.4 0.4" castshadow="false"/>
 <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" rgba="0.3 0.3 0.3 1" {WORLD_CONTACT}/>
-<geom name="table" type="box" size="0.5 0.45 0.02" pos="0 0 -0.02" material="table" friction="0.8 0.01 0.001" {WORLD_CONTACT}/>
+<geom name="table" type="box" size="{_vec((*TABLE_HALF_XY_M, TABLE_HALF_THICKNESS_M))}" pos="0 0 -0.02" material="table" friction="0.8 0.01 0.001" {WORLD_CONTACT}/>
 {chr(10).join(_camera_xml(c) for c in desc.cameras)}
 {chr(10).join(_arm_body_xml(desc, a) for a in arms)}
 {bodies}

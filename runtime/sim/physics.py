@@ -204,6 +204,44 @@ class Simulation:
             self.data.qvel[dof : dof + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
+    def body_speed_m_s(self, name: str) -> float:
+        """Linear speed of a body's centre of mass (privileged)."""
+        self._require_privilege(f"body_speed_m_s('{name}')")
+        return float(np.linalg.norm(self.data.body(name).cvel[3:]))
+
+    def footprint_radius_m(self, name: str) -> float:
+        """Radius (m) of a vertical cylinder about a body's origin that holds all its geoms (privileged).
+
+        Each geom counts with the corners of its bounding box as it is oriented now.
+        """
+        self._require_privilege(f"footprint_radius_m('{name}')")
+        body = self.model.body(name).id
+        geoms = np.nonzero(self.model.body_rootid[self.model.geom_bodyid] == body)[0]
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])  # (8, 3)
+        radius_m = 0.0
+        for g in geoms:
+            centre, half = self.model.geom_aabb[g, :3], self.model.geom_aabb[g, 3:]
+            corners = (centre + signs * half) @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[
+                g
+            ]
+            radius_m = max(
+                radius_m, float(np.max(np.linalg.norm(corners[:, :2] - self.data.xpos[body, :2], axis=1)))
+            )
+        return radius_m
+
+    def touching(self, name: str, prefix: str) -> bool:
+        """Whether a free body touches a body named ``prefix...``, e.g. ``"left/"`` (privileged)."""
+        self._require_privilege(f"touching('{name}')")
+        target = self.model.body(name).id
+        for contact in self.data.contact[: self.data.ncon]:
+            b1, b2 = (int(self.model.geom_bodyid[g]) for g in (contact.geom1, contact.geom2))
+            roots = self.model.body_rootid[b1], self.model.body_rootid[b2]
+            if target in roots:
+                other = b2 if roots[0] == target else b1
+                if self.model.body(other).name.startswith(prefix):
+                    return True
+        return False
+
     def tcp_pose(self, arm: str) -> Array:
         """World pose (4, 4) of an arm's tool centre point as the simulator sees it (for FK cross-checks)."""
         site = self.data.site(f"{arm}/tcp")

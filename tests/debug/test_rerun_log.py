@@ -60,7 +60,7 @@ def _read_rows(path: Path) -> Rows:
 def logged(
     pouring_tree: TreeIR, tmp_path_factory: pytest.TempPathFactory
 ) -> tuple[Rows, Trace, EpisodeResult]:
-    """One pouring episode with an interference (seed 2 repairs approach_bottle), logged and traced."""
+    """One pouring episode with one interference (seed 103: both objects moved, repaired), logged, traced."""
     pytest.importorskip("rerun")
     if not hasattr(pytest.importorskip("rerun.chunk"), "RrdReader"):
         pytest.skip("this rerun-sdk cannot read .rrd files back in Python (rerun.chunk.RrdReader)")
@@ -68,7 +68,7 @@ def logged(
     sink = RerunSink(folder / "nested" / "run.rrd")
     recorder = TraceRecorder(folder / "run.jsonl", sinks=[sink])
     with _evaluator_only():
-        result = run_episode(pouring_tree, EpisodeConfig(seed=2, interference=1), observers=[recorder])
+        result = run_episode(pouring_tree, EpisodeConfig(seed=103, interference=1), observers=[recorder])
     assert (folder / "nested" / "run.rrd").stat().st_size > 100_000
     return _read_rows(folder / "nested" / "run.rrd"), read_trace(folder / "run.jsonl"), result
 
@@ -172,9 +172,12 @@ def test_status_changes_interference_repairs_and_the_result_are_text_logs(
     events = [
         (r["TextLog:level"][0], r["TextLog:text"][0], _seconds(r["sim_time"])) for r in rows["/log/events"]
     ]
-    assert [e[1].split(" ")[0] for e in events] == ["interference:", "repair", "SUCCESS:"]
-    assert events[1][0] == "WARN" and events[1][1].startswith("repair of approach_bottle")
-    assert events[1][2] == pytest.approx(result.repair_log[0].time_s, abs=1e-3)
+    kinds = [e[1].split(" ")[0] for e in events]
+    assert kinds.count("interference:") == result.strikes == 2
+    assert kinds.count("repair") == result.repairs and kinds[-1] == "SUCCESS:"
+    first_repair = events[kinds.index("repair")]
+    assert first_repair[0] == "WARN" and first_repair[1].startswith("repair of approach_bottle")
+    assert first_repair[2] == pytest.approx(result.repair_log[0].time_s, abs=1e-3)
     assert len(rows["/log/tree"]) == len(trace.statuses)
     root_success = [r for r in rows["/log/tree"] if r["TextLog:text"][0].startswith("0 ")]
     assert root_success[-1]["TextLog:text"][0].endswith("SUCCESS")

@@ -32,9 +32,11 @@ Traced = tuple[Trace, EpisodeResult, Path]
 
 @pytest.fixture(scope="module")
 def traced(pouring_tree: TreeIR, tmp_path_factory: pytest.TempPathFactory) -> Traced:
-    """One pouring episode with an interference (seed 2 repairs approach_bottle), traced."""
+    """One pouring episode with one interference (seed 103: bottle and mug moved once, repaired), traced."""
     path = tmp_path_factory.mktemp("trace") / "run.jsonl"
-    result = run_episode(pouring_tree, EpisodeConfig(seed=2, interference=1), observers=[TraceRecorder(path)])
+    result = run_episode(
+        pouring_tree, EpisodeConfig(seed=103, interference=1), observers=[TraceRecorder(path)]
+    )
     return read_trace(path), result, path
 
 
@@ -45,7 +47,7 @@ def _leaf_ids(tree: TreeIR) -> list[str]:
 def test_header_carries_the_tree_camera_and_run_settings(traced: Traced) -> None:
     trace, _, _ = traced
     h = trace.header
-    assert (h.format, h.version, h.task, h.seed, h.method) == ("vlbc-trace", 1, "pouring", 2, "vlbiman")
+    assert (h.format, h.version, h.task, h.seed, h.method) == ("vlbc-trace", 1, "pouring", 103, "vlbiman")
     assert TreeIR.model_validate(h.tree).task == "pouring"
     assert (h.camera.width, h.camera.height) == (640, 480)
     assert np.array(h.camera.K).shape == (3, 3) and np.array(h.camera.T_world_cam).shape == (4, 4)
@@ -90,7 +92,7 @@ def test_an_interference_is_recorded_and_followed_by_a_repair_with_its_cause(
     traced: Traced, pouring_tree: TreeIR
 ) -> None:
     trace, result, _ = traced
-    assert len(trace.interference) == 1
+    assert len(trace.interference) == result.strikes == 2
     assert len(trace.repairs) == result.repairs >= 1
     repair = trace.repairs[0]
     assert repair.skill == "approach_bottle"

@@ -47,7 +47,7 @@ def replay(pouring_tree: TreeIR, tmp_path_factory: pytest.TempPathFactory) -> tu
     save_tree(pouring_tree, tree)
     trace_path, page = tmp / "run.jsonl", tmp / "run.html"
     video = tmp / "run.mp4"
-    argv = ["run", str(tree), "--seed", "2", "--interference", "1", "--trace", str(trace_path)]
+    argv = ["run", str(tree), "--seed", "103", "--interference", "1", "--trace", str(trace_path)]
     assert main([*argv, "--video", str(video)]) == 0
     assert video.stat().st_size > 10_000  # --trace and --video together
     assert main(["view", str(trace_path), "-o", str(page)]) == 0

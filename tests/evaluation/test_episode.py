@@ -7,6 +7,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from vlbc.compiler.tree_ir import TreeIR
@@ -66,9 +67,12 @@ def test_runtime_modules_do_not_touch_simulator_state(module: str) -> None:
         ), path
 
 
-def test_interference_triggers_a_repair_and_the_pour_still_succeeds(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=2, interference=1))
-    assert len(result.interference_log) == 1
+def test_one_interference_moves_each_object_once_and_the_repaired_pour_succeeds(pouring_tree: TreeIR) -> None:
+    result = run_episode(pouring_tree, EpisodeConfig(seed=103, interference=1))
+    assert sorted(e.body for e in result.interference_log) == ["bottle", "mug"]
+    assert result.strikes_skipped == ()
+    offsets_m = [np.linalg.norm(e.offset_m) for e in result.interference_log]
+    assert all(0.04 <= d <= 0.08 for d in offsets_m)
     assert result.repairs >= 1
     assert result.repair_log[0].skill == "approach_bottle"
     assert result.repair_log[0].deviation_m > 0.03
@@ -144,7 +148,7 @@ def test_pouring_succeeds_under_realistic_perception_and_records_mask_errors(
 
 
 def test_without_repair_the_moved_object_is_struck_but_no_subtree_is_rebuilt(pouring_tree: TreeIR) -> None:
-    config = EpisodeConfig(seed=2, interference=1, options=RunOptions(repair=False))
+    config = EpisodeConfig(seed=103, interference=1, options=RunOptions(repair=False))
     result = run_episode(pouring_tree, config)
-    assert len(result.interference_log) == 1
+    assert result.strikes == 2
     assert result.repairs == 0

@@ -18,7 +18,7 @@ from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclarati
 
 DEMO_AT = ObjectPlacement((0.06, 0.0), np.pi / 2)  # the table centre, the narrow handle towards the left arm
 BOX = Prop("box", handled_box, HANDLED_BOXES, ("box", "crate", "carton"), DEMO_AT)  # words: the grounder's
-INTERFERENCE = InterferenceSpec(body="box", carried=(), arm="right")  # pushed as the right arm nears it
+INTERFERENCE = (InterferenceSpec(body="box", carried=(), arm="right"),)  # pushed as the right arm nears it
 MIN_RISE_M = 0.10  # the box's centre must end at least this far above its start
 MAX_TILT_DEG = 15.0  # and its up axis less than this far from vertical (not dangling from one gripper)
 GRASP_IN_M = 0.04  # the TCP sits over the handle, this far out from the box's end face

@@ -45,10 +45,14 @@ class Outcome:
 
 @dataclass(frozen=True)
 class InterferenceSpec:
-    """Which object the injector moves, with what it carries, during whose approach.
+    """How one object of a task may be disturbed (:mod:`vlbc.runtime.sim.interference`).
 
-    The injector strikes once the arm's TCP has covered ``trigger_fraction`` of its
-    initial 3-D distance to the object.
+    Attributes:
+        body: the object's body.
+        carried: bodies that move with it (e.g. the water in a bottle).
+        arm: the arm that approaches it; strikes fire at random fractions of that arm's approach.
+        min_offset_m / max_offset_m: the range of a strike's horizontal displacement.
+        max_progress: the latest fraction of the approach a strike may fire at.
     """
 
     body: str
@@ -56,7 +60,7 @@ class InterferenceSpec:
     arm: str
     min_offset_m: float = 0.04
     max_offset_m: float = 0.08
-    trigger_fraction: float = 0.25
+    max_progress: float = 0.8
 
 
 @dataclass(frozen=True)
@@ -120,9 +124,15 @@ class Task(ABC):
         return None
 
     @property
-    def interference(self) -> InterferenceSpec | None:
-        """The declared interference of ``--interference 1``, if the task has one."""
-        return None
+    def interference(self) -> tuple[InterferenceSpec, ...]:
+        """How each object may be disturbed; one interference disturbs each of them once.
+
+        Empty: the task cannot be disturbed (``--interference`` is then refused)."""
+        return ()
+
+    def trial_centres(self) -> Placement:
+        """Where trial placements are drawn around (the demo placement unless a task says otherwise)."""
+        return self.demo_placement()
 
 
 def jitter_placement(

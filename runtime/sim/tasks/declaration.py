@@ -103,7 +103,7 @@ class TaskDeclaration:
         props: its objects, in scene order (also the order of the placement's random draws).
         judge: the success predicate, given the true poses of the ``judged`` bodies.
         teacher: the scripted teacher's steps from the objects' true poses (4, 4).
-        interference: what ``--interference 1`` moves, if the task has an interference.
+        interference: how each object may be disturbed (one interference: each of them once).
         time_limit_s: episode time limit.
         settle_s: settling time before the success predicate is judged.
         jitter_m / jitter_yaw_rad: every trial moves each object uniformly within ``±jitter_m``
@@ -115,7 +115,7 @@ class TaskDeclaration:
     props: tuple[Prop[Any], ...]
     judge: Judge | None = None
     teacher: DemoScript | None = None
-    interference: InterferenceSpec | None = None
+    interference: tuple[InterferenceSpec, ...] = ()
     _: KW_ONLY
     time_limit_s: float
     settle_s: float
@@ -193,8 +193,11 @@ class DeclaredTask(Task):
         return tuple(p.label for p in self.declaration.props)
 
     @property
-    def interference(self) -> InterferenceSpec | None:
+    def interference(self) -> tuple[InterferenceSpec, ...]:
         return self.declaration.interference
+
+    def trial_centres(self) -> Placement:
+        return {p.name: p.start or p.demo for p in self.declaration.props}
 
 
 def placements_of(declaration: TaskDeclaration, **variants: str) -> Mapping[str, ObjectPlacement]:

@@ -35,7 +35,7 @@ from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclarati
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep, Grip, Hold, MoveTo
 
 SPOON = Prop("spoon", spoon, SPOONS, ("spoon", "shovel", "scoop"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-INTERFERENCE = InterferenceSpec(body="spoon", carried=(), arm="right")
+INTERFERENCE = (InterferenceSpec(body="spoon", carried=(), arm="right"),)
 
 TARGET_XY_M = np.array([0.06, 0.17])
 TARGET_AXIS_YAW_RAD = -np.pi / 2  # the handle points towards the right arm (world -y)

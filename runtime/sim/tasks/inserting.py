@@ -36,7 +36,10 @@ from vlbc.runtime.sim.tasks.demo_steps import DemoStep, side_grasp_rotation
 
 PEN = Prop("pen", pen, PENS, ("pen", "marker"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
 CUP = Prop("cup", cup, CUPS, ("cup", "mug"), ObjectPlacement((0.06, 0.17), 0.0))
-INTERFERENCE = InterferenceSpec(body="pen", carried=(), arm="right")
+INTERFERENCE = (
+    InterferenceSpec(body="pen", carried=(), arm="right"),
+    InterferenceSpec(body="cup", carried=(), arm="left"),
+)
 MAX_CUP_TILT_RAD = np.deg2rad(35.0)
 
 

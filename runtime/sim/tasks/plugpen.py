@@ -54,7 +54,10 @@ PEN = Prop(
     "pen", sliding_pen, PENS, ("pen", "marker", "highlighter"), ObjectPlacement((0.06, 0.15), -np.pi / 2)
 )
 CAP = Prop("cap", cap, CAPS, ("cap", "lid"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-INTERFERENCE = InterferenceSpec(body="cap", carried=(), arm="right")
+INTERFERENCE = (
+    InterferenceSpec(body="cap", carried=(), arm="right"),
+    InterferenceSpec(body="pen", carried=(), arm="left"),
+)
 MAX_AXIS_ANGLE_DEG = 15.0
 MIN_DEPTH_M = 0.01
 BORE_CLEARANCE_M = 2 * (CAPS.demo.bore_half_m - PENS.demo.tip_half_m)

@@ -32,7 +32,10 @@ BOTTLE = Prop(
     "bottle", containers.bottle, containers.BOTTLES, ("bottle",), ObjectPlacement((0.06, -0.15), 0.0)
 )
 MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement((0.06, 0.15), -np.pi / 2))
-INTERFERENCE = InterferenceSpec(body="bottle", carried=PARTICLES, arm="right")
+INTERFERENCE = (
+    InterferenceSpec(body="bottle", carried=PARTICLES, arm="right"),
+    InterferenceSpec(body="mug", carried=(), arm="left"),
+)
 
 
 def water_in(bottle: containers.ContainerShape, xy_m: tuple[float, float]) -> tuple[SceneElement, ...]:

@@ -36,7 +36,10 @@ PUMP = Prop(
     "pump", pumps.pump_bottle, PUMPS, ("pump", "dispenser", "soap"), ObjectPlacement((0.06, -0.12), 0.0)
 )
 CUP = Prop("cup", glass, CUPS, ("cup", "glass"), ObjectPlacement((0.06, 0.18), 0.0))
-INTERFERENCE = InterferenceSpec(body="cup", carried=(), arm="left")
+INTERFERENCE = (
+    InterferenceSpec(body="cup", carried=(), arm="left"),
+    InterferenceSpec(body="pump", carried=(), arm="right"),
+)
 PRESS_THRESHOLD_M = 0.012
 OPENING_MARGIN_M = 0.005
 MAX_CUP_TILT_DEG = 25.0

@@ -35,7 +35,7 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
 from vlbc.runtime.sim.props.threaded import GRASP_Z_M, LONG_CAP_BOTTLES, UNSCREW_XY
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
@@ -109,7 +109,12 @@ class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     """A capped bottle lying on the table; it is set upright at the unscrew spot and uncapped."""
 
     declaration = TaskDeclaration(
-        "reorient+unscrew", (BOTTLE,), teacher=reorient_unscrew_demo_script, time_limit_s=60.0, settle_s=1.0
+        "reorient+unscrew",
+        (BOTTLE,),
+        teacher=reorient_unscrew_demo_script,
+        interference=(InterferenceSpec(body="bottle", carried=(), arm="left"),),
+        time_limit_s=60.0,
+        settle_s=1.0,
     )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:

@@ -182,7 +182,11 @@ class ScoopTask(DeclaredTask):
         "tool-use-scoop",
         (SPOON, SOURCE, TARGET),
         teacher=scoop_demo_script,
-        interference=InterferenceSpec(body="spoon", carried=(), arm="right"),
+        interference=(
+            InterferenceSpec(body="spoon", carried=(), arm="right"),
+            InterferenceSpec(body="source_bowl", carried=PARTICLES, arm="right"),
+            InterferenceSpec(body="target_bowl", carried=(), arm="right"),
+        ),
         time_limit_s=70.0,
         settle_s=1.5,
     )

@@ -43,7 +43,14 @@ from vlbc.runtime.sim.props.threaded import (
     WATER_BOTTLES,
 )
 from vlbc.runtime.sim.scene import SceneElement
-from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement, jitter_placement, pick_variant
+from vlbc.runtime.sim.tasks.base import (
+    InterferenceSpec,
+    ObjectPlacement,
+    Outcome,
+    Placement,
+    jitter_placement,
+    pick_variant,
+)
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
@@ -110,7 +117,15 @@ class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
     """Capped bottle of water (started as in unscrew) and a mug on the table."""
 
     declaration = TaskDeclaration(
-        "unscrew+pouring", (BOTTLE, MUG), teacher=unscrew_pouring_demo_script, time_limit_s=75.0, settle_s=2.0
+        "unscrew+pouring",
+        (BOTTLE, MUG),
+        teacher=unscrew_pouring_demo_script,
+        interference=(
+            InterferenceSpec(body="bottle", carried=PARTICLES, arm="left"),
+            InterferenceSpec(body="mug", carried=(), arm="left"),
+        ),
+        time_limit_s=75.0,
+        settle_s=2.0,
     )
     particle_names = PARTICLES
 

@@ -1,0 +1,61 @@
+"""The interference injector: each object disturbed K times, spread out, onto free table spots."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from vlbc.compiler.tree_ir import TreeIR
+from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult, run_episode
+from vlbc.runtime.sim.interference import MIN_GAP_S, NoInterferenceError, Workspace
+from vlbc.runtime.sim.tasks.base import ObjectPlacement
+from vlbc.runtime.sim.tasks.registry import make_task, task_names
+
+
+@pytest.mark.parametrize("name", sorted(task_names()))
+def test_every_task_declares_how_each_of_its_objects_may_be_disturbed(name: str) -> None:
+    task = make_task(name)
+    assert {s.body for s in task.interference} == {label.body for label in task.labels}
+
+
+def test_the_workspace_keeps_a_footprint_on_the_table_and_near_its_trial_region() -> None:
+    space = Workspace.around(ObjectPlacement((0.06, 0.3), 0.0), jitter_m=0.08, max_offset_m=0.08)
+    assert space.contains(np.array([0.1, 0.3]), radius_m=0.04)
+    assert not space.contains(np.array([0.1, 0.42]), radius_m=0.04)  # over the table's edge
+    assert not space.contains(np.array([-0.2, 0.3]), radius_m=0.04)  # outside the trial region
+
+
+def test_asking_interference_of_a_task_without_disturbances_is_a_named_error(
+    pouring_tree: TreeIR, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(type(make_task("pouring")), "interference", property(lambda self: ()))
+    with pytest.raises(NoInterferenceError, match="pouring declares no disturbances") as info:
+        run_episode(pouring_tree, EpisodeConfig(seed=104, interference=1))
+    assert "handover" in info.value.choices
+
+
+@pytest.fixture(scope="module")
+def twice(pouring_tree: TreeIR) -> EpisodeResult:
+    return run_episode(pouring_tree, EpisodeConfig(seed=104, interference=2))
+
+
+def test_k_interferences_plan_k_strikes_per_object_and_account_for_each(twice: EpisodeResult) -> None:
+    bodies = [e.body for e in (*twice.interference_log, *twice.strikes_skipped)]
+    assert sorted(bodies) == ["bottle", "bottle", "mug", "mug"]
+    assert all(e.skipped for e in twice.strikes_skipped)
+
+
+def test_strikes_on_one_object_are_spread_out_and_move_it_4_to_8_cm(twice: EpisodeResult) -> None:
+    for body in ("bottle", "mug"):
+        times_s = [e.time_s for e in twice.interference_log if e.body == body]
+        assert all(b - a >= MIN_GAP_S - 1e-9 for a, b in itertools.pairwise(times_s))
+    assert all(0.04 <= np.linalg.norm(e.offset_m) <= 0.08 for e in twice.interference_log)
+    assert all(e.offset_m[2] == 0.0 for e in twice.interference_log)
+    assert max(e.time_s for e in twice.interference_log) > 0.8  # not all bunched at the start
+
+
+def test_without_interference_nothing_is_struck(pouring_tree: TreeIR) -> None:
+    result = run_episode(pouring_tree, EpisodeConfig(seed=104))
+    assert result.strikes == 0 and result.strikes_skipped == ()
