@@ -13,12 +13,11 @@ import numpy as np
 from vlbc.compiler.geometry import Array, make_transform, tilt_rad
 from vlbc.runtime.sim.props.boxes import HANDLED_BOXES, handled_box
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 
 DEMO_AT = ObjectPlacement((0.06, 0.0), np.pi / 2)  # the table centre, the narrow handle towards the left arm
-BOX = Prop("box", handled_box, HANDLED_BOXES, ("box", "crate", "carton"), DEMO_AT)  # words: the grounder's
-INTERFERENCE = (InterferenceSpec(body="box", carried=(), arm="right"),)  # pushed as the right arm nears it
+BOX = Prop("box", handled_box, HANDLED_BOXES, ("box", "crate", "carton"), DEMO_AT, approached_by="right")
 MIN_RISE_M = 0.10  # the box's centre must end at least this far above its start
 MAX_TILT_DEG = 15.0  # and its up axis less than this far from vertical (not dangling from one gripper)
 GRASP_IN_M = 0.04  # the TCP sits over the handle, this far out from the box's end face
@@ -68,7 +67,7 @@ class BoxLiftTask(DeclaredTask):
     """A box with two handles between the arms."""
 
     declaration = TaskDeclaration(
-        "box_lift", (BOX,), judge, box_lift_demo_script, INTERFERENCE, time_limit_s=30.0, settle_s=1.5
+        "box_lift", (BOX,), judge, box_lift_demo_script, time_limit_s=30.0, settle_s=1.5
     )
 
 

@@ -70,6 +70,9 @@ class Prop(Generic[S]):
         words: the words by which the simulated grounder finds it.
         demo: where the demo's instance stands in the demo scene.
         start: what trials jitter around, if not ``demo`` (e.g. a bottle fetched to the demo spot).
+        approached_by: the arm that comes for it; ``--interference`` disturbs the object during
+            that arm's approach (None: the task never disturbs it).
+        carries: bodies that move with it when it is disturbed (e.g. the water in a bottle).
     """
 
     name: str
@@ -78,6 +81,8 @@ class Prop(Generic[S]):
     words: tuple[str, ...]
     demo: ObjectPlacement
     start: ObjectPlacement | None = None
+    approached_by: str | None = None
+    carries: tuple[str, ...] = ()
 
     def shape(self, placement: Placement) -> S:
         """The instance that ``placement`` puts in the scene."""
@@ -87,6 +92,13 @@ class Prop(Generic[S]):
         """The scene element of this object in ``placement``."""
         at = placement[self.name]
         return self.build(self.name, at.xy_m, at.yaw_rad, self.variants[at.variant])
+
+    @property
+    def disturbance(self) -> InterferenceSpec | None:
+        """How the injector may disturb the object (None: it is never disturbed)."""
+        if self.approached_by is None:
+            return None
+        return InterferenceSpec(self.name, self.carries, self.approached_by)
 
     @property
     def label(self) -> GroundingLabel:
@@ -103,7 +115,6 @@ class TaskDeclaration:
         props: its objects, in scene order (also the order of the placement's random draws).
         judge: the success predicate, given the true poses of the ``judged`` bodies.
         teacher: the scripted teacher's steps from the objects' true poses (4, 4).
-        interference: how each object may be disturbed (one interference: each of them once).
         time_limit_s: episode time limit.
         settle_s: settling time before the success predicate is judged.
         jitter_m / jitter_yaw_rad: every trial moves each object uniformly within ``±jitter_m``
@@ -115,13 +126,18 @@ class TaskDeclaration:
     props: tuple[Prop[Any], ...]
     judge: Judge | None = None
     teacher: DemoScript | None = None
-    interference: tuple[InterferenceSpec, ...] = ()
     _: KW_ONLY
     time_limit_s: float
     settle_s: float
     jitter_m: float = 0.08
     jitter_yaw_rad: float = float(np.deg2rad(30.0))
     judged: tuple[str, ...] | None = None
+
+    @property
+    def interference(self) -> tuple[InterferenceSpec, ...]:
+        """How each object may be disturbed (its ``Prop``'s ``approached_by``); one interference
+        disturbs each of them once."""
+        return tuple(p.disturbance for p in self.props if p.disturbance is not None)
 
     def prop(self, name: str) -> Prop[Any]:
         """The declared object ``name``."""

@@ -30,12 +30,18 @@ from vlbc.compiler.geometry import Array, make_transform, tilt_rad
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.spoons import SPOONS, SpoonShape, footprint_centre_x, spoon
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep, Grip, Hold, MoveTo
 
-SPOON = Prop("spoon", spoon, SPOONS, ("spoon", "shovel", "scoop"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-INTERFERENCE = (InterferenceSpec(body="spoon", carried=(), arm="right"),)
+SPOON = Prop(
+    "spoon",
+    spoon,
+    SPOONS,
+    ("spoon", "shovel", "scoop"),
+    ObjectPlacement((0.06, -0.15), -np.pi / 2),
+    approached_by="right",
+)
 
 TARGET_XY_M = np.array([0.06, 0.17])
 TARGET_AXIS_YAW_RAD = -np.pi / 2  # the handle points towards the right arm (world -y)
@@ -153,7 +159,7 @@ class HandoverTask(DeclaredTask):
     """A spoon handed from the right gripper to the left; placement jittered ±8 cm, ±30°."""
 
     declaration = TaskDeclaration(
-        "handover", (SPOON,), None, handover_demo_script, INTERFERENCE, time_limit_s=50.0, settle_s=1.0
+        "handover", (SPOON,), None, handover_demo_script, time_limit_s=50.0, settle_s=1.0
     )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:

@@ -30,16 +30,14 @@ from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt
 from vlbc.runtime.sim.props.containers import CUP_LOOK, CUPS, ContainerShape, cup
 from vlbc.runtime.sim.props.pens import PENS, PenShape, pen
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, side_grasp_rotation
 
-PEN = Prop("pen", pen, PENS, ("pen", "marker"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-CUP = Prop("cup", cup, CUPS, ("cup", "mug"), ObjectPlacement((0.06, 0.17), 0.0))
-INTERFERENCE = (
-    InterferenceSpec(body="pen", carried=(), arm="right"),
-    InterferenceSpec(body="cup", carried=(), arm="left"),
+PEN = Prop(
+    "pen", pen, PENS, ("pen", "marker"), ObjectPlacement((0.06, -0.15), -np.pi / 2), approached_by="right"
 )
+CUP = Prop("cup", cup, CUPS, ("cup", "mug"), ObjectPlacement((0.06, 0.17), 0.0), approached_by="left")
 MAX_CUP_TILT_RAD = np.deg2rad(35.0)
 
 
@@ -148,7 +146,7 @@ class InsertingTask(DeclaredTask):
     """Pen + cup; placements jittered ±8 cm, ±30°."""
 
     declaration = TaskDeclaration(
-        "inserting", (PEN, CUP), judge, inserting_demo_script, INTERFERENCE, time_limit_s=40.0, settle_s=1.5
+        "inserting", (PEN, CUP), judge, inserting_demo_script, time_limit_s=40.0, settle_s=1.5
     )
 
 

@@ -45,18 +45,21 @@ from vlbc.runtime.sim.props.pens import (
     sliding_pen,
 )
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep
 
 PENS = CAPPED_PENS
 PEN = Prop(
-    "pen", sliding_pen, PENS, ("pen", "marker", "highlighter"), ObjectPlacement((0.06, 0.15), -np.pi / 2)
+    "pen",
+    sliding_pen,
+    PENS,
+    ("pen", "marker", "highlighter"),
+    ObjectPlacement((0.06, 0.15), -np.pi / 2),
+    approached_by="left",
 )
-CAP = Prop("cap", cap, CAPS, ("cap", "lid"), ObjectPlacement((0.06, -0.15), -np.pi / 2))
-INTERFERENCE = (
-    InterferenceSpec(body="cap", carried=(), arm="right"),
-    InterferenceSpec(body="pen", carried=(), arm="left"),
+CAP = Prop(
+    "cap", cap, CAPS, ("cap", "lid"), ObjectPlacement((0.06, -0.15), -np.pi / 2), approached_by="right"
 )
 MAX_AXIS_ANGLE_DEG = 15.0
 MIN_DEPTH_M = 0.01
@@ -150,7 +153,7 @@ class PlugpenTask(DeclaredTask):
     """Pen + cap; placements jittered ±8 cm, ±30°."""
 
     declaration = TaskDeclaration(
-        "plugpen", (PEN, CAP), judge, plugpen_demo_script, INTERFERENCE, time_limit_s=45.0, settle_s=1.5
+        "plugpen", (PEN, CAP), judge, plugpen_demo_script, time_limit_s=45.0, settle_s=1.5
     )
 
 

@@ -17,7 +17,7 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import containers, particles
 from vlbc.runtime.sim.scene import SceneElement
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Hold, MoveTo, side_grasp_rotation
 
@@ -29,12 +29,21 @@ BOTTLE_WALL_M = containers.BOTTLE_LOOK.wall_m
 PARTICLES = particles.particle_names("water", N_PARTICLES)
 
 BOTTLE = Prop(
-    "bottle", containers.bottle, containers.BOTTLES, ("bottle",), ObjectPlacement((0.06, -0.15), 0.0)
+    "bottle",
+    containers.bottle,
+    containers.BOTTLES,
+    ("bottle",),
+    ObjectPlacement((0.06, -0.15), 0.0),
+    approached_by="right",
+    carries=PARTICLES,
 )
-MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement((0.06, 0.15), -np.pi / 2))
-INTERFERENCE = (
-    InterferenceSpec(body="bottle", carried=PARTICLES, arm="right"),
-    InterferenceSpec(body="mug", carried=(), arm="left"),
+MUG = Prop(
+    "mug",
+    containers.mug,
+    containers.MUGS,
+    ("mug", "cup"),
+    ObjectPlacement((0.06, 0.15), -np.pi / 2),
+    approached_by="left",
 )
 
 
@@ -99,7 +108,7 @@ class PouringTask(DeclaredTask):
     """Bottle of particles + mug with a handle; placements jittered ±8 cm, ±30°."""
 
     declaration = TaskDeclaration(
-        "pouring", (BOTTLE, MUG), None, pouring_demo_script, INTERFERENCE, time_limit_s=40.0, settle_s=2.0
+        "pouring", (BOTTLE, MUG), None, pouring_demo_script, time_limit_s=40.0, settle_s=2.0
     )
     particle_names = PARTICLES
 

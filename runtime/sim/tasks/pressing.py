@@ -27,19 +27,20 @@ from vlbc.runtime.sim.props import pumps
 from vlbc.runtime.sim.props.containers import GLASS_LOOK, GLASSES, ContainerShape, glass
 from vlbc.runtime.sim.props.pumps import PUMPS, PumpShape
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Hold, MoveTo, side_grasp_rotation
 
 CUPS = GLASSES
 PUMP = Prop(
-    "pump", pumps.pump_bottle, PUMPS, ("pump", "dispenser", "soap"), ObjectPlacement((0.06, -0.12), 0.0)
+    "pump",
+    pumps.pump_bottle,
+    PUMPS,
+    ("pump", "dispenser", "soap"),
+    ObjectPlacement((0.06, -0.12), 0.0),
+    approached_by="right",
 )
-CUP = Prop("cup", glass, CUPS, ("cup", "glass"), ObjectPlacement((0.06, 0.18), 0.0))
-INTERFERENCE = (
-    InterferenceSpec(body="cup", carried=(), arm="left"),
-    InterferenceSpec(body="pump", carried=(), arm="right"),
-)
+CUP = Prop("cup", glass, CUPS, ("cup", "glass"), ObjectPlacement((0.06, 0.18), 0.0), approached_by="left")
 PRESS_THRESHOLD_M = 0.012
 OPENING_MARGIN_M = 0.005
 MAX_CUP_TILT_DEG = 25.0
@@ -127,7 +128,6 @@ class PressingTask(DeclaredTask):
         (PUMP, CUP),
         judge,
         pressing_demo_script,
-        INTERFERENCE,
         time_limit_s=40.0,
         settle_s=1.5,
         judged=("pump", "pump/head", "cup"),

@@ -35,7 +35,7 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
 from vlbc.runtime.sim.props.threaded import GRASP_Z_M, LONG_CAP_BOTTLES, UNSCREW_XY
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
@@ -44,7 +44,14 @@ MAX_TILT_DEG = 20.0
 SUCCESS_LIFT_M = 0.02
 LYING_XY = (0.06, 0.20)  # the demo bottle's grasp point (on its axis, GRASP_Z_M from its bottom)
 LYING_YAW_RAD = -np.pi / 2  # cap end towards -y (the right arm)
-BOTTLE = Prop("bottle", threaded.lying_bottle, BOTTLES, ("bottle",), ObjectPlacement(LYING_XY, LYING_YAW_RAD))
+BOTTLE = Prop(
+    "bottle",
+    threaded.lying_bottle,
+    BOTTLES,
+    ("bottle",),
+    ObjectPlacement(LYING_XY, LYING_YAW_RAD),
+    approached_by="left",
+)
 
 GRASP_TILT_RAD = np.deg2rad(5.0)  # the approach leans towards the cap: off the wrist singularity of a
 # straight top-down grasp; more would leave the upright grasp pointing up with its wrist on the table
@@ -109,12 +116,7 @@ class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     """A capped bottle lying on the table; it is set upright at the unscrew spot and uncapped."""
 
     declaration = TaskDeclaration(
-        "reorient+unscrew",
-        (BOTTLE,),
-        teacher=reorient_unscrew_demo_script,
-        interference=(InterferenceSpec(body="bottle", carried=(), arm="left"),),
-        time_limit_s=60.0,
-        settle_s=1.0,
+        "reorient+unscrew", (BOTTLE,), teacher=reorient_unscrew_demo_script, time_limit_s=60.0, settle_s=1.0
     )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:

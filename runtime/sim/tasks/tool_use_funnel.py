@@ -47,7 +47,7 @@ from vlbc.runtime.sim.props.funnel import (
 )
 from vlbc.runtime.sim.scene import SceneElement
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo, side_grasp_rotation
 from vlbc.runtime.sim.tasks.rejection_sampling import sample_accepted
@@ -65,9 +65,27 @@ BOTTLE_WALL_M = HEAVY_BOTTLE_WALL_M
 MUGS = containers.MUGS
 MUG_WALL_M = containers.MUG_LOOK.wall_m
 
-FUNNEL = Prop("funnel", funnel_in_holder, FUNNELS, ("funnel",), ObjectPlacement((0.06, -0.17), 0.0))
-BOTTLE = Prop("bottle", heavy_bottle, BOTTLES, ("bottle",), ObjectPlacement((0.08, 0.0), 0.0))
-MUG = Prop("mug", containers.mug, MUGS, ("mug", "cup"), ObjectPlacement((0.06, 0.16), -np.pi / 2))
+FUNNEL = Prop(
+    "funnel",
+    funnel_in_holder,
+    FUNNELS,
+    ("funnel",),
+    ObjectPlacement((0.06, -0.17), 0.0),
+    approached_by="right",
+    carries=("funnel_holder",),
+)
+BOTTLE = Prop(
+    "bottle", heavy_bottle, BOTTLES, ("bottle",), ObjectPlacement((0.08, 0.0), 0.0), approached_by="right"
+)
+MUG = Prop(
+    "mug",
+    containers.mug,
+    MUGS,
+    ("mug", "cup"),
+    ObjectPlacement((0.06, 0.16), -np.pi / 2),
+    approached_by="left",
+    carries=PARTICLES,
+)
 
 
 def judge(
@@ -183,16 +201,7 @@ class FunnelTask(DeclaredTask):
     """Funnel (in its holder) + bottle + mug with particles; placements jittered ±8 cm, ±30°."""
 
     declaration = TaskDeclaration(
-        "tool-use-funnel",
-        (FUNNEL, BOTTLE, MUG),
-        teacher=funnel_demo_script,
-        interference=(
-            InterferenceSpec(body="funnel", carried=("funnel_holder",), arm="right"),
-            InterferenceSpec(body="bottle", carried=(), arm="right"),
-            InterferenceSpec(body="mug", carried=PARTICLES, arm="left"),
-        ),
-        time_limit_s=60.0,
-        settle_s=2.0,
+        "tool-use-funnel", (FUNNEL, BOTTLE, MUG), teacher=funnel_demo_script, time_limit_s=60.0, settle_s=2.0
     )
     particle_names = PARTICLES
 

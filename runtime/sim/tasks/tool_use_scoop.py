@@ -59,7 +59,7 @@ from vlbc.runtime.sim.props.bowls import (
 from vlbc.runtime.sim.props.scoop import SPOONS, beads_on_head
 from vlbc.runtime.sim.scene import SceneElement
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep, Hold, MoveTo
 from vlbc.runtime.sim.tasks.rejection_sampling import sample_accepted
@@ -73,13 +73,29 @@ TABLE_MARGIN_M = 0.02  # the whole spoon lies at least this far inside the table
 PLACEMENT_TRIES = 200
 
 SPOON = Prop(
-    "spoon", scoop.spoon, SPOONS, ("spoon", "scoop", "shovel"), ObjectPlacement((0.21, -0.20), -np.pi / 2)
+    "spoon",
+    scoop.spoon,
+    SPOONS,
+    ("spoon", "scoop", "shovel"),
+    ObjectPlacement((0.21, -0.20), -np.pi / 2),
+    approached_by="right",
 )
 SOURCE = Prop(
-    "source_bowl", source_bowl, SOURCE_BOWLS, ("white", "source"), ObjectPlacement((-0.06, -0.06), 0.0)
+    "source_bowl",
+    source_bowl,
+    SOURCE_BOWLS,
+    ("white", "source"),
+    ObjectPlacement((-0.06, -0.06), 0.0),
+    approached_by="right",
+    carries=PARTICLES,
 )
 TARGET = Prop(
-    "target_bowl", target_bowl, TARGET_BOWLS, ("green", "target"), ObjectPlacement((0.08, -0.14), 0.0)
+    "target_bowl",
+    target_bowl,
+    TARGET_BOWLS,
+    ("green", "target"),
+    ObjectPlacement((0.08, -0.14), 0.0),
+    approached_by="right",
 )
 
 
@@ -182,11 +198,6 @@ class ScoopTask(DeclaredTask):
         "tool-use-scoop",
         (SPOON, SOURCE, TARGET),
         teacher=scoop_demo_script,
-        interference=(
-            InterferenceSpec(body="spoon", carried=(), arm="right"),
-            InterferenceSpec(body="source_bowl", carried=PARTICLES, arm="right"),
-            InterferenceSpec(body="target_bowl", carried=(), arm="right"),
-        ),
         time_limit_s=70.0,
         settle_s=1.5,
     )

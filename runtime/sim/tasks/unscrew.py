@@ -26,12 +26,20 @@ from vlbc.compiler.geometry import Array, tilt_rad
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
 from vlbc.runtime.sim.props.threaded import AT_UNSCREW_SPOT, SCREW_BOTTLES, TO_FETCH
-from vlbc.runtime.sim.tasks.base import InterferenceSpec, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
 SUCCESS_LIFT_M = 0.02
-BOTTLE = Prop("bottle", threaded.standing_bottle, SCREW_BOTTLES, ("bottle",), AT_UNSCREW_SPOT, start=TO_FETCH)
+BOTTLE = Prop(
+    "bottle",
+    threaded.standing_bottle,
+    SCREW_BOTTLES,
+    ("bottle",),
+    AT_UNSCREW_SPOT,
+    start=TO_FETCH,
+    approached_by="left",
+)
 
 
 def unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
@@ -44,12 +52,7 @@ class UnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     """Capped bottle on the table; the left arm brings it to the demo spot and holds it."""
 
     declaration = TaskDeclaration(
-        "unscrew",
-        (BOTTLE,),
-        teacher=unscrew_demo_script,
-        interference=(InterferenceSpec(body="bottle", carried=(), arm="left"),),
-        time_limit_s=50.0,
-        settle_s=1.0,
+        "unscrew", (BOTTLE,), teacher=unscrew_demo_script, time_limit_s=50.0, settle_s=1.0
     )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:

@@ -43,8 +43,8 @@ from vlbc.runtime.sim.props.threaded import (
     WATER_BOTTLES,
 )
 from vlbc.runtime.sim.scene import SceneElement
+from vlbc.runtime.sim.tasks import pouring
 from vlbc.runtime.sim.tasks.base import (
-    InterferenceSpec,
     ObjectPlacement,
     Outcome,
     Placement,
@@ -72,8 +72,18 @@ MUG_JITTER_M = 0.06
 # +y: a placement is kept only if the mug stands clear of the open fingers, beside the bottle in +x.
 MIN_MUG_GAP_X_M = 0.13
 
-BOTTLE = Prop("bottle", threaded.water_bottle, WATER_BOTTLES, ("bottle",), AT_UNSCREW_SPOT, start=TO_FETCH)
-MUG = Prop("mug", containers.mug, containers.MUGS, ("mug", "cup"), ObjectPlacement(MUG_XY, MUG_YAW_RAD))
+BOTTLE = Prop(
+    "bottle",
+    threaded.water_bottle,
+    WATER_BOTTLES,
+    ("bottle",),
+    AT_UNSCREW_SPOT,
+    start=TO_FETCH,
+    approached_by="left",
+    carries=PARTICLES,
+)
+MUG = replace(pouring.MUG, demo=ObjectPlacement(MUG_XY, MUG_YAW_RAD))
+"""Pouring's mug (its instances, words and approaching arm), on the camera's side."""
 
 
 POUR_ANGLE_RAD = np.deg2rad(-150.0)  # the bottle axis 60 deg below horizontal: a wide bottle drains in ~2 s
@@ -117,15 +127,7 @@ class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
     """Capped bottle of water (started as in unscrew) and a mug on the table."""
 
     declaration = TaskDeclaration(
-        "unscrew+pouring",
-        (BOTTLE, MUG),
-        teacher=unscrew_pouring_demo_script,
-        interference=(
-            InterferenceSpec(body="bottle", carried=PARTICLES, arm="left"),
-            InterferenceSpec(body="mug", carried=(), arm="left"),
-        ),
-        time_limit_s=75.0,
-        settle_s=2.0,
+        "unscrew+pouring", (BOTTLE, MUG), teacher=unscrew_pouring_demo_script, time_limit_s=75.0, settle_s=2.0
     )
     particle_names = PARTICLES
 
