@@ -307,6 +307,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_command_module(sub, "fmt", "vlbc.compiler.fmt", "convert a spec between YAML and the .vlb DSL")
     _add_command_module(sub, "check", "vlbc.compiler.check", "validate spec + demo; print keyposes, segments")
     _add_command_module(
+        sub, "instances", "vlbc.runtime.sim.tasks.instances", "list every task's novel (OOD) instances"
+    )
+    _add_command_module(
         sub, "view", "vlbc.runtime.debug.viewer", "write a self-contained HTML replay of a trace"
     )
     p = sub.add_parser("schema", help="print the spec JSON Schema")
