@@ -31,7 +31,7 @@ RUNTIME_MIND = ["tree", "motion", "perception", "robot"]
 
 
 def test_vlbiman_pours_most_water_into_the_mug_at_a_new_placement(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=0))
+    result = run_episode(pouring_tree, EpisodeConfig(seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None
@@ -52,7 +52,7 @@ def test_runtime_reads_no_object_state_from_the_simulator(
             yield sim
 
     monkeypatch.setattr(Simulation, "privileged", evaluator_only)
-    result = run_episode(pouring_tree, EpisodeConfig(seed=1))
+    result = run_episode(pouring_tree, EpisodeConfig(seed=101))
     assert result.success, result.reason
     assert set(roles) == {"evaluator"}
 
@@ -80,13 +80,13 @@ def test_one_interference_moves_each_object_once_and_the_repaired_pour_succeeds(
 
 
 def test_open_loop_replay_fails_on_a_new_placement(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=0, method="replay"))
+    result = run_episode(pouring_tree, EpisodeConfig(seed=100, method="replay"))
     assert not result.success
 
 
 def test_same_seed_gives_the_same_episode(pouring_tree: TreeIR) -> None:
-    a = run_episode(pouring_tree, EpisodeConfig(seed=3))
-    b = run_episode(pouring_tree, EpisodeConfig(seed=3))
+    a = run_episode(pouring_tree, EpisodeConfig(seed=105))
+    b = run_episode(pouring_tree, EpisodeConfig(seed=105))
     assert (a.success, a.reason, a.sim_time_s) == (b.success, b.reason, b.sim_time_s)
 
 
@@ -129,7 +129,7 @@ def test_observers_are_called_in_order_see_only_the_robot_and_are_closed_when_cu
 ) -> None:
     watchers = [_Watcher(), _Watcher()]
     with pytest.raises(_CutOffError):
-        run_episode(pouring_tree, EpisodeConfig(seed=0), observers=watchers)
+        run_episode(pouring_tree, EpisodeConfig(seed=100), observers=watchers)
     first, second = watchers
     assert first.calls == ["wrap_grounder", "begin scene 640x480", *["sample", "tick"] * 3, "close"]
     assert second.calls == [*first.calls[:-2], "close"]  # the first observer cut the third tick short

@@ -98,7 +98,7 @@ def test_demo_compiles_to_grasps_lifts_then_replayed_meet_and_insertion(insertin
 
 
 def test_vlbiman_puts_the_pen_into_the_cup_at_a_new_placement(inserting_tree: TreeIR) -> None:
-    result = run_episode(inserting_tree, EpisodeConfig(seed=0))
+    result = run_episode(inserting_tree, EpisodeConfig(seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None

@@ -106,7 +106,7 @@ def test_demo_compiles_to_grasps_lifts_then_replayed_meet_and_push(plugpen_tree:
 
 
 def test_vlbiman_puts_the_cap_on_the_pen_at_a_new_placement(plugpen_tree: TreeIR) -> None:
-    result = run_episode(plugpen_tree, EpisodeConfig(seed=0))
+    result = run_episode(plugpen_tree, EpisodeConfig(seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None

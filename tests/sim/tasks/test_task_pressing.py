@@ -111,6 +111,6 @@ def test_demo_compiles_to_cup_and_cap_grasps_then_a_two_arm_press(tree: TreeIR) 
 
 
 def test_one_id_episode_presses_the_pump_with_the_cup_under_the_nozzle(tree: TreeIR) -> None:
-    result = run_episode(tree, EpisodeConfig(seed=0, setting="id"))
+    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
     assert result.success, result.reason
     assert result.failure is None

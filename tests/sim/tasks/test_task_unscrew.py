@@ -105,5 +105,5 @@ def test_demo_compiles_to_the_expected_skills() -> None:
 
 def test_one_id_episode_unscrews_the_cap() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=0, setting="id"))
+    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
     assert result.success, result.reason

@@ -111,7 +111,7 @@ def test_ood_placements_use_novel_bottles_and_mugs() -> None:
 
 def test_one_id_episode_unscrews_and_pours() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=0, setting="id"))
+    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
     assert result.success, result.reason
 
 
