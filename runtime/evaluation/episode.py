@@ -32,7 +32,7 @@ from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent, NoInterferenceError, Workspace
 from vlbc.runtime.sim.mask_errors import MaskErrorModel
-from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.physics import Simulation, SimulationUnstableError
 from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import Placement, Task
 from vlbc.runtime.sim.tasks.registry import make_task, task_names
@@ -281,10 +281,7 @@ def run_episode(
         )
         for observer in ep.observers:
             observer.begin(start)
-        ep.sim.step(SETTLE_BEFORE_S)
-        status = _tick_until_done(ep)
-        _settle(ep)
-        result = _judge(ep, status, wall0)
+        result = _play(ep, wall0)
     except BaseException:
         for observer in ep.observers:
             observer.close()  # what was recorded stays readable, without a result line
@@ -296,6 +293,25 @@ def run_episode(
     return result
 
 
+def _play(ep: _Episode, wall0: float) -> EpisodeResult:
+    """Tick the tree to its end, let the scene settle, judge; a diverged simulation is a failure."""
+    try:
+        ep.sim.step(SETTLE_BEFORE_S)
+        status = _tick_until_done(ep)
+        _settle(ep)
+    except SimulationUnstableError as exc:
+        return _diverged(ep, exc, wall0)
+    return _judge(ep, status, wall0)
+
+
+def _diverged(ep: _Episode, exc: SimulationUnstableError, wall0: float) -> EpisodeResult:
+    """The result of an episode whose physics diverged: failed, in execution, nothing judged."""
+    failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
+    reason = str(exc) if failure is None else f"{failure}; {exc}"
+    status = ep.tree.root.status.name
+    return _result(ep, False, reason, "execution/grasp", status, str(exc), exc.time_s, wall0)
+
+
 def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
     outcome = ep.task.evaluate(ep.sim, ep.placement)
     failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
@@ -303,15 +319,29 @@ def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
         failure = failure or f"time limit: the tree was still running after {ep.task.time_limit_s:.0f} s"
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
     failure_class = None if outcome.success else classify_failure(ep, status)
+    success = bool(outcome.success)
+    return _result(ep, success, reason, failure_class, status.name, failure, ep.sim.time_s, wall0)
+
+
+def _result(
+    ep: _Episode,
+    success: bool,
+    reason: str,
+    failure_class: str | None,
+    tree_status: str,
+    failure: str | None,
+    sim_time_s: float,
+    wall0: float,
+) -> EpisodeResult:
     return EpisodeResult(
         seed=ep.config.seed,
-        success=bool(outcome.success),
+        success=success,
         reason=reason,
         failure_class=failure_class,
         repairs=len(ep.ctx.repairs),
         wall_s=time.perf_counter() - wall0,
-        sim_time_s=ep.sim.time_s,
-        tree_status=status.name,
+        sim_time_s=sim_time_s,
+        tree_status=tree_status,
         failure=failure,
         repair_log=tuple(ep.ctx.repairs),
         interference_log=tuple(ep.injector.events) if ep.injector else (),

@@ -30,6 +30,33 @@ from vlbc.runtime.sim.scene import SceneSpec
 PRIVILEGED_ROLES = ("evaluator", "interference", "demo_recorder")
 
 
+DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+"""MuJoCo's warnings after which it resets the state (a NaN or huge position, velocity, acceleration)."""
+
+
+class SimulationUnstableError(VlbcError):
+    """The physics diverged: MuJoCo found a NaN or huge position, velocity or acceleration and reset.
+
+    After such a reset the scene is no longer the episode's, so the episode ends here.
+
+    Args:
+        time_s: the simulated time just before the reset.
+        dof: the degree of freedom MuJoCo reported.
+    """
+
+    def __init__(self, time_s: float, dof: int) -> None:
+        self.time_s = time_s
+        self.dof = dof
+        super().__init__(
+            f"the simulation became unstable at {time_s:.2f} s"
+            f" (a NaN or huge state at DOF {dof}; MuJoCo reset it)"
+        )
+
+
 class PrivilegedAccessError(VlbcError):
     """Object state was read outside the evaluator, the injector or the demo recorder."""
 
@@ -87,9 +114,18 @@ class Simulation:
         return float(self.data.time)
 
     def step(self, duration_s: float) -> None:
-        """Advance the physics by ``duration_s`` (a whole number of timesteps)."""
+        """Advance the physics by ``duration_s`` (a whole number of timesteps).
+
+        Raises:
+            SimulationUnstableError: MuJoCo detected a diverging acceleration and reset the state.
+        """
         steps = max(1, round(duration_s / self.model.opt.timestep))
+        warnings = [self.data.warning[int(w)] for w in DIVERGENCE_WARNINGS]
+        counts, time_s = [int(w.number) for w in warnings], self.time_s
         mujoco.mj_step(self.model, self.data, nstep=steps)
+        for warning, count in zip(warnings, counts, strict=True):
+            if int(warning.number) > count:
+                raise SimulationUnstableError(time_s + duration_s, int(warning.lastinfo))
 
     # --- robot I/O --------------------------------------------------------------
     def arm_q(self, arm: str) -> Array:

@@ -21,7 +21,7 @@ from vlbc.runtime.evaluation.episode import (
 )
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.robot.protocol import Robot
-from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation
+from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation, SimulationUnstableError
 from vlbc.runtime.tree.context import RunOptions
 
 RUNTIME = Path(__file__).resolve().parents[2] / "runtime"
@@ -152,3 +152,20 @@ def test_without_repair_the_moved_object_is_struck_but_no_subtree_is_rebuilt(pou
     result = run_episode(pouring_tree, config)
     assert result.strikes == 2
     assert result.repairs == 0
+
+
+def test_an_episode_whose_physics_diverges_ends_as_a_named_failure(
+    pouring_tree: TreeIR, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    step = Simulation.step
+
+    def diverge_at_2_s(self: Simulation, duration_s: float) -> None:
+        step(self, duration_s)
+        if self.time_s > 2.0:
+            raise SimulationUnstableError(self.time_s, 7)
+
+    monkeypatch.setattr(Simulation, "step", diverge_at_2_s)
+    result = run_episode(pouring_tree, EpisodeConfig(seed=100))
+    assert not result.success
+    assert result.failure_class == "execution/grasp"
+    assert "became unstable" in result.reason and result.sim_time_s == pytest.approx(2.0, abs=0.05)

@@ -8,7 +8,7 @@ import pytest
 from vlbc.robots.description import load_robot
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.sim.grounder import SimGrounder
-from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation
+from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation, SimulationUnstableError
 from vlbc.runtime.sim.tasks.registry import make_task
 
 
@@ -51,3 +51,13 @@ def test_grounder_finds_objects_by_prompt_words_and_names_unknown_ones(sim: Simu
     assert not np.any(bottle & mug)
     with pytest.raises(ObjectLostError, match="nothing in the scene matches"):
         grounder.ground("the banana", obs)
+
+
+def test_a_diverging_simulation_is_a_named_error_not_a_silent_reset() -> None:
+    task = make_task("pouring")
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    sim.data.qvel[:] = 1e12  # (nv,) far past anything physical
+    with pytest.raises(SimulationUnstableError, match="became unstable") as info:
+        sim.step(0.02)
+    assert info.value.time_s == pytest.approx(0.02)
+    sim.close()
