@@ -21,12 +21,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless
 
 import argparse
 import platform
-import statistics
-import time
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
+from bench_pipeline import median_ms  # run as a script: benchmarks/ is on the path
 
 from vlbc.robots.description import load_robot
 from vlbc.runtime.perception.anchors import compute_anchor
@@ -38,15 +35,6 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.registry import make_task
 
 CAMERA = "scene"
-
-
-def _median_ms(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append((time.perf_counter() - t0) * 1000)
-    return statistics.median(times), out
 
 
 def _scene() -> Simulation:
@@ -69,23 +57,23 @@ def bench(repeats: int) -> None:
     realistic = SimGrounder(sim, labels, CAMERA, rng=np.random.default_rng(0), errors=MaskErrorModel())
 
     rows: list[tuple[str, float]] = []
-    t, depth = _median_ms(lambda: sim.render_depth(CAMERA), repeats)
+    t, depth = median_ms(lambda: sim.render_depth(CAMERA), repeats)
     rows.append(("oracle: depth render", t))
     obs = CameraObservation(depth, cam.intrinsics, cam.T_world_cam, sim.time_s)
-    t, mask = _median_ms(lambda: oracle.ground("the mug", obs), repeats)
+    t, mask = median_ms(lambda: oracle.ground("the mug", obs), repeats)
     rows.append(("oracle: segmentation render (grounding)", t))
-    t, _ = _median_ms(lambda: compute_anchor(mask, obs, "centroid", True, prompt="mug"), repeats)
+    t, _ = median_ms(lambda: compute_anchor(mask, obs, "centroid", True, prompt="mug"), repeats)
     rows.append(("oracle: anchor", t))
 
-    t, images = _median_ms(lambda: (sim.render_rgb(CAMERA), sim.render_rgb(right.name)), repeats)
+    t, images = median_ms(lambda: (sim.render_rgb(CAMERA), sim.render_rgb(right.name)), repeats)
     rows.append(("realistic: left + right colour renders", t))
-    t_sgbm, stereo_depth = _median_ms(lambda: matcher.depth_m(*images), repeats)
+    t_sgbm, stereo_depth = median_ms(lambda: matcher.depth_m(*images), repeats)
     rows.append(("realistic: SGBM depth + filtering", t_sgbm))
-    t_seg, _ = _median_ms(lambda: sim.render_body_ids(CAMERA), repeats)
-    t_ground, mask_r = _median_ms(lambda: realistic.ground("the mug", obs), repeats)
+    t_seg, _ = median_ms(lambda: sim.render_body_ids(CAMERA), repeats)
+    t_ground, mask_r = median_ms(lambda: realistic.ground("the mug", obs), repeats)
     rows.append(("realistic: segmentation render + error model", t_ground))
     obs_r = CameraObservation(stereo_depth, cam.intrinsics, cam.T_world_cam, sim.time_s)
-    t, _ = _median_ms(lambda: compute_anchor(mask_r, obs_r, "centroid", True, prompt="mug"), repeats)
+    t, _ = median_ms(lambda: compute_anchor(mask_r, obs_r, "centroid", True, prompt="mug"), repeats)
     rows.append(("realistic: anchor", t))
 
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {cam.width}x{cam.height}")

@@ -40,7 +40,8 @@ from vlbc.runtime.tree.context import demo_anchors, skill_pose
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "pouring.yaml"
 
 
-def _median_ms(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+def median_ms(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """The median wall time (ms) of ``repeats`` calls of ``fn``, and its last result."""
     times, out = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -67,7 +68,7 @@ def bench_skill(repeats: int, seed: int) -> None:
     q0 = sim.arm_q("right")
     s = tree.settings
 
-    t_anchor, anchor = _median_ms(lambda: compute_anchor(mask, obs, obj.anchor, obj.orientation), repeats)
+    t_anchor, anchor = median_ms(lambda: compute_anchor(mask, obs, obj.anchor, obj.orientation), repeats)
 
     def adapt() -> Any:
         change = state_change(demo, anchor, s.geometry_m)
@@ -75,12 +76,12 @@ def bench_skill(repeats: int, seed: int) -> None:
             adapt_pose(change, skill_pose(skill, "right", -1)), s.compensation_base_m, s.compensation_z_m
         )
 
-    t_adapt, goal = _median_ms(adapt, repeats)
+    t_adapt, goal = median_ms(adapt, repeats)
     n = s.interpolation_n
-    t_ik, path = _median_ms(lambda: progressive_ik(kin, kin.fk(q0), goal, n, q0), repeats)
+    t_ik, path = median_ms(lambda: progressive_ik(kin, kin.fk(q0), goal, n, q0), repeats)
     waypoints = np.vstack([q0, path])
     vel, acc = desc.velocity_limits_rad_s * 0.5, desc.accel_limits_rad_s2 * 0.5
-    t_topp, traj = _median_ms(lambda: time_path(waypoints, vel, acc, desc.control_period_s), repeats)
+    t_topp, traj = median_ms(lambda: time_path(waypoints, vel, acc, desc.control_period_s), repeats)
     sim.close()
     print(f"SC skill approach_bottle, n = {n}, median of {repeats}:")
     print(f"  anchors from mask     {t_anchor:8.2f} ms  ({anchor.n_points} points)")

@@ -165,31 +165,35 @@ class Injector:
         spec = target.spec
         xy_m = sim.object_pose(spec.body)[:2, 3]
         radius_m = sim.footprint_radius_m(spec.body)
+        obstacles = self._obstacles(sim, spec, radius_m)
         for _ in range(OFFSET_TRIES):
             angle = self.rng.uniform(-np.pi, np.pi)
             length = self.rng.uniform(spec.min_offset_m, spec.max_offset_m)
             offset = np.array([length * np.cos(angle), length * np.sin(angle), 0.0])
             new_xy = xy_m + offset[:2]
-            if target.workspace.contains(new_xy, radius_m) and self._clear(sim, spec, new_xy, radius_m):
+            if target.workspace.contains(new_xy, radius_m) and _clear(new_xy, obstacles):
                 return offset
         return None
 
-    def _clear(self, sim: Simulation, spec: InterferenceSpec, new_xy: Array, radius_m: float) -> bool:
-        """No other object's footprint and no low gripper within clearance of the new footprint."""
-        for other in self._targets:
-            body = other.spec.body
-            if body == spec.body:
-                continue
-            gap = np.linalg.norm(sim.object_pose(body)[:2, 3] - new_xy) - sim.footprint_radius_m(body)
-            if gap < radius_m + CLEARANCE_M:
-                return False
+    def _obstacles(
+        self, sim: Simulation, spec: InterferenceSpec, radius_m: float
+    ) -> list[tuple[Array, float]]:
+        """What the moved footprint must keep clear of: (xy (2,), least centre distance) per other
+        object and per gripper low enough to touch the object."""
+        obstacles = [
+            (
+                sim.object_pose(o.spec.body)[:2, 3],
+                radius_m + sim.footprint_radius_m(o.spec.body) + CLEARANCE_M,
+            )
+            for o in self._targets
+            if o.spec.body != spec.body
+        ]
         top_z_m = sim.object_pose(spec.body)[2, 3] + 2 * radius_m
         for arm in (spec.arm, _other(spec.arm)):
             p_tcp = sim.tcp_pose(arm)[:3, 3]
-            low = p_tcp[2] < top_z_m + GRIPPER_CLEARANCE_M
-            if low and np.linalg.norm(p_tcp[:2] - new_xy) < radius_m + GRIPPER_CLEARANCE_M:
-                return False
-        return True
+            if p_tcp[2] < top_z_m + GRIPPER_CLEARANCE_M:
+                obstacles.append((p_tcp[:2], radius_m + GRIPPER_CLEARANCE_M))
+        return obstacles
 
     def _skip_all(self, sim: Simulation, target: _Target, why: str) -> None:
         for _ in target.progress:
@@ -198,6 +202,11 @@ class Injector:
 
     def _record_skip(self, sim: Simulation, body: str, why: str) -> None:
         self.skipped.append(InterferenceEvent(sim.time_s, (0.0, 0.0, 0.0), body, why))
+
+
+def _clear(new_xy: Array, obstacles: list[tuple[Array, float]]) -> bool:
+    """Whether a footprint centred at ``new_xy`` keeps its distance from every obstacle."""
+    return all(np.linalg.norm(xy - new_xy) >= distance_m for xy, distance_m in obstacles)
 
 
 def _other(arm: str) -> str:
