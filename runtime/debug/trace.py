@@ -293,17 +293,27 @@ class TraceRecorder(EpisodeObserver):
 
     def _record_repairs(self, repairs: Sequence[Repair], t_s: float) -> None:
         for rep in repairs[self._repairs_seen :]:
-            obj = self._object_of_skill.get(rep.skill, "the object")
-            cause = (
-                f"{obj} observed {rep.deviation_m * 1000:.0f} mm from the anchor the plan was made for "
-                f"(tolerance {self._reobserve_m * 1000:.0f} mm): planned {_rounded(rep.planned_m, 3)}, "
-                f"observed {_rounded(rep.observed_m, 3)}"
-            )
+            cause = self._repair_cause(rep)
             node_id = self._reobserve_of_skill.get(rep.skill, "")
             self._write(
                 RepairRecord(round(rep.time_s, 4), rep.skill, node_id, round(rep.deviation_m, 5), cause)
             )
         self._repairs_seen = max(self._repairs_seen, len(repairs))
+
+    def _repair_cause(self, rep: Repair) -> str:
+        obj = self._object_of_skill.get(rep.skill, "the object")
+        if rep.cause == "empty grasp":
+            return f"the gripper closed on nothing: {obj} grounded again, approached and grasped again"
+        where = f"planned {_rounded(rep.planned_m, 3)}, observed {_rounded(rep.observed_m, 3)}"
+        if rep.cause == "moved before the grasp":
+            return (
+                f"{obj} grounded {rep.deviation_m * 1000:.0f} mm from where the approach left the gripper "
+                f"(more than the pre-grasp clearance): approached again; {where}"
+            )
+        return (
+            f"{obj} observed {rep.deviation_m * 1000:.0f} mm from the anchor the plan was made for "
+            f"(tolerance {self._reobserve_m * 1000:.0f} mm): {where}"
+        )
 
     def _record_interference(self, events: Sequence[InterferenceEvent]) -> None:
         for event in events[self._events_seen :]:

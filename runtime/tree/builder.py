@@ -7,15 +7,16 @@ from collections.abc import Callable
 import py_trees
 from py_trees.behaviour import Behaviour
 
-from vlbc.compiler.tree_ir import NodeIR
+from vlbc.compiler.tree_ir import NodeIR, SkillIR, node_ids
 from vlbc.runtime.tree import leaves
 from vlbc.runtime.tree.context import RuntimeContext
-from vlbc.runtime.tree.reobserve import ReObserve
+from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
 LeafFactory = Callable[[NodeIR, RuntimeContext], Behaviour]
 
 NODE_ID_ATTR = "vlbc_node_id"
 PLAN_SUFFIX = ".plan"
+RETRY_SUFFIX = ".retry"
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -88,7 +89,55 @@ def _reobserve(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
 
     holder = py_trees.composites.Sequence(f"current plan of {node.skill}", memory=True, children=[rebuild()])
     _tag(holder, node_id + PLAN_SUFFIX)
-    return ReObserve(node.name, holder, ctx, ctx.tree.skill(node.skill), rebuild)
+    skill = ctx.tree.skill(node.skill)
+    retry = _grasp_retry(skill, body, ctx, node_id) if "close" in skill.gripper_events.values() else None
+    return ReObserve(node.name, holder, ctx, skill, rebuild, retry)
+
+
+def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str) -> GraspRetry:
+    """The retry of a grasp skill: open, lift clear, the approach skill again (if any), the grasp again."""
+    approach = _approach_of(skill, ctx)
+    bodies = _skill_bodies(ctx.tree.root)
+    closing = [a for a, event in sorted(skill.gripper_events.items()) if event == "close"]
+
+    def build(attempt: int) -> Behaviour:
+        retry_id = f"{node_id}{RETRY_SUFFIX}{attempt}"
+        steps: list[Behaviour] = [
+            leaves.Gripper(f"open {arm} gripper", ctx, skill, arm, closed=False) for arm in closing
+        ]
+        steps += [
+            leaves.PlanRetreat(f"plan lift clear ({ctx.options.retreat_m * 1000:.0f} mm up)", ctx, skill),
+            leaves.TimeTrajectory("time with TOPP-RA", ctx, skill),
+            leaves.Follow("follow trajectory", ctx, skill),
+        ]
+        if approach is not None:
+            approach_body, approach_id = bodies[approach.name]
+            steps.append(build_behaviour(approach_body, ctx, approach_id))
+        steps.append(build_behaviour(body, ctx, f"{node_id}.0"))
+        name = f"try {skill.name} again (attempt {attempt + 1})"
+        return _tag(py_trees.composites.Sequence(name, memory=True, children=steps), retry_id)
+
+    clearance_m = ctx.tree.settings.compensation_base_m
+    return GraspRetry(build, approach.name if approach is not None else None, clearance_m)
+
+
+def _approach_of(skill: SkillIR, ctx: RuntimeContext) -> SkillIR | None:
+    """The pre-grasp approach right before a grasp skill on the same arms, if any."""
+    skills = ctx.tree.skills
+    index = next(i for i, s in enumerate(skills) if s.name == skill.name)
+    for earlier in reversed(skills[:index]):
+        if earlier.arms == skill.arms:
+            return earlier if earlier.pregrasp else None
+    return None
+
+
+def _skill_bodies(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
+    """Each skill's subtree body (inside its re-observation, if any) with its node id."""
+    return {
+        node.skill: (node, node_id)
+        for node_id, node in node_ids(root).items()
+        if node.kind == "sequence" and node.skill is not None
+    }
 
 
 def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:

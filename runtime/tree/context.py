@@ -34,6 +34,10 @@ class RunOptions:
         monitor_min_distance_m: re-observation pauses once the TCP is this close to the anchor
             (the gripper then occludes the object).
         mask_noise_px: simulated segmentation noise of the grounder.
+        grasp_retries: with the repair, how many times a grasp skill is tried again (open, retreat,
+            re-approach, grasp) after its gripper closed on nothing or its object moved past the
+            pre-grasp clearance before the grasp.
+        retreat_m: how far the TCP lifts straight up before a grasp is tried again.
     """
 
     closed_loop: bool = True
@@ -45,17 +49,25 @@ class RunOptions:
     camera_period_s: float = 0.2
     monitor_min_distance_m: float = 0.09
     mask_noise_px: int = 0
+    grasp_retries: int = 2
+    retreat_m: float = 0.06
+
+
+REPAIR_CAUSES = ("moved", "empty grasp", "moved before the grasp")
+"""Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
+closed on nothing; the object moved past the pre-grasp clearance before the grasp."""
 
 
 @dataclass(frozen=True)
 class Repair:
-    """One re-composition: which SC subtree was rebuilt, when, and why."""
+    """One re-composition: which SC subtree was rebuilt, when, and why (one of :data:`REPAIR_CAUSES`)."""
 
     skill: str
     time_s: float
     deviation_m: float
     planned_m: tuple[float, float, float]
     observed_m: tuple[float, float, float]
+    cause: str = "moved"
 
 
 FAILURE_CLASSES = ("perception", "planning/IK", "execution/grasp", "dual-arm coordination", "recovery")

@@ -1,4 +1,4 @@
-"""Behaviour-tree leaves: ground, adapt, compensate, plan, time, follow, gripper.
+"""Behaviour-tree leaves: ground, adapt, compensate, plan, retreat, time, follow, gripper.
 
 Leaves of one skill talk through the skill's blackboard namespace
 (``/<skill>/anchor``, ``/<skill>/goal``, ``/<skill>/waypoints``,
@@ -170,6 +170,27 @@ class PlanApproach(SkillLeaf):
             waypoints[arm] = np.vstack([q_now, path])
         self.bb.waypoints = waypoints
         self.feedback_message = f"{n} waypoints"
+        return Status.SUCCESS
+
+
+class PlanRetreat(SkillLeaf):
+    """Plan a straight lift of each arm's TCP by ``retreat_m``, clear of the object, before a retry."""
+
+    writes = ("waypoints",)
+    failure_class = "planning/IK"
+
+    def act(self) -> Status:
+        n, lift_m = self.ctx.interpolation_n, self.ctx.options.retreat_m
+        waypoints = {}
+        for arm in self.skill.arms:
+            kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
+            T_world_tcp = kin.fk(q_now)
+            T_world_goal = T_world_tcp.copy()
+            T_world_goal[2, 3] += lift_m
+            path = progressive_ik(kin, T_world_tcp, T_world_goal, n, q_now)  # (n, 6)
+            waypoints[arm] = np.vstack([q_now, path])
+        self.bb.waypoints = waypoints
+        self.feedback_message = f"lift {lift_m * 1000:.0f} mm"
         return Status.SUCCESS
 
 

@@ -5,12 +5,18 @@ the skill's object again and compares the observed anchor with the one the
 running plan was made for; past ε it rebuilds that skill's subtree from scratch
 (its fresh Ground leaf re-observes) and swaps it in with ``replace_child``. SI
 subtrees are never touched.
+
+A grasp skill's decorator also repairs the grasp itself (:class:`GraspRetry`): when its
+gripper closes on nothing, or when the grasp's own grounding finds the object farther from
+where the approach left the gripper than the pre-grasp clearance, it swaps in a retry
+(open the gripper, lift clear, approach again, grasp again), a bounded number of times.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import py_trees
@@ -19,9 +25,30 @@ from py_trees.common import Access, Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import ObjectAnchor, compute_anchor
-from vlbc.runtime.tree.context import Repair, RuntimeContext
+from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext
 
 log = logging.getLogger(__name__)
+
+EMPTY_GRASP = "closed on nothing"
+"""The Gripper leaf's message for an empty close (the failure a retry answers)."""
+
+
+@dataclass(frozen=True)
+class GraspRetry:
+    """How a grasp skill is tried again.
+
+    Attributes:
+        build: builds the retry subtree (open, lift clear, approach again, grasp again); its
+            argument is the attempt number (1, 2, ...).
+        approach_skill: the skill whose approach left the gripper at the pre-grasp pose (its
+            anchor is compared with the grasp's fresh one), None when the grasp has none.
+        clearance_m: the pre-grasp clearance; a grasp whose object moved farther since the
+            approach is re-approached before it closes.
+    """
+
+    build: Callable[[int], py_trees.behaviour.Behaviour]
+    approach_skill: str | None
+    clearance_m: float
 
 
 class ReObserve(py_trees.decorators.Decorator):
@@ -33,6 +60,7 @@ class ReObserve(py_trees.decorators.Decorator):
         ctx: the episode context.
         skill: the watched SC skill.
         rebuild: builds a fresh subtree for the skill.
+        retry: how the skill's grasp is tried again (grasp skills only).
     """
 
     def __init__(
@@ -42,24 +70,38 @@ class ReObserve(py_trees.decorators.Decorator):
         ctx: RuntimeContext,
         skill: SkillIR,
         rebuild: Callable[[], py_trees.behaviour.Behaviour],
+        retry: GraspRetry | None = None,
     ) -> None:
         super().__init__(name=name, child=holder)
         self.holder = holder
         self.ctx = ctx
         self.skill = skill
         self.rebuild = rebuild
+        self.retry = retry
+        self.attempts = 0
+        self._approach_checked = False
         self.bb = self.attach_blackboard_client(name=f"{skill.name}/{name}", namespace=f"/{skill.name}")
         self.bb.register_key(key="anchor", access=Access.WRITE)
         self.bb.register_key(key="trajectory", access=Access.WRITE)
         self.bb.register_key(key="observed_anchor", access=Access.WRITE)  # for traces and displays
+        if retry is not None and retry.approach_skill is not None:
+            self._approach_key = f"/{retry.approach_skill}/anchor"
+            self.bb.register_key(key=self._approach_key, access=Access.READ)
 
     def initialise(self) -> None:
         self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
 
     def update(self) -> Status:
         status = self.decorated.status
-        if status != Status.RUNNING or not (self.ctx.options.closed_loop and self.ctx.options.repair):
+        if not (self.ctx.options.closed_loop and self.ctx.options.repair):
             return status
+        if status == Status.FAILURE and self._empty_grasp() is not None and self._can_retry():
+            self._retry_after_empty_grasp()
+            return Status.RUNNING
+        if status != Status.RUNNING:
+            return status
+        if self._moved_since_approach():
+            return Status.RUNNING
         if self.ctx.io.time_s + 1e-9 < self._next_s:
             return Status.RUNNING
         self._next_s += self.ctx.options.camera_period_s
@@ -77,6 +119,58 @@ class ReObserve(py_trees.decorators.Decorator):
         if deviation > self.ctx.tree.settings.reobserve_m:
             self._repair(planned, observed, deviation)
         return Status.RUNNING
+
+    def _can_retry(self) -> bool:
+        return self.retry is not None and self.attempts < self.ctx.options.grasp_retries
+
+    def _empty_grasp(self) -> LeafFailure | None:
+        """The latest failure when it is this skill's gripper closing on nothing."""
+        last = self.ctx.failures[-1] if self.ctx.failures else None
+        if last is None or last.skill != self.skill.name or EMPTY_GRASP not in last.message:
+            return None
+        return last
+
+    def _retry_after_empty_grasp(self) -> None:
+        failure = self._empty_grasp()
+        assert failure is not None
+        self.ctx.failures.remove(failure)  # answered by the retry; it counts if the retry fails
+        anchor = self._planned_anchor()
+        at = _xyz(anchor.position_m if anchor is not None else np.full(3, np.nan))
+        self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, 0.0, at, at, "empty grasp"))
+
+    def _moved_since_approach(self) -> bool:
+        """Once per plan: re-approach when the grasp's grounding is past the clearance from the approach's."""
+        if self._approach_checked or self.retry is None or self.retry.approach_skill is None:
+            return False
+        planned = self._planned_anchor()
+        if planned is None or not self.bb.exists(self._approach_key):
+            return False
+        self._approach_checked = True
+        approached: ObjectAnchor = self.bb.get(self._approach_key)
+        deviation = float(np.linalg.norm(planned.position_m[:2] - approached.position_m[:2]))
+        if deviation <= self.retry.clearance_m or not self._can_retry():
+            return False
+        cause = "moved before the grasp"
+        where = (_xyz(approached.position_m), _xyz(planned.position_m))
+        self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, deviation, *where, cause))
+        return True
+
+    def _swap_in_retry(self, repair: Repair) -> None:
+        assert self.retry is not None
+        self.attempts += 1
+        self.ctx.repairs.append(repair)
+        log.info("retry %s (%d) at %.2f s: %s", self.skill.name, self.attempts, repair.time_s, repair.cause)
+        self._swap(self.retry.build(self.attempts))
+        attempt = self.attempts + 1
+        self.feedback_message = f"trying {self.skill.name} again ({repair.cause}), attempt {attempt}"
+
+    def _swap(self, subtree: py_trees.behaviour.Behaviour) -> None:
+        """Swap in a fresh subtree; monitoring resumes once it has planned."""
+        self.holder.replace_child(self.holder.children[0], subtree)
+        self.holder.stop(Status.INVALID)
+        self.bb.unset("trajectory")
+        self.bb.unset("anchor")
+        self._approach_checked = False
 
     def _planned_anchor(self) -> ObjectAnchor | None:
         """The anchor the running plan was made for (None before a plan exists)."""
@@ -115,9 +209,9 @@ class ReObserve(py_trees.decorators.Decorator):
             self.skill.object,
             deviation * 1000,
         )
-        old = self.holder.children[0]
-        self.holder.replace_child(old, self.rebuild())
-        self.holder.stop(Status.INVALID)
-        self.bb.unset("trajectory")  # monitoring resumes once the fresh subtree has planned
-        self.bb.unset("anchor")
+        self._swap(self.rebuild())
         self.feedback_message = f"repaired: {self.skill.object} moved {deviation * 1000:.0f} mm"
+
+
+def _xyz(v: np.ndarray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
