@@ -24,13 +24,21 @@ skills:
   - {name: reorient_bottle, arm: left, type: state_invariant, object: bottle}
   # Set down at the spot while the right arm turns its gripper downwards (as in unscrew).
   - use: unscrew.present_bottle
-  # unscrew's cap skills, state-conditioned as there: their demo anchor is the lying bottle's
-  # first-frame anchor carried along the left gripper's demo motion (it stands at the spot),
-  # and the bottle is re-observed standing where the SI carry above put it.
-  - use: unscrew.approach_cap
-  - use: unscrew.grasp_cap
-  - use: unscrew.twist_cap
-  - use: unscrew.lift_cap
+  # unscrew's cap skills (four twists with regrasps), but referred to the bottle: the cap's
+  # demo anchor would be where the lying cap was (the compiler carries an anchor only along
+  # the gripper holding that very object), while the bottle's is carried along the left
+  # gripper's demo motion (it stands at the spot); the bottle is re-observed standing where
+  # the SI carry above put it.
+  - {name: approach_cap, arm: right, type: state_conditioned, object: bottle}
+  - {name: grasp_cap, arm: right, type: state_conditioned, object: bottle}
+  - {name: twist_cap, arm: right, type: state_conditioned, object: bottle}
+  - {name: regrasp_cap, arm: right, type: state_conditioned, object: bottle}
+  - {name: twist_cap_2, arm: right, type: state_conditioned, object: bottle}
+  - {name: regrasp_cap_2, arm: right, type: state_conditioned, object: bottle}
+  - {name: twist_cap_3, arm: right, type: state_conditioned, object: bottle}
+  - {name: regrasp_cap_3, arm: right, type: state_conditioned, object: bottle}
+  - {name: twist_cap_4, arm: right, type: state_conditioned, object: bottle}
+  - {name: lift_cap, arm: right, type: state_conditioned, object: bottle}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

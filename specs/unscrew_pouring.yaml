@@ -16,11 +16,12 @@ include:
   pouring: pouring.yaml
 objects:
   - use: unscrew.bottle
+  - use: unscrew.bottle_cap
   - use: pouring.mug
     orientation: false      # the mug is poured into from above: its handle's direction does not matter
 skills:
   # Unscrew: the left arm grasps the bottle, lifts it and presents it at the unscrew spot;
-  # the right arm grasps, twists and lifts off the cap.
+  # the right arm grasps the cap, twists it four times (regrasping between) and lifts it off.
   - use: unscrew.approach_bottle
   - use: unscrew.grasp_bottle
   - use: unscrew.lift_bottle
@@ -28,6 +29,12 @@ skills:
   - use: unscrew.approach_cap
   - use: unscrew.grasp_cap
   - use: unscrew.twist_cap
+  - use: unscrew.regrasp_cap
+  - use: unscrew.twist_cap_2
+  - use: unscrew.regrasp_cap_2
+  - use: unscrew.twist_cap_3
+  - use: unscrew.regrasp_cap_3
+  - use: unscrew.twist_cap_4
   - use: unscrew.lift_cap
   # The cap is carried aside and dropped while the left arm raises the bottle off the table:
   # reused as demonstrated (the bottle stands at the demo's spot, so the cap is where it was

@@ -4,24 +4,31 @@ The bottle is a threaded-cap bottle (:mod:`vlbc.runtime.sim.props.threaded`) wit
 narrow cap (``LONG_CAP_BOTTLES``, so that Alg. 1's front/back test tells the cap end from
 the bottom), lying on its side (``lying_bottle``): its axis is horizontal, the cap end
 points along the placement's yaw (the demo's points towards -y, the right arm), resting on
-a flat wall face. :meth:`ReorientUnscrewTask.physics_hook` disengages the thread after
-``THREAD_END_RAD``.
+a flat wall face. Its cap is a free body held on the neck by the thread until it has turned
+``THREAD_END_RAD`` (one full turn), then let go (``threaded.ThreadedCapTask``).
 
 The demonstrator: the left arm grasps the lying body from above (leaning
 :data:`GRASP_TILT_RAD` towards the cap), fingers closing horizontally across the bottle;
 it lifts it, turns it cap-up about the finger axis while carrying it to the unscrew spot
 ``UNSCREW_XY`` (where the right arm reaches the cap from above), and sets it down still
 holding it. The turn ends in the side grasp of a standing bottle (pointing 5 deg upwards),
-so from there the right arm grasps, twists and lifts the cap.
+so from there the right arm grasps the cap, twists it four times ~115 deg with a regrasp
+(open, turn the wrist back, close) between twists, and lifts it off.
 
 Trials jitter the lying bottle +-8 cm and +-30 deg (yaw) about its demo placement; OOD
 trials draw one of the novel bottles (fat/slim body +-27 %, square section, big cap
-+30 %), all of which lie on their body (the cap is narrower than the body).
++30 %, -25 % / +25 % height, a smaller cap on a thinner neck), all of which lie on their
+body (the cap is narrower than the body).
+
+The cap skills here refer to the bottle, not to the cap as an object of its own (as
+unscrew's do): the compiler carries a demo anchor only along the gripper that holds that
+very object, so the lying cap's first-frame anchor would not follow the bottle the left arm
+stood up, and the cap's demo anchor would be where it lay.
 
 Success (judged from the simulator at the end of the episode): the bottle stands
-upright (its axis within :data:`MAX_TILT_DEG` = 20 deg of vertical), and its cap has
-turned past the thread's end (hinge >= ``THREAD_END_RAD``) and has been lifted at
-least :data:`SUCCESS_LIFT_M` (2 cm) along its slide joint off the bottle's neck.
+upright (its axis within :data:`MAX_TILT_DEG` = 20 deg of vertical), and its cap is off
+(``threaded.cap_off``: let go by the thread, its centre 3 cm above the neck's top or clear
+of it sideways, touching the bottle nowhere).
 """
 
 from __future__ import annotations
@@ -36,12 +43,11 @@ from vlbc.runtime.sim.props import threaded
 from vlbc.runtime.sim.props.threaded import GRASP_Z_M, LONG_CAP_BOTTLES, UNSCREW_XY
 from vlbc.runtime.sim.tasks import demo_steps as steps
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
-from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
+from vlbc.runtime.sim.tasks.declaration import Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
 BOTTLES = LONG_CAP_BOTTLES
 MAX_TILT_DEG = 20.0
-SUCCESS_LIFT_M = 0.02
 LYING_XY = (0.06, 0.20)  # the demo bottle's grasp point (on its axis, GRASP_Z_M from its bottom)
 LYING_YAW_RAD = -np.pi / 2  # cap end towards -y (the right arm)
 BOTTLE = Prop(
@@ -51,6 +57,7 @@ BOTTLE = Prop(
     ("bottle",),
     ObjectPlacement(LYING_XY, LYING_YAW_RAD),
     approached_by="left",
+    carries=(threaded.cap_name("bottle"),),
 )
 
 GRASP_TILT_RAD = np.deg2rad(5.0)  # the approach leans towards the cap: off the wrist singularity of a
@@ -112,7 +119,7 @@ def reorient_unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoSte
     ]
 
 
-class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
+class ReorientUnscrewTask(threaded.ThreadedCapTask):
     """A capped bottle lying on the table; it is set upright at the unscrew spot and uncapped."""
 
     declaration = TaskDeclaration(
@@ -120,11 +127,17 @@ class ReorientUnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        hinge, slide, T = threaded.read_bottle(sim)
-        tilt = upright_tilt_deg(T)
-        unscrewed, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
+        shape = BOTTLE.shape(placement)
+        cap = threaded.read_cap(sim, shape)
+        tilt = upright_tilt_deg(cap.T_world_bottle)
+        unscrewed, reason = threaded.cap_off(cap, shape)
         ok = bool(tilt <= MAX_TILT_DEG and unscrewed)
-        metrics = {"cap_turn_rad": float(hinge), "cap_lift_m": float(slide), "bottle_tilt_deg": float(tilt)}
+        metrics = {
+            "cap_turn_rad": cap.turn_rad,
+            "cap_above_neck_m": cap.above_neck_m,
+            "cap_off_axis_m": cap.off_axis_m,
+            "bottle_tilt_deg": float(tilt),
+        }
         return Outcome(
             ok, f"bottle tilt {tilt:.0f} deg (upright within {MAX_TILT_DEG:.0f}); {reason}", metrics
         )

@@ -1,19 +1,29 @@
 """Unscrew: the left arm holds an upright bottle, the right arm unscrews and lifts off its cap.
 
-The bottle is a threaded-cap bottle (:mod:`vlbc.runtime.sim.props.threaded`): its cap turns
-on a hinge and lifts on a slide, coupled by the ``bottle/thread`` equality until it has
-turned ``THREAD_END_RAD`` (about 92 deg); :meth:`UnscrewTask.physics_hook` disengages it.
+The bottle is a threaded-cap bottle (:mod:`vlbc.runtime.sim.props.threaded`): its cap is a
+free body held on the neck by the thread until it has turned ``THREAD_END_RAD`` (one full
+turn); :meth:`~vlbc.runtime.sim.props.threaded.ThreadedCapTask.physics_hook` then lets it go,
+and it is carried off by finger friction only. One wrist twist turns it ~115 deg, so the
+teacher twists, opens, turns the wrist back and regrasps, four twists in all, then lifts.
 
-The demonstrator stood the bottle at the unscrew spot ``UNSCREW_XY`` (reachable by both
-arms). Trials start it anywhere in a square of +-8 cm (yaw +-30 deg) around ``FETCH_XY``,
-8 cm towards the left arm: the left arm grasps it there, lifts it and sets it down where
-the demo had it (a state-invariant skill whose bridge carries the bottle), then the right
-arm unscrews the cap. OOD: a novel bottle of ``SCREW_BOTTLES`` (fat, slim, square body,
-big cap).
+The demonstrator stood the bottle at the unscrew spot ``UNSCREW_XY``. Trials start it anywhere
+in a square of +-8 cm (yaw +-30 deg) around ``FETCH_XY``, 8 cm towards the left arm, not around
+the demo spot: the right arm reaches a top-down cap grasp only for y <= -0.17..-0.20 m and the
+left arm's side grasp only for y >= -0.23 m, so a square around the demo spot would put half
+of the trials out of one arm's reach. The left arm grasps the bottle where it stands, lifts it
+and sets it down where the demo had it (a state-invariant skill whose bridge carries it), then
+the right arm unscrews the cap, which it grounds as an object of its own ("the green cap").
+OOD: a novel bottle of ``SCREW_BOTTLES`` (fat, slim, square body; big cap; -25 % / +25 %
+height; a smaller cap on a thinner neck).
 
-Success (judged from the simulator at the end of the episode): the cap has turned past
-the thread's end (hinge >= ``THREAD_END_RAD``) and has been lifted at least
-:data:`SUCCESS_LIFT_M` (2 cm) along its slide joint off the bottle's neck.
+Success (judged from the simulator at the end of the episode): the cap is off the bottle --
+the thread let it go, its centre is ``CAP_CLEAR_ABOVE_M`` (3 cm) above the neck's top along
+the bottle's axis or ``CAP_CLEAR_ASIDE_M`` clear of the neck sideways, and it touches the
+bottle nowhere (it does not rest on the neck).
+
+Simplifications: the thread is a coupling of an invisible nut's turn and lift, and the cap
+hangs on that nut by a weld until the thread ends (no modelled thread flanks); the thread's
+resistance is a constant joint friction.
 """
 
 from __future__ import annotations
@@ -27,10 +37,9 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
 from vlbc.runtime.sim.props.threaded import AT_UNSCREW_SPOT, SCREW_BOTTLES, TO_FETCH
 from vlbc.runtime.sim.tasks.base import Outcome, Placement
-from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
+from vlbc.runtime.sim.tasks.declaration import Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
-SUCCESS_LIFT_M = 0.02
 BOTTLE = Prop(
     "bottle",
     threaded.standing_bottle,
@@ -39,6 +48,7 @@ BOTTLE = Prop(
     AT_UNSCREW_SPOT,
     start=TO_FETCH,
     approached_by="left",
+    carries=(threaded.cap_name("bottle"),),
 )
 
 
@@ -48,7 +58,7 @@ def unscrew_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     return [*threaded.pick_and_present_steps(shape, xy), *threaded.cap_unscrew_steps(shape, xy)]
 
 
-class UnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
+class UnscrewTask(threaded.ThreadedCapTask):
     """Capped bottle on the table; the left arm brings it to the demo spot and holds it."""
 
     declaration = TaskDeclaration(
@@ -56,10 +66,16 @@ class UnscrewTask(threaded.CaptiveCapPhysics, DeclaredTask):
     )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        hinge, slide, T = threaded.read_bottle(sim)
-        tilt = float(np.degrees(tilt_rad(T)))
-        ok, reason = threaded.cap_unscrewed(hinge, slide, SUCCESS_LIFT_M)
-        metrics = {"cap_turn_rad": hinge, "cap_lift_m": slide, "bottle_tilt_deg": tilt}
+        shape = BOTTLE.shape(placement)
+        cap = threaded.read_cap(sim, shape)
+        tilt = float(np.degrees(tilt_rad(cap.T_world_bottle)))
+        ok, reason = threaded.cap_off(cap, shape)
+        metrics = {
+            "cap_turn_rad": cap.turn_rad,
+            "cap_above_neck_m": cap.above_neck_m,
+            "cap_off_axis_m": cap.off_axis_m,
+            "bottle_tilt_deg": tilt,
+        }
         return Outcome(ok, f"{reason}; bottle tilt {tilt:.0f} deg", metrics)
 
 

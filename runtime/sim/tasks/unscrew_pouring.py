@@ -1,8 +1,9 @@
 """Unscrew + pouring (long horizon): unscrew the cap of a bottle of "water", then pour it into a mug.
 
 The left arm grasps the capped bottle where it stands, lifts it and presents it at the
-unscrew spot ``UNSCREW_XY`` (as in ``unscrew``); the right arm unscrews the cap, lifts it
-off, carries it aside and drops it (opens its gripper); the left arm, still holding the
+unscrew spot ``UNSCREW_XY`` (as in ``unscrew``); the right arm unscrews the cap (a full
+turn in four twists with regrasps, as in ``unscrew``), lifts it off, carries it aside and
+drops it (opens its gripper); the left arm, still holding the
 bottle, carries it above the mug standing on the table and tilts it about its tool z axis
 (world y) by 150 deg until the water runs out of the open neck. The mug stands on the
 camera's side (+x) of the bottle: behind it (-x) the left arm, which holds the bottle at
@@ -11,16 +12,17 @@ the unscrew spot until the carry, hides it from the camera.
 The bottle is the drainable threaded-cap bottle (``threaded.water_bottle``): a conical
 shoulder narrowing to a hollow neck, so the particles (radius :data:`PARTICLE_RADIUS_M`)
 that start packed on its floor, under the closed cap, run out once the cap is off; its cap
-is removable, and :meth:`UnscrewPouringTask.physics_hook` releases it once it is off the
-thread (``threaded.release_cap``). The mug is the pouring task's (the containers family).
+is a free body held by the thread until it has turned a full turn
+(``threaded.ThreadedCapTask``). The mug is the pouring task's (the containers family).
 
 Success (judged from the simulator at the end of the episode, privileged): the cap is
-off -- it turned past the thread's end (hinge >= ``THREAD_END_RAD``) and its body is at
-least :data:`CAP_OFF_M` (5 cm) away from its screwed-home seat on the bottle's neck --
-AND at least :data:`SUCCESS_FRACTION` (50 %) of the :data:`N_PARTICLES` particles lie
+off (``threaded.cap_off``: let go by the thread, its centre 3 cm above the neck's top or
+clear of the neck sideways, touching the bottle nowhere) AND at least :data:`SUCCESS_FRACTION`
+(50 %) of the :data:`N_PARTICLES` particles lie
 inside the mug (within its inner radius, between its floor and its rim, mug frame).
 
-OOD: a novel bottle (fat, slim, square body, big cap) and a novel mug (no handle, tall, short).
+OOD: a novel bottle (fat, slim, square body, big cap, -25 % / +25 % height, a smaller cap on
+a thinner neck) and a novel mug (no handle, tall, short).
 """
 
 from __future__ import annotations
@@ -38,7 +40,6 @@ from vlbc.runtime.sim.props.threaded import (
     AT_UNSCREW_SPOT,
     GRASP_BACK_M,
     GRASP_Z_M,
-    THREAD_END_RAD,
     TO_FETCH,
     WATER_BOTTLES,
 )
@@ -51,7 +52,7 @@ from vlbc.runtime.sim.tasks.base import (
     jitter_placement,
     pick_variant,
 )
-from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
+from vlbc.runtime.sim.tasks.declaration import Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 
 N_PARTICLES = 40
@@ -59,7 +60,6 @@ PARTICLE_RADIUS_M = 0.0045
 PARTICLE_MASS_KG = 0.003
 PARTICLE_SOLREF_S = 0.01
 PARTICLES = particles.particle_names("water", N_PARTICLES)
-CAP_OFF_M = 0.05
 SUCCESS_FRACTION = 0.5
 
 # The mug stands on the camera's side (+x) of the bottle: the left arm, which holds the bottle at the
@@ -80,7 +80,7 @@ BOTTLE = Prop(
     AT_UNSCREW_SPOT,
     start=TO_FETCH,
     approached_by="left",
-    carries=PARTICLES,
+    carries=(threaded.cap_name("bottle"), *PARTICLES),
 )
 MUG = replace(pouring.MUG, demo=ObjectPlacement(MUG_XY, MUG_YAW_RAD))
 """Pouring's mug (its instances, words and approaching arm), on the camera's side."""
@@ -103,7 +103,7 @@ def unscrew_pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep
     raised = T(presented[:3, 3] + np.array([0.0, 0.0, RAISE_M]), presented[:3, :3])
     R_left = threaded.left_side_rotation()
     axis = rot_y(POUR_ANGLE_RAD)[:, 2]  # the bottle's axis once tilted
-    mouth_along_axis = shape.cap_bottom_m + 0.008 - GRASP_Z_M
+    mouth_along_axis = shape.neck_top_m - GRASP_Z_M
     mouth = np.array([*poses["mug"][:2, 3], MUG.variants.demo.height_m + MOUTH_ABOVE_RIM_M])
     tcp_pour = mouth - mouth_along_axis * axis + np.array([0.0, GRASP_BACK_M, 0.0])
     tcp_carry = np.array([tcp_pour[0], tcp_pour[1], CARRY_Z_M])
@@ -123,7 +123,7 @@ def unscrew_pouring_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep
     ]
 
 
-class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
+class UnscrewPouringTask(threaded.ThreadedCapTask):
     """Capped bottle of water (started as in unscrew) and a mug on the table."""
 
     declaration = TaskDeclaration(
@@ -156,24 +156,26 @@ class UnscrewPouringTask(threaded.RemovableCapPhysics, DeclaredTask):
         )
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
-        hinge, _, T_bottle = threaded.read_bottle(sim)
+        shape = BOTTLE.shape(placement)
+        cap = threaded.read_cap(sim, shape)
         with sim.privileged("evaluator"):
-            cap_world = sim.data.body("bottle/cap").xpos.copy()
             T_mug = sim.object_pose("mug")
             points = sim.body_positions(PARTICLES)
-        seat = T_bottle[:3, :3] @ np.array([0.0, 0.0, BOTTLE.shape(placement).cap_bottom_m])
-        cap_dist = float(np.linalg.norm(cap_world - (T_bottle[:3, 3] + seat)))
-        cap_off = bool(hinge >= THREAD_END_RAD and cap_dist >= CAP_OFF_M)
+        cap_is_off, cap_reason = threaded.cap_off(cap, shape)
         mug = MUG.shape(placement)
         inside = inside_container(points, T_mug, containers.MUG_LOOK.inner_radius_m(mug), mug.height_m)
         fraction = float(inside.mean())
-        ok = bool(cap_off and fraction >= SUCCESS_FRACTION)
+        ok = bool(cap_is_off and fraction >= SUCCESS_FRACTION)
         reason = (
-            f"cap {'off' if cap_off else 'on'} (turned {np.degrees(hinge):.0f} deg, {cap_dist * 1000:.0f} mm "
-            f"from its seat, need {CAP_OFF_M * 1000:.0f}); {int(inside.sum())}/{len(inside)} particles in "
-            f"the mug ({fraction:.0%}, need {SUCCESS_FRACTION:.0%})"
+            f"{cap_reason}; {int(inside.sum())}/{len(inside)} particles in the mug ({fraction:.0%}, "
+            f"need {SUCCESS_FRACTION:.0%})"
         )
-        metrics = {"cap_turn_rad": float(hinge), "cap_off_m": cap_dist, "fraction_in_mug": fraction}
+        metrics = {
+            "cap_turn_rad": cap.turn_rad,
+            "cap_above_neck_m": cap.above_neck_m,
+            "cap_off_axis_m": cap.off_axis_m,
+            "fraction_in_mug": fraction,
+        }
         return Outcome(ok, reason, metrics)
 
 
