@@ -302,8 +302,9 @@ class TraceRecorder(EpisodeObserver):
 
     def _repair_cause(self, rep: Repair) -> str:
         obj = self._object_of_skill.get(rep.skill, "the object")
-        if rep.cause == "empty grasp":
-            return f"the gripper closed on nothing: {obj} grounded again, approached and grasped again"
+        if rep.cause in ("empty grasp", "no grasp path"):
+            why = "the gripper closed on nothing" if rep.cause == "empty grasp" else "no path to the grasp"
+            return f"{why}: {obj} grounded again, approached and grasped again"
         where = f"planned {_rounded(rep.planned_m, 3)}, observed {_rounded(rep.observed_m, 3)}"
         if rep.cause == "moved before the grasp":
             return (

@@ -13,6 +13,7 @@ turns a straight Cartesian segment into a joint-space waypoint chain.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -40,6 +41,9 @@ _CONVERGE_FRACTION = 0.1  # iterate until errors are below this fraction of the 
 _RESTART_SIGMA_RAD = 0.5  # std-dev of the seed perturbation of the first restarts
 _REACH_MARGIN_M = 1e-3
 _STALL_ITERS = 30  # an attempt whose best error has not improved by 1 % for this long is abandoned
+
+
+log = logging.getLogger(__name__)
 
 
 class UnreachablePoseError(VlbcError):
@@ -468,7 +472,7 @@ def _chain_step(
         sol.pos_error_m,
         sol.rot_error_rad,
         sol.iterations,
-        f"joint flip: {kin.joint_names[j]} would jump {jump[j]:.2f} rad (> {max_jump_rad:g} rad)",
+        f"{JOINT_FLIP}: {kin.joint_names[j]} would jump {jump[j]:.2f} rad (> {max_jump_rad:g} rad)",
     )
 
 
@@ -525,12 +529,54 @@ def progressive_ik(kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_
     return ik_path(kin, interpolate_poses(T_start, T_goal, n), q_start)
 
 
+JOINT_FLIP = "joint flip"
+"""The start of an :class:`UnreachablePoseError` reason when only a flip reaches a pose."""
+
+
+def approach_path(kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_start: Array) -> Array:
+    """A free-space approach to a pre-grasp pose: Eq. 8, or joint space where the line needs a flip.
+
+    The straight Cartesian segment of :func:`progressive_ik` is kept whenever it exists. When
+    its only solutions flip a joint (the segment crosses a singularity, e.g. an object moved
+    close to the arm's base), the goal is solved on its own from ``q_start`` and reached by
+    ``n`` evenly spaced joint-space waypoints instead: the TCP leaves the straight line, which
+    a pre-grasp approach (still clear of the object) may, while a grasp may not.
+
+    Args:
+        kin: the arm.
+        T_start: segment start pose (4, 4), normally ``kin.fk(q_start)``.
+        T_goal: the pre-grasp pose (4, 4).
+        n: number of waypoints, >= 1.
+        q_start: configuration at the start (6,).
+
+    Returns:
+        Joint waypoints (n, 6); the last one reaches ``T_goal``.
+
+    Raises:
+        UnreachablePoseError: the goal itself is unreachable (the straight line's error).
+    """
+    try:
+        return progressive_ik(kin, T_start, T_goal, n, q_start)
+    except UnreachablePoseError as exc:
+        if not exc.reason.startswith(JOINT_FLIP):
+            raise
+        try:
+            q_goal = kin.ik(T_goal, q_start, q_posture=q_start).q_rad
+        except UnreachablePoseError:
+            raise exc from None
+        log.info("%s arm: approach through joint space (%s)", kin.arm, exc.reason)
+    s = np.linspace(0.0, 1.0, n + 1)[1:, None]  # (n, 1)
+    return (1.0 - s) * np.asarray(q_start, dtype=float) + s * q_goal  # (n, 6)
+
+
 __all__ = [
+    "JOINT_FLIP",
     "MAX_JOINT_JUMP_RAD",
     "TCP_FRAME",
     "ArmKinematics",
     "IKSolution",
     "UnreachablePoseError",
+    "approach_path",
     "ik_path",
     "interpolate_poses",
     "progressive_ik",

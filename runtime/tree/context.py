@@ -49,13 +49,14 @@ class RunOptions:
     camera_period_s: float = 0.2
     monitor_min_distance_m: float = 0.09
     mask_noise_px: int = 0
-    grasp_retries: int = 2
+    grasp_retries: int = 4
     retreat_m: float = 0.06
 
 
-REPAIR_CAUSES = ("moved", "empty grasp", "moved before the grasp")
+REPAIR_CAUSES = ("moved", "empty grasp", "no grasp path", "moved before the grasp")
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
-closed on nothing; the object moved past the pre-grasp clearance before the grasp."""
+closed on nothing; no grasp path from where the approach left the gripper; the object moved past
+the pre-grasp clearance before the grasp."""
 
 
 @dataclass(frozen=True)

@@ -16,13 +16,15 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
-from vlbc.runtime.motion.kinematics import ik_path, progressive_ik
+from vlbc.runtime.motion.kinematics import approach_path, ik_path, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import compute_anchor
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, skill_pose
 
 TRACKING_TOL_RAD = 0.02
 SETTLE_TIMEOUT_S = 1.0
+LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
@@ -75,7 +77,9 @@ class Ground(SkillLeaf):
     """Observe, ground the skill's object by its prompt, and extract its anchor.
 
     Without the closed loop (ablation) the object is perceived once, at its first
-    Ground, and every later skill reuses that anchor.
+    Ground, and every later skill reuses that anchor. An object the camera does not see
+    (hidden by an arm passing over it) is looked for again at camera rate for
+    ``LOST_PATIENCE_S`` before the object counts as lost.
     """
 
     writes = ("anchor",)
@@ -86,14 +90,30 @@ class Ground(SkillLeaf):
         self._object_key = f"/objects/{skill.object}/anchor"
         self.bb.register_key(key=self._object_key, access=Access.WRITE)
 
+    def initialise(self) -> None:
+        self._t0 = self._next_s = self.ctx.io.time_s
+
     def act(self) -> Status:
         obj = self.ctx.tree.object(self.skill.object)
         if not self.ctx.options.closed_loop and self.bb.exists(self._object_key):
             self.bb.anchor = self.bb.get(self._object_key)
             self.feedback_message = f"{obj.name}: first observation reused (open loop)"
             return Status.SUCCESS
+        if self.ctx.io.time_s + 1e-9 < self._next_s:
+            return Status.RUNNING
+        try:
+            return self._ground(obj.prompt)
+        except ObjectLostError as exc:
+            if self.ctx.io.time_s - self._t0 >= LOST_PATIENCE_S:
+                raise
+            self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
+            self.feedback_message = f"looking for {obj.name} again: {exc}"
+            return Status.RUNNING
+
+    def _ground(self, prompt: str) -> Status:
+        obj = self.ctx.tree.object(self.skill.object)
         obs = self.ctx.io.observe()
-        mask = self.ctx.io.ground(obj.prompt, obs)
+        mask = self.ctx.io.ground(prompt, obs)
         anchor = compute_anchor(mask, obs, obj.anchor, obj.orientation, prompt=obj.prompt)
         self.bb.anchor = anchor
         self.bb.set(self._object_key, anchor)
@@ -155,7 +175,11 @@ class Compensate(SkillLeaf):
 
 
 class PlanApproach(SkillLeaf):
-    """Eq. 8: n interpolated Cartesian waypoints from the current TCP to the goal, IK each."""
+    """Eq. 8: n interpolated Cartesian waypoints from the current TCP to the goal, IK each.
+
+    A pre-grasp approach whose straight line only passes through a joint flip goes through
+    joint space instead (:func:`~vlbc.runtime.motion.kinematics.approach_path`).
+    """
 
     reads = ("goal",)
     writes = ("waypoints",)
@@ -163,10 +187,11 @@ class PlanApproach(SkillLeaf):
 
     def act(self) -> Status:
         n = self.ctx.interpolation_n
+        plan = approach_path if self.skill.pregrasp else progressive_ik
         waypoints = {}
         for arm in self.skill.arms:
             kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
-            path = progressive_ik(kin, kin.fk(q_now), self.bb.goal[arm], n, q_now)  # (n, 6)
+            path = plan(kin, kin.fk(q_now), self.bb.goal[arm], n, q_now)  # (n, 6)
             waypoints[arm] = np.vstack([q_now, path])
         self.bb.waypoints = waypoints
         self.feedback_message = f"{n} waypoints"

@@ -95,8 +95,8 @@ class ReObserve(py_trees.decorators.Decorator):
         status = self.decorated.status
         if not (self.ctx.options.closed_loop and self.ctx.options.repair):
             return status
-        if status == Status.FAILURE and self._empty_grasp() is not None and self._can_retry():
-            self._retry_after_empty_grasp()
+        if status == Status.FAILURE and self._retryable_failure() is not None and self._can_retry():
+            self._retry_after_failure()
             return Status.RUNNING
         if status != Status.RUNNING:
             return status
@@ -123,20 +123,23 @@ class ReObserve(py_trees.decorators.Decorator):
     def _can_retry(self) -> bool:
         return self.retry is not None and self.attempts < self.ctx.options.grasp_retries
 
-    def _empty_grasp(self) -> LeafFailure | None:
-        """The latest failure when it is this skill's gripper closing on nothing."""
+    def _retryable_failure(self) -> LeafFailure | None:
+        """The latest failure when a retry answers it: this skill's gripper closed on nothing, or
+        its grasp path could not be planned from where the approach left the gripper."""
         last = self.ctx.failures[-1] if self.ctx.failures else None
-        if last is None or last.skill != self.skill.name or EMPTY_GRASP not in last.message:
+        if last is None or last.skill != self.skill.name:
             return None
-        return last
+        no_path = last.failure_class == "planning/IK" and self.retry is not None and self.retry.approach_skill
+        return last if EMPTY_GRASP in last.message or no_path else None
 
-    def _retry_after_empty_grasp(self) -> None:
-        failure = self._empty_grasp()
+    def _retry_after_failure(self) -> None:
+        failure = self._retryable_failure()
         assert failure is not None
         self.ctx.failures.remove(failure)  # answered by the retry; it counts if the retry fails
-        anchor = self._planned_anchor()
+        anchor: ObjectAnchor | None = self.bb.anchor if self.bb.exists("anchor") else None
         at = _xyz(anchor.position_m if anchor is not None else np.full(3, np.nan))
-        self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, 0.0, at, at, "empty grasp"))
+        cause = "empty grasp" if EMPTY_GRASP in failure.message else "no grasp path"
+        self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, 0.0, at, at, cause))
 
     def _moved_since_approach(self) -> bool:
         """Once per plan: re-approach when the grasp's grounding is past the clearance from the approach's."""

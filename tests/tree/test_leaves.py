@@ -71,14 +71,22 @@ def test_unreachable_goal_is_a_planning_failure_naming_the_arm(ctx: RuntimeConte
     assert ctx.failures[0].failure_class == "planning/IK"
 
 
-def test_an_object_the_grounder_cannot_find_is_a_perception_failure(ctx: RuntimeContext) -> None:
+def test_an_object_the_grounder_cannot_find_is_a_perception_failure_after_looking_again(
+    ctx: RuntimeContext, sim: Simulation
+) -> None:
     skill = ctx.tree.skill("approach_bottle")
     ctx.tree = ctx.tree.model_copy(
         update={"objects": [o.model_copy(update={"prompt": "the teapot"}) for o in ctx.tree.objects]}
     )
     ground = leaves.Ground("ground bottle", ctx, skill)
-    assert _tick(ground) == Status.FAILURE
+    t0_s, status = sim.time_s, _tick(ground)
+    assert status == Status.RUNNING and ground.feedback_message.startswith("looking for bottle again")
+    while status == Status.RUNNING:
+        sim.step(0.02)
+        status = _tick(ground)
+    assert status == Status.FAILURE
     assert ground.feedback_message.startswith("perception: object 'the teapot' lost")
+    assert sim.time_s - t0_s == pytest.approx(leaves.LOST_PATIENCE_S, abs=0.25)
 
 
 def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulation) -> None:
@@ -90,3 +98,15 @@ def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulat
         sim.step(0.02)
     assert status == Status.FAILURE
     assert "closed on nothing" in grip.feedback_message
+
+
+def test_retreat_plans_a_straight_lift_of_the_tcp_by_the_retreat_distance(ctx: RuntimeContext) -> None:
+    skill = ctx.tree.skill("grasp_bottle")
+    retreat = leaves.PlanRetreat("plan lift clear", ctx, skill)
+    assert _tick(retreat) == Status.SUCCESS
+    kin = ctx.kinematics["right"]
+    path = retreat.bb.waypoints["right"]  # (n + 1, 6)
+    p_start_m, p_end_m = kin.fk(path[0])[:3, 3], kin.fk(path[-1])[:3, 3]
+    assert p_end_m[2] - p_start_m[2] == pytest.approx(ctx.options.retreat_m, abs=1e-3)
+    assert np.linalg.norm(p_end_m[:2] - p_start_m[:2]) < 1e-3
+    assert len(path) == ctx.interpolation_n + 1
