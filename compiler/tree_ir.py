@@ -7,12 +7,17 @@ with its kind and parameters; the runtime maps each kind to a behaviour class.
 
 from __future__ import annotations
 
+import json
+import math
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from vlbc.compiler.errors import TreeFileError
+from vlbc.compiler.outputs import write_atomic
+from vlbc.compiler.spec import ARMS
 
 TREE_FORMAT = "vlbc-tree"
 TREE_VERSION = 1
@@ -32,6 +37,30 @@ NodeKind = Literal[
 ]
 COMPOSITE_KINDS = ("sequence", "parallel")
 DECORATOR_KINDS = ("reobserve",)
+LEAF_KINDS = ("ground", "adapt", "compensate", "plan_approach", "plan_replay", "time", "follow", "gripper")
+
+LEAF_WRITES: dict[str, tuple[str, ...]] = {
+    "ground": ("anchor",),
+    "adapt": ("goal",),
+    "compensate": ("goal",),
+    "plan_approach": ("waypoints",),
+    "plan_replay": ("waypoints",),
+    "time": ("trajectory",),
+}
+"""The skill's blackboard entries each leaf kind writes (anchor -> goal -> plan -> trajectory)."""
+
+LEAF_READS: dict[str, tuple[str, ...]] = {
+    "adapt": ("anchor",),
+    "compensate": ("goal",),
+    "plan_approach": ("goal",),
+    "time": ("waypoints",),
+    "follow": ("trajectory",),
+}
+"""The skill's blackboard entries each leaf kind reads; an ``adapt`` of a skill that holds its object
+reuses the change measured before the grasp instead of an anchor."""
+
+_CONSUMED_BY = {"goal": "plan_approach", "waypoints": "time", "trajectory": "follow"}
+QUAT_NORM_TOL = 1e-3
 
 
 class _Model(BaseModel):
@@ -193,24 +222,276 @@ def _collect_ids(node: NodeIR, node_id: str, ids: dict[str, NodeIR]) -> None:
 
 
 def save_tree(tree: TreeIR, path: Path) -> None:
-    """Write a tree as indented JSON."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(tree.model_dump_json(indent=1))
+    """Write a tree as indented JSON, atomically (a temporary file renamed over ``path``).
+
+    Raises:
+        OutputFileError: ``path`` cannot be written.
+    """
+    write_atomic(path, tree.model_dump_json(indent=1))
+
+
+SPEC_SUFFIXES = (".yaml", ".yml", ".vlb")
+
+
+class SpecNotTreeError(TreeFileError):
+    """A task spec was given where a compiled tree is expected.
+
+    Args:
+        path: the spec file.
+    """
+
+    def __init__(self, path: str) -> None:
+        super().__init__(path, f"this is a spec, not a compiled tree: run `vlbc compile {path}` first")
+
+
+class TreeVersionError(TreeFileError):
+    """A tree file written by a vlbc with another tree IR version.
+
+    Args:
+        path: the tree file.
+        version: the version the file declares.
+        spec_path: the spec it was compiled from, when the file names it.
+    """
+
+    def __init__(self, path: str, version: object, spec_path: str | None) -> None:
+        self.version = version
+        self.spec_path = spec_path
+        again = f"`vlbc compile {spec_path}`" if spec_path else "`vlbc compile SPEC`"
+        super().__init__(
+            path,
+            f"tree version {version!r}, this vlbc reads version {TREE_VERSION}: recompile with this vlbc"
+            f" ({again})",
+        )
+
+
+class TreeStructureError(TreeFileError):
+    """A tree file that parses but cannot run: dangling references, bad structure, non-finite numbers.
+
+    Args:
+        path: the tree file.
+        problems: every problem found, each naming where it is and what is valid there.
+    """
+
+    def __init__(self, path: str, problems: Sequence[str]) -> None:
+        self.problems = tuple(problems)
+        shown = "; ".join(self.problems[:5])
+        more = f" (and {len(self.problems) - 5} more)" if len(self.problems) > 5 else ""
+        super().__init__(path, f"{len(self.problems)} problem(s): {shown}{more}")
 
 
 def load_tree(path: Path) -> TreeIR:
-    """Read a tree file.
+    """Read a tree file and check that it can run (:func:`tree_problems`).
 
     Raises:
-        TreeFileError: missing, not JSON, wrong format or version.
+        SpecNotTreeError: ``path`` is a task spec.
+        TreeVersionError: the file has another tree IR version.
+        TreeStructureError: the tree parses but references, structure or numbers are broken.
+        TreeFileError: missing, unreadable, not JSON, not a tree, or not of the tree schema.
     """
+    if path.suffix in SPEC_SUFFIXES:
+        raise SpecNotTreeError(str(path))
     if not path.is_file():
         raise TreeFileError(str(path), "no such file (run `vlbc compile SPEC` first)")
     try:
-        return TreeIR.model_validate_json(path.read_text())
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise TreeFileError(str(path), "not a text file") from None
+    except OSError as exc:
+        raise TreeFileError(str(path), f"cannot read: {exc.strerror}") from None
+    _check_header(path, text)
+    try:
+        tree = TreeIR.model_validate_json(text)
     except ValidationError as exc:
         first = exc.errors()[0]
         where = ".".join(str(p) for p in first["loc"]) or "top level"
         raise TreeFileError(str(path), f"{where}: {first['msg']}") from None
-    except UnicodeDecodeError:
-        raise TreeFileError(str(path), "not a text file") from None
+    problems = tree_problems(tree)
+    if problems:
+        raise TreeStructureError(str(path), problems)
+    return tree
+
+
+def _check_header(path: Path, text: str) -> None:
+    """Format and version before the schema, so an old tree says "recompile", not a schema message."""
+    try:
+        data = json.loads(text)
+    except RecursionError:
+        raise TreeFileError(str(path), "nested too deeply") from None
+    except json.JSONDecodeError as exc:
+        raise TreeFileError(str(path), f"Invalid JSON at {exc.lineno}:{exc.colno}: {exc.msg}") from None
+    if not isinstance(data, dict):
+        raise TreeFileError(str(path), f"not a vlbc tree: a JSON {type(data).__name__}, expected an object")
+    if data.get("format") != TREE_FORMAT:
+        if "skills" in data and "demo" in data:
+            raise SpecNotTreeError(str(path))
+        raise TreeFileError(
+            str(path), f"not a vlbc tree: format {data.get('format')!r}, expected {TREE_FORMAT!r}"
+        )
+    if data.get("version") != TREE_VERSION:
+        spec_path = data.get("spec_path")
+        raise TreeVersionError(
+            str(path), data.get("version"), spec_path if isinstance(spec_path, str) else None
+        )
+
+
+def tree_problems(tree: TreeIR) -> list[str]:
+    """Everything that would stop ``tree`` from running as compiled, in words (empty: it can run).
+
+    Checked: unique names; every number finite (poses, times, settings) and in range; each skill's
+    arms, object, poses (at least two frames per arm, increasing times, unit quaternions), gripper
+    events and bound objects; each node's kind-specific structure (composites have children, a
+    re-observation exactly one, leaves none and a known skill, a gripper leaf one arm with an event),
+    its arms among the skill's; the data flow of each skill's leaves (what a leaf reads is written
+    before it; a goal is planned, a plan timed, a trajectory followed); every skill followed and
+    every gripper event performed.
+    """
+    problems = _settings_problems(tree.settings)
+    objects = [o.name for o in tree.objects]
+    problems += [f"object {name!r} is declared twice" for name in _duplicates(objects)]
+    problems += [f"skill {name!r} is declared twice" for name in _duplicates([s.name for s in tree.skills])]
+    for skill in tree.skills:
+        problems += [f"skill {skill.name!r}: {p}" for p in _skill_problems(skill, objects)]
+    skills = {s.name: s for s in tree.skills}
+    ids = node_ids(tree.root)
+    for node_id, node in ids.items():
+        problems += [f"node {node_id} ({node.name!r}): {p}" for p in _node_problems(node, skills)]
+    leaves = [n for n in ids.values() if n.kind in LEAF_KINDS and n.skill in skills]
+    for skill in tree.skills:
+        if not any(n.kind == "follow" and n.skill == skill.name for n in leaves):
+            problems.append(f"skill {skill.name!r} is never executed: no `follow` leaf moves it")
+        for arm, event in skill.gripper_events.items():
+            if not any(n.kind == "gripper" and n.skill == skill.name and n.arms == (arm,) for n in leaves):
+                problems.append(
+                    f"skill {skill.name!r}: its {event} of the {arm} gripper has no `gripper` leaf"
+                )
+    return problems
+
+
+def _duplicates(names: Sequence[str]) -> list[str]:
+    return sorted({n for n in names if names.count(n) > 1})
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def _settings_problems(settings: Settings) -> list[str]:
+    lengths_m = {
+        "reobserve_m": (settings.reobserve_m, False),
+        "geometry_m": (settings.geometry_m, False),
+        "compensation_base_m": (settings.compensation_base_m, True),
+        "compensation_z_m": (settings.compensation_z_m, True),
+    }
+    problems = [
+        f"settings.{key} is {value}, expected a finite number {'>= 0' if zero_ok else '> 0'} (metres)"
+        for key, (value, zero_ok) in lengths_m.items()
+        if not _finite(value) or value < 0 or (value == 0 and not zero_ok)
+    ]
+    if settings.interpolation_n < 1:
+        problems.append(f"settings.interpolation_n is {settings.interpolation_n}, expected an integer >= 1")
+    return problems
+
+
+def _skill_problems(skill: SkillIR, objects: Sequence[str]) -> Iterator[str]:
+    if not skill.arms:
+        yield f"has no arms; expected one or more of {', '.join(ARMS)}"
+    for arm in skill.arms:
+        if arm not in ARMS:
+            yield f"arm {arm!r} is not an arm; valid arms: {', '.join(ARMS)}"
+    if skill.object not in objects:
+        yield f"object {skill.object!r} is not declared; valid objects: {', '.join(objects)}"
+    if not _finite(skill.start_s, skill.end_s) or skill.end_s < skill.start_s:
+        yield f"segment {skill.start_s}..{skill.end_s} s is not a finite interval"
+    for arm in sorted(set(skill.poses) - set(skill.arms)):
+        yield f"poses of arm {arm!r}, which the skill does not move; its arms: {', '.join(skill.arms)}"
+    for arm in skill.arms:
+        yield from _poses_problems(arm, skill.poses.get(arm, []))
+    its_arms = ", ".join(skill.arms)
+    for arm in sorted(set(skill.gripper_events) - set(skill.arms)):
+        yield f"gripper event on arm {arm!r}, which the skill does not move; its arms: {its_arms}"
+    for arm, held in skill.bound_objects.items():
+        if arm not in skill.arms:
+            yield f"bound object on arm {arm!r}, which the skill does not move; its arms: {its_arms}"
+        if held is not None and held not in objects:
+            yield f"arm {arm!r} holds {held!r}, which is not declared; valid objects: {', '.join(objects)}"
+
+
+def _poses_problems(arm: str, poses: Sequence[PoseSample]) -> Iterator[str]:
+    if len(poses) < 2:
+        yield f"arm {arm!r} has {len(poses)} demo pose(s), expected at least 2 (segment start and end)"
+        return
+    for i, sample in enumerate(poses):
+        if not _finite(sample.t_s, *sample.pos_m, *sample.quat_wxyz):
+            yield (
+                f"arm {arm!r} pose {i} has a non-finite number (t_s {sample.t_s}, pos_m {list(sample.pos_m)},"
+                f" quat_wxyz {list(sample.quat_wxyz)})"
+            )
+            continue
+        norm = math.sqrt(sum(q * q for q in sample.quat_wxyz))
+        if abs(norm - 1.0) > QUAT_NORM_TOL:
+            yield f"arm {arm!r} pose {i} quaternion has norm {norm:.4f}, expected 1 (within {QUAT_NORM_TOL})"
+        if i and sample.t_s <= poses[i - 1].t_s:
+            before_s = poses[i - 1].t_s
+            yield f"arm {arm!r} pose {i} at {sample.t_s} s does not follow pose {i - 1} at {before_s} s"
+
+
+def _node_problems(node: NodeIR, skills: dict[str, SkillIR]) -> Iterator[str]:
+    skill = skills.get(node.skill) if node.skill is not None else None
+    if node.skill is not None and skill is None:
+        yield f"skill {node.skill!r} is not in the tree; valid skills: {', '.join(skills)}"
+    for arm in node.arms:
+        if arm not in ARMS:
+            yield f"arm {arm!r} is not an arm; valid arms: {', '.join(ARMS)}"
+        elif skill is not None and arm not in skill.arms:
+            yield f"arm {arm!r} is not one of skill {skill.name!r}'s arms ({', '.join(skill.arms)})"
+    if node.kind in COMPOSITE_KINDS:
+        if not node.children:
+            yield f"a {node.kind} needs at least one child"
+        if node.kind == "sequence":
+            yield from _data_flow_problems(node, skills)
+        return
+    if node.kind in DECORATOR_KINDS:
+        if len(node.children) != 1:
+            yield f"a re-observation decorates exactly one child, it has {len(node.children)}"
+        if node.skill is None:
+            yield f"a re-observation needs a skill; valid skills: {', '.join(skills)}"
+        return
+    if node.children:
+        yield f"a {node.kind} leaf has no children, it has {len(node.children)}"
+    if node.skill is None:
+        yield f"a {node.kind} leaf needs a skill; valid skills: {', '.join(skills)}"
+    if node.kind == "gripper":
+        if len(node.arms) != 1:
+            n_arms = len(node.arms)
+            yield f"a gripper leaf acts on exactly one arm, it names {n_arms}; valid arms: {', '.join(ARMS)}"
+        elif skill is not None and node.arms[0] not in skill.gripper_events:
+            events = ", ".join(skill.gripper_events) or "none"
+            yield f"skill {skill.name!r} has no gripper event on arm {node.arms[0]!r} (events on: {events})"
+
+
+def _data_flow_problems(sequence: NodeIR, skills: dict[str, SkillIR]) -> Iterator[str]:
+    """What the leaves of one sequence read is written before them, and what they plan is executed."""
+    written: dict[str, dict[str, str]] = {}  # skill -> entry -> writing leaf kind
+    for child in sequence.children:
+        if child.kind not in LEAF_KINDS or child.skill not in skills:
+            continue
+        mine = written.setdefault(child.skill, {})
+        for key in LEAF_READS.get(child.kind, ()):
+            if key == "anchor" and skills[child.skill].holds_object:
+                continue
+            if key not in mine:
+                yield (
+                    f"{child.kind} leaf {child.name!r} reads the {key} of skill {child.skill!r},"
+                    " which no leaf before it writes"
+                )
+            if _CONSUMED_BY.get(key) == child.kind:
+                mine.pop(key, None)
+        for key in LEAF_WRITES.get(child.kind, ()):
+            mine[key] = child.kind
+    for skill, entries in written.items():
+        for key, kind in entries.items():
+            if key in _CONSUMED_BY:
+                yield (
+                    f"the {key} that {kind} writes for skill {skill!r} is never used:"
+                    f" a `{_CONSUMED_BY[key]}` leaf must follow it"
+                )
