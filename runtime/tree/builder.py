@@ -95,9 +95,13 @@ def _reobserve(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
 
 
 def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str) -> GraspRetry:
-    """The retry of a grasp skill: open, lift clear, the approach skill again (if any), the grasp again."""
+    """The retry of a grasp skill: open, lift clear, the approach skill again (if any), the grasp again.
+
+    The approach is rebuilt with its own re-observation, so the object is watched again while
+    the arm comes back; the grasp body runs inside this decorator, which watches the grasp.
+    """
     approach = _approach_of(skill, ctx)
-    bodies = _skill_bodies(ctx.tree.root)
+    subtrees = _skill_subtrees(ctx.tree.root)
     closing = [a for a, event in sorted(skill.gripper_events.items()) if event == "close"]
 
     def build(attempt: int) -> Behaviour:
@@ -110,9 +114,9 @@ def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str
             leaves.TimeTrajectory("time with TOPP-RA", ctx, skill),
             leaves.Follow("follow trajectory", ctx, skill),
         ]
-        if approach is not None:
-            approach_body, approach_id = bodies[approach.name]
-            steps.append(build_behaviour(approach_body, ctx, approach_id))
+        if approach is not None:  # re-observed again, as the first time
+            approach_node, approach_id = subtrees[approach.name]
+            steps.append(build_behaviour(approach_node, ctx, approach_id))
         steps.append(build_behaviour(body, ctx, f"{node_id}.0"))
         name = f"try {skill.name} again (attempt {attempt + 1})"
         return _tag(py_trees.composites.Sequence(name, memory=True, children=steps), retry_id)
@@ -131,13 +135,13 @@ def _approach_of(skill: SkillIR, ctx: RuntimeContext) -> SkillIR | None:
     return None
 
 
-def _skill_bodies(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
-    """Each skill's subtree body (inside its re-observation, if any) with its node id."""
-    return {
-        node.skill: (node, node_id)
-        for node_id, node in node_ids(root).items()
-        if node.kind == "sequence" and node.skill is not None
-    }
+def _skill_subtrees(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
+    """Each skill's whole subtree (its re-observation, if it has one) with its node id."""
+    subtrees: dict[str, tuple[NodeIR, str]] = {}
+    for node_id, node in node_ids(root).items():  # depth-first: a re-observation before its body
+        if node.kind in ("reobserve", "sequence") and node.skill is not None and node.skill not in subtrees:
+            subtrees[node.skill] = (node, node_id)
+    return subtrees
 
 
 def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
