@@ -7,8 +7,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
+import io
 import json
 import logging
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -16,13 +19,31 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.outputs import check_output_path, write_atomic
 from vlbc.compiler.tree_ir import LAST_TREE, STATE_DIR
 
 if TYPE_CHECKING:
+    from vlbc.compiler.tree_ir import TreeIR
     from vlbc.runtime.evaluation.episode import EpisodeConfig
     from vlbc.runtime.tree.context import RunOptions
 
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_INTERRUPTED = 130
+"""Ctrl-C: the shell's 128 + SIGINT."""
+
+
+class NoSpecsError(VlbcError):
+    """``vlbc eval`` was given a folder without any ``*.yaml`` spec.
+
+    Args:
+        folder: the folder.
+    """
+
+    def __init__(self, folder: str) -> None:
+        self.folder = folder
+        super().__init__(
+            f"{folder}: no task spec (*.yaml) in this folder; give spec files or a folder of specs"
+        )
 
 
 def _cmd_compile(args: argparse.Namespace) -> int:
@@ -31,11 +52,12 @@ def _cmd_compile(args: argparse.Namespace) -> int:
     from vlbc.compiler.spec_loader import load_spec
     from vlbc.compiler.tree_ir import save_tree
 
+    if args.output:
+        check_output_path(args.output)
     tree = compile_spec(load_spec(args.spec))
     out = Path(args.output) if args.output else STATE_DIR / f"{tree.task}.tree.json"
     save_tree(tree, out)
-    STATE_DIR.mkdir(exist_ok=True)
-    LAST_TREE.write_text(str(out.resolve()))
+    write_atomic(LAST_TREE, str(out.resolve()))
     for warning in tree.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(render_unicode(tree))
@@ -43,10 +65,19 @@ def _cmd_compile(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _tree_path(arg: str | None) -> Path:
-    from vlbc.compiler.tree_ir import resolve_tree_path
+def _tree(arg: str | None) -> TreeIR:
+    """The tree file ``arg`` (default: the last one compiled here), or a spec compiled on the fly."""
+    from vlbc.compiler.tree_ir import SPEC_SUFFIXES, load_tree, resolve_tree_path
 
-    return resolve_tree_path(arg)
+    path = resolve_tree_path(arg)
+    if path.suffix not in SPEC_SUFFIXES:
+        return load_tree(path)
+    from vlbc.compiler.compile import compile_spec
+    from vlbc.compiler.spec_loader import load_spec
+
+    tree = compile_spec(load_spec(path))
+    print(f"compiled {path} (not saved; `vlbc compile {path}` writes the tree)", flush=True)
+    return tree
 
 
 def _options(args: argparse.Namespace) -> RunOptions:
@@ -76,19 +107,23 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from vlbc.compiler.tree_ir import load_tree
     from vlbc.runtime.debug.rerun_log import RerunSink, require_rerun
     from vlbc.runtime.debug.trace import TraceRecorder, TraceSink
     from vlbc.runtime.debug.video import VideoRecorder
     from vlbc.runtime.evaluation.episode import METHODS, PERCEPTION_MODES, EpisodeObserver, run_episode
+    from vlbc.runtime.evaluation.evaluate import check_cell
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
     if args.rerun:
         require_rerun()  # a missing extra is reported before anything is loaded
-    tree = load_tree(_tree_path(args.tree))
+    for path in (args.video, args.trace, args.rerun):
+        if path:
+            check_output_path(path)
     _choices(args.setting, SETTINGS, "--setting")
     _choices(args.method, METHODS, "--method")
     _choices(args.perception, PERCEPTION_MODES, "--perception")
+    tree = _tree(args.tree)
+    check_cell(tree.task, _config(args, args.seed))
     video = VideoRecorder(Path(args.video)) if args.video else None
     sinks: list[TraceSink] = [RerunSink(Path(args.rerun))] if args.rerun else []
     trace_path = Path(args.trace) if args.trace else None
@@ -123,8 +158,23 @@ def _spec_files(targets: Sequence[str]) -> list[Path]:
     files: list[Path] = []
     for target in targets:
         path = Path(target)
-        files.extend(sorted(path.glob("*.yaml")) if path.is_dir() else [path])
+        if path.is_dir():
+            found = sorted(path.glob("*.yaml"))
+            if not found:
+                raise NoSpecsError(target)
+            files.extend(found)
+        else:
+            files.append(path)
     return files
+
+
+def _stream_path(args: argparse.Namespace) -> Path:
+    """Where ``vlbc eval`` streams its finished episodes (``--episodes``, else beside ``--json``)."""
+    from vlbc.runtime.evaluation.evaluate import stream_path_for
+
+    if args.episodes:
+        return Path(args.episodes)
+    return stream_path_for(Path(args.json) if args.json else STATE_DIR / "eval.json")
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
@@ -133,22 +183,42 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
     from vlbc.runtime.evaluation.episode import METHODS, PERCEPTION_MODES
-    from vlbc.runtime.evaluation.evaluate import evaluate_many
+    from vlbc.runtime.evaluation.evaluate import EvalInterruptedError, check_cell, evaluate_many
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
+    stream = _stream_path(args)
+    for path in (args.json, args.csv, args.markdown, stream):
+        if path:
+            check_output_path(path)
+    perceptions = _choices(args.perception, PERCEPTION_MODES, "--perception")
+    methods = _choices(args.method, METHODS, "--method")
+    settings = _choices(args.setting, SETTINGS, "--setting")
     trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
     base = _config(args, args.seed)
     groups = [
         (tree, replace(base, setting=setting, method=method, perception=perception))
         for tree in trees
-        for perception in _choices(args.perception, PERCEPTION_MODES, "--perception")
-        for method in _choices(args.method, METHODS, "--method")
-        for setting in _choices(args.setting, SETTINGS, "--setting")
+        for perception in perceptions
+        for method in methods
+        for setting in settings
     ]
+    for tree, config in groups:
+        check_cell(tree.task, config)
+    progress = "none" if args.quiet else "bar" if sys.stderr.isatty() else "lines"
+    print(f"streaming each finished episode to {stream}", flush=True)
     t0 = time.perf_counter()
-    reports = evaluate_many(groups, args.trials, workers=args.workers)
+    try:
+        reports = evaluate_many(
+            groups, args.trials, workers=args.workers, progress=progress, stream=stream, resume=args.resume
+        )
+    except EvalInterruptedError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        for path in (args.json, args.csv, args.markdown):
+            if path and Path(path).exists():
+                print(f"note: {path} is from an earlier run, not this one (left unchanged)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     elapsed_s = time.perf_counter() - t0
-    if len(reports) == 1:
+    if len(reports) == 1 and not args.quiet:
         for ep in reports[0].episodes:
             mark = "ok  " if ep.success else "FAIL"
             print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
@@ -176,12 +246,12 @@ def _report(records: list[dict[str, object]], args: argparse.Namespace) -> None:
 
 
 def _cmd_table(args: argparse.Namespace) -> int:
-    from vlbc.runtime.evaluation.report import latest_records
+    from vlbc.runtime.evaluation.report import latest_records, read_results
 
-    records: list[dict[str, object]] = []
-    for path in args.results:
-        data = json.loads(Path(path).read_text())
-        records.extend(data if isinstance(data, list) else [data])
+    for path in (args.csv, args.markdown):
+        if path:
+            check_output_path(path)
+    records = [record for path in args.results for record in read_results(Path(path))]
     args.json = None
     _report(latest_records(records), args)
     return EXIT_OK
@@ -199,8 +269,7 @@ def _choices(value: str, valid: Sequence[str], flag: str) -> list[str]:
 
 def _write(path: str | None, text: str) -> None:
     if path:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(text)
+        write_atomic(path, text)
         print(f"wrote {path}")
 
 
@@ -217,11 +286,27 @@ def _cmd_demo_record(args: argparse.Namespace) -> int:
     from vlbc.runtime.sim.demo_recorder import record_demo
     from vlbc.runtime.sim.tasks.registry import make_task
 
+    check_output_path(args.output)
     task = make_task(args.task)
     demo = record_demo(task, load_robot(args.robot), task.demo_script)
     save_demo(Path(args.output), demo)
     print(f"wrote {args.output}: {demo.n_frames} frames, {demo.duration_s:.1f} s at {demo.fps:g} FPS")
     return EXIT_OK
+
+
+def _int_at_least(minimum: int) -> Any:
+    """An argparse type: an integer >= ``minimum`` (otherwise exit 2 naming the valid range)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{value} is out of range; valid: an integer >= {minimum}")
+        return value
+
+    return parse
 
 
 def _add_episode_flags(p: argparse.ArgumentParser) -> None:
@@ -232,7 +317,11 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         help="id (demo objects, new placements) or ood (novel instances); eval takes a comma list",
     )
     p.add_argument(
-        "--interference", type=int, default=0, metavar="K", help="move the object K times mid-approach"
+        "--interference",
+        type=_int_at_least(0),
+        default=0,
+        metavar="K",
+        help="disturb each object K times mid-approach (K >= 0)",
     )
     p.add_argument(
         "--method", default="vlbiman", help="vlbiman or replay (open-loop demo replay); eval: a comma list"
@@ -245,10 +334,14 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="ablation: ground at each skill but never rebuild a running subtree",
     )
-    p.add_argument("--n", type=int, default=None, help="override the interpolation density n (Eq. 8)")
+    p.add_argument(
+        "--n", type=_int_at_least(1), default=None, help="override the interpolation density n (Eq. 8, >= 1)"
+    )
     p.add_argument("--no-collision-compensation", action="store_true", help="ablation: no Eq. 9")
     p.add_argument("--no-state-aware", action="store_true", help="ablation: position-only rigid transform")
-    p.add_argument("--mask-noise", type=int, default=0, metavar="PX", help="grounder mask noise in pixels")
+    p.add_argument(
+        "--mask-noise", type=_int_at_least(0), default=0, metavar="PX", help="grounder mask noise in pixels"
+    )
     p.add_argument(
         "--perception",
         default="oracle",
@@ -272,6 +365,7 @@ def _add_command_module(sub: Any, name: str, module: str, help_text: str) -> Non
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``vlbc``."""
     parser = argparse.ArgumentParser(prog="vlbc", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"vlbc {_version()}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log repairs and leaf activity")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("compile", help="spec + demo -> behaviour-tree JSON")
@@ -279,7 +373,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="tree file (default .vlbc/<task>.tree.json)")
     p.set_defaults(func=_cmd_compile)
     p = sub.add_parser("run", help="run a compiled tree in simulation")
-    p.add_argument("tree", nargs="?", help="tree file (default: the last one compiled here)")
+    p.add_argument(
+        "tree",
+        nargs="?",
+        help="tree file, or a spec compiled on the fly (default: the last tree compiled here)",
+    )
     p.add_argument("--video", help="write an MP4 of the scene camera")
     p.add_argument("--trace", help="write a JSON Lines trace of the episode (for `vlbc view`)")
     p.add_argument(
@@ -289,9 +387,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("eval", help="evaluate specs over many seeded trials")
     p.add_argument("spec", nargs="+", help="spec files or folders of specs")
-    p.add_argument("--trials", type=int, default=25)
-    p.add_argument("--workers", type=int, default=1, help="parallel processes (results do not depend on it)")
+    p.add_argument("--trials", type=_int_at_least(1), default=25, help="episodes per cell (>= 1)")
+    p.add_argument(
+        "--workers",
+        type=_int_at_least(1),
+        default=1,
+        help="parallel processes, >= 1 (results do not depend on it)",
+    )
     p.add_argument("--json", help="write the per-episode results as JSON")
+    p.add_argument(
+        "--episodes",
+        metavar="JSONL",
+        help="stream each finished episode to this JSON Lines file"
+        " (default: beside --json as NAME.episodes.jsonl, else .vlbc/eval.episodes.jsonl)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="keep the episodes already in the stream and run only the seeds it lacks",
+    )
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress bar or per-episode lines, only the tables"
+    )
     p.add_argument("--csv", help="write one CSV row per episode")
     p.add_argument("--markdown", help="write the success and failure tables as markdown")
     _add_episode_flags(p)
@@ -327,8 +444,58 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _version() -> str:
+    try:
+        return importlib.metadata.version("vlbc")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+class PipeSafeStdout(io.TextIOBase):
+    """Standard output that survives its reader going away (``vlbc eval ... | head -1``).
+
+    The first write after the pipe closed points the file descriptor at ``/dev/null``,
+    so the command goes on (its files are still written) and the interpreter's last
+    flush does not fail either.
+
+    Args:
+        stream: the text stream to wrap (``sys.stdout``).
+    """
+
+    def __init__(self, stream: io.TextIOBase | Any) -> None:
+        self.stream = stream
+        self.broken = False
+
+    def write(self, text: str) -> int:
+        try:
+            return int(self.stream.write(text))
+        except BrokenPipeError:
+            self._to_devnull()
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            self._to_devnull()
+
+    def isatty(self) -> bool:
+        return bool(self.stream.isatty())
+
+    def fileno(self) -> int:
+        return int(self.stream.fileno())
+
+    def _to_devnull(self) -> None:
+        self.broken = True
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, self.stream.fileno())
+        os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``vlbc`` console script."""
+    if sys.stdout is sys.__stdout__ and sys.stdout is not None:
+        sys.stdout = PipeSafeStdout(sys.stdout)
     args = build_parser().parse_args(argv)
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING, format="%(levelname)s %(message)s"

@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
+from episode_fakes import FakeEpisodes, install
 
+from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.cli import main
+from vlbc.runtime.sim.tasks.registry import make_task
 
 
 @pytest.fixture()
@@ -56,3 +63,200 @@ def test_schema_is_json_schema_of_the_spec(capsys: pytest.CaptureFixture[str]) -
     assert main(["schema"]) == 0
     schema = json.loads(capsys.readouterr().out)
     assert "$schema" in schema and "skills" in schema["properties"]
+
+
+@pytest.fixture()
+def fake_episodes(monkeypatch: pytest.MonkeyPatch) -> FakeEpisodes:
+    return install(monkeypatch, FakeEpisodes())
+
+
+def _broken_tree(in_tmp: Path, pouring_tree: TreeIR) -> Path:
+    data = json.loads(pouring_tree.model_dump_json())
+    gripper = next(n for n in _nodes(data["root"]) if n["kind"] == "gripper")
+    gripper["arms"] = []
+    path = in_tmp / "broken.tree.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _nodes(node: dict[str, Any]) -> Iterator[dict[str, Any]]:
+    yield node
+    for child in node["children"]:
+        yield from _nodes(child)
+
+
+def test_run_of_a_tree_that_cannot_run_exits_2_before_any_episode(
+    in_tmp: Path, pouring_tree: TreeIR, fake_episodes: FakeEpisodes, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", str(_broken_tree(in_tmp, pouring_tree)), "--seed", "100"]) == 2
+    assert "a gripper leaf acts on exactly one arm" in capsys.readouterr().err
+    assert fake_episodes.seeds_run == []
+
+
+def test_run_of_a_spec_compiles_it_on_the_fly(
+    pouring_spec_path: Path, fake_episodes: FakeEpisodes, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", str(pouring_spec_path), "--seed", "100"]) == 0
+    assert f"compiled {pouring_spec_path}" in capsys.readouterr().out
+    assert fake_episodes.seeds_run == [100]
+
+
+def test_show_of_a_spec_says_to_compile_it_first(
+    pouring_spec_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", str(pouring_spec_path)]) == 2
+    assert "this is a spec, not a compiled tree: run `vlbc compile" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["compile", "{spec}", "-o", "afile/tree.json"],
+        ["eval", "{spec}", "--trials", "1", "--seed", "100", "--json", "afile/out.json"],
+        ["eval", "{spec}", "--trials", "1", "--seed", "100", "--csv", "afile/out.csv"],
+        ["eval", "{spec}", "--trials", "1", "--seed", "100", "--markdown", "afile/tables.md"],
+        ["run", "{spec}", "--seed", "100", "--video", "afile/run.mp4"],
+        ["run", "{spec}", "--seed", "100", "--trace", "afile/run.jsonl"],
+    ],
+)
+def test_an_unwritable_output_path_exits_2_before_any_work(
+    in_tmp: Path,
+    pouring_spec_path: Path,
+    fake_episodes: FakeEpisodes,
+    capsys: pytest.CaptureFixture[str],
+    command: list[str],
+) -> None:
+    (in_tmp / "afile").write_text("a file where a folder is needed")
+    argv = [a.format(spec=pouring_spec_path) for a in command]
+
+    assert main(argv) == 2
+
+    captured = capsys.readouterr()
+    assert "cannot write" in captured.err
+    assert fake_episodes.seeds_run == [] and "compiled" not in captured.out and "wrote" not in captured.out
+
+
+def test_view_to_a_path_under_a_file_exits_2(in_tmp: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (in_tmp / "afile").write_text("x")
+    (in_tmp / "run.jsonl").write_text("")
+    assert main(["view", "run.jsonl", "-o", "afile/page.html"]) == 2
+    assert "afile/page.html: cannot write: 'afile' is a file" in capsys.readouterr().err
+
+
+def test_eval_whose_stdout_reader_went_away_still_writes_its_results(
+    tmp_path: Path, pouring_spec_path: Path
+) -> None:
+    script = (
+        "import sys\n"
+        "sys.path.insert(0, sys.argv[1])\n"
+        "import pytest\n"
+        "from episode_fakes import FakeEpisodes, install\n"
+        "install(pytest.MonkeyPatch(), FakeEpisodes())\n"
+        "from vlbc.runtime.cli import main\n"
+        "sys.exit(main(sys.argv[2:]))\n"
+    )
+    out = tmp_path / "out.json"
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # like `| head -1` once it has its line
+    args = ["eval", str(pouring_spec_path), "--trials", "2", "--seed", "100", "--json", str(out)]
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(Path(__file__).parent), *args],
+        stdout=write_end,
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    os.close(write_end)
+    assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
+    assert json.loads(out.read_text())["trials"] == 2
+
+
+def test_table_of_a_spec_or_of_unrelated_json_exits_2_naming_the_file(
+    in_tmp: Path, pouring_spec_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (in_tmp / "other.json").write_text(json.dumps({"name": "not a result"}))
+    (in_tmp / "spec.json").write_text("version: 1\ntask: pouring\n")
+
+    assert main(["table", str(pouring_spec_path)]) == 2
+    assert "this is a task spec" in capsys.readouterr().err
+    assert main(["table", "other.json"]) == 2
+    assert "other.json: not an eval result: the record lacks task" in capsys.readouterr().err
+    assert main(["table", "spec.json"]) == 2
+    assert "spec.json: not an eval result: invalid JSON at 1:1" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "valid"),
+    [
+        ("--trials", "0", ">= 1"),
+        ("--trials", "-3", ">= 1"),
+        ("--workers", "0", ">= 1"),
+        ("--workers", "-1", ">= 1"),
+        ("--interference", "-1", ">= 0"),
+    ],
+)
+def test_a_count_out_of_range_exits_2_with_the_valid_range(
+    pouring_spec_path: Path,
+    fake_episodes: FakeEpisodes,
+    capsys: pytest.CaptureFixture[str],
+    flag: str,
+    value: str,
+    valid: str,
+) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["eval", str(pouring_spec_path), "--seed", "100", "--trials", "1", flag, value])
+
+    assert exit_.value.code == 2
+    assert f"argument {flag}: {value} is out of range; valid: an integer {valid}" in capsys.readouterr().err
+    assert fake_episodes.seeds_run == []
+
+
+def test_an_empty_folder_of_specs_exits_2(in_tmp: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (in_tmp / "empty").mkdir()
+    assert main(["eval", "empty", "--trials", "1"]) == 2
+    assert "empty: no task spec (*.yaml) in this folder" in capsys.readouterr().err
+
+
+def test_ood_on_a_task_without_novel_instances_exits_2_before_any_episode(
+    monkeypatch: pytest.MonkeyPatch,
+    pouring_spec_path: Path,
+    fake_episodes: FakeEpisodes,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    task = make_task("pouring")
+    demo_only = {name: {"demo": variants["demo"]} for name, variants in task.instances.items()}
+    monkeypatch.setattr(type(task), "instances", demo_only)
+
+    assert main(["eval", str(pouring_spec_path), "--setting", "ood", "--trials", "1", "--seed", "100"]) == 2
+
+    err = capsys.readouterr().err
+    assert "task 'pouring' has no novel (OOD) instance of bottle, mug" in err
+    assert "valid settings for this task: id" in err
+    assert fake_episodes.seeds_run == []
+
+
+def test_version_prints_the_installed_version(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    assert capsys.readouterr().out.startswith("vlbc ")
+
+
+def test_an_interrupted_eval_says_where_its_episodes_are_and_resume_finishes_it(
+    in_tmp: Path, monkeypatch: pytest.MonkeyPatch, pouring_spec_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["eval", str(pouring_spec_path), "--trials", "3", "--seed", "100", "--json", "out.json"]
+    install(monkeypatch, FakeEpisodes(interrupt_at=102))
+
+    assert main(args) == 130
+    err = capsys.readouterr().err
+    assert "interrupted after 2/3 episodes" in err and "out.episodes.jsonl" in err and "--resume" in err
+    assert not (in_tmp / "out.json").exists()
+
+    fake = install(monkeypatch, FakeEpisodes())
+    assert main([*args, "--resume", "--quiet"]) == 0
+    assert fake.seeds_run == [102]
+    assert [e["seed"] for e in json.loads((in_tmp / "out.json").read_text())["episodes"]] == [100, 101, 102]
+    assert "[1/" not in capsys.readouterr().err  # --quiet: no progress

@@ -13,6 +13,8 @@ import cv2
 import numpy as np
 import py_trees
 
+from vlbc.compiler.errors import OutputFileError
+from vlbc.compiler.outputs import check_output_path, commit_partial, partial_path
 from vlbc.runtime.debug.trace import project_point_px
 from vlbc.runtime.evaluation.episode import EpisodeObserver, EpisodeStart
 from vlbc.runtime.perception.anchors import ObjectAnchor
@@ -86,15 +88,24 @@ class VideoRecorder(EpisodeObserver):
             )
 
     def write(self) -> int:
-        """Write the MP4; returns the number of frames."""
+        """Write the MP4 atomically (a temporary file renamed over the path); returns the number of frames.
+
+        Raises:
+            OutputFileError: the file cannot be written.
+        """
         if not self._frames:
             return 0
         h, w = self._frames[0].shape[:2]
+        check_output_path(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
+        tmp = partial_path(self.path)
+        writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter.fourcc(*"mp4v"), self.fps, (w, h))
+        if not writer.isOpened():
+            raise OutputFileError(str(self.path), "the video writer cannot open it (use an .mp4 name)")
         for frame in self._frames:
             writer.write(frame)
         writer.release()
+        commit_partial(self.path)
         return len(self._frames)
 
 

@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from vlbc.compiler.outputs import check_output_path, write_atomic
 from vlbc.compiler.trace_format import FrameRecord, RobotRecord, Trace, read_trace
 from vlbc.compiler.tree_ir import NodeIR, node_ids
 
@@ -33,11 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     """Write the HTML replay of a trace; exit 0."""
+    out = check_output_path(Path(args.output) if args.output else Path(args.trace).with_suffix(".html"))
     trace = read_trace(args.trace)
-    out = Path(args.output) if args.output else Path(args.trace).with_suffix(".html")
     page = render_html(trace)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(page, encoding="utf-8")
+    write_atomic(out, page)
     print(
         f"wrote {out} ({len(page.encode()) / 1e6:.1f} MB: {len(trace.frames)} frames, "
         f"{len(trace.statuses)} status changes, {len(trace.repairs)} repair(s)); open it in a browser"

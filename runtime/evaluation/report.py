@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+from vlbc.compiler.errors import VlbcError
 from vlbc.runtime.tree.context import FAILURE_CLASSES, RunOptions
 
 Record = Mapping[str, Any]
@@ -22,6 +25,62 @@ _FLAGS = {
     "collision_compensation": "no collision comp.",
     "state_aware": "no state-aware",
 }
+
+
+RECORD_KEYS = ("task", "setting", "method", "trials", "successes", "episodes")
+"""The keys every eval JSON record has (``vlbc table`` needs them)."""
+EPISODE_KEYS = ("seed", "success", "repairs", "sim_time_s", "wall_s", "reason")
+
+
+class ResultsFileError(VlbcError):
+    """A file given to ``vlbc table`` is not an eval JSON written by ``vlbc eval --json``.
+
+    Args:
+        path: the file.
+        problem: what it is instead.
+    """
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: not an eval result: {problem}; give files written by `vlbc eval --json`")
+
+
+def read_results(path: Path) -> list[Record]:
+    """The eval records of a file written by ``vlbc eval --json`` (one record or a list of them).
+
+    Raises:
+        ResultsFileError: missing, unreadable, not JSON (a spec, a trace), or records without
+            the :data:`RECORD_KEYS`.
+    """
+    if path.suffix in (".yaml", ".yml", ".vlb"):
+        raise ResultsFileError(str(path), "this is a task spec (run `vlbc eval` on it first)")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ResultsFileError(str(path), "no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ResultsFileError(str(path), f"cannot read it ({exc})") from None
+    except RecursionError:
+        raise ResultsFileError(str(path), "nested too deeply") from None
+    except json.JSONDecodeError as exc:
+        raise ResultsFileError(str(path), f"invalid JSON at {exc.lineno}:{exc.colno} ({exc.msg})") from None
+    records = data if isinstance(data, list) else [data]
+    for i, record in enumerate(records):
+        where = f"record {i}" if isinstance(data, list) else "the record"
+        if not isinstance(record, dict):
+            raise ResultsFileError(
+                str(path), f"{where} is a JSON {type(record).__name__}, expected an object"
+            )
+        missing = [k for k in RECORD_KEYS if k not in record]
+        if missing:
+            raise ResultsFileError(str(path), f"{where} lacks {', '.join(missing)}")
+        episodes = record["episodes"]
+        if not isinstance(episodes, list) or any(
+            not isinstance(e, dict) or any(k not in e for k in EPISODE_KEYS) for e in episodes
+        ):
+            raise ResultsFileError(str(path), f"{where}: episodes need {', '.join(EPISODE_KEYS)}")
+    return records
 
 
 def column(record: Record) -> str:
