@@ -45,7 +45,7 @@ from vlbc.runtime.perception.orientation import (
     orientation_from_mask,
     principal_axis,
 )
-from vlbc.runtime.perception.pointcloud import lift_mask
+from vlbc.runtime.perception.pointcloud import lift_mask, reliable_depth
 
 __all__ = [
     "ANCHOR_KINDS",
@@ -216,14 +216,30 @@ class ObjectAnchor:
 def object_points(
     mask: Mask, observation: CameraObservation, table_z_m: float = 0.0, min_points: int = 30, prompt: str = ""
 ) -> Array:
-    """World points (N, 3) of a mask, without those below the table; ObjectLostError if too few."""
+    """World points (N, 3) of a mask, without those below the table; ObjectLostError if too few.
+
+    With stereo depth (``observation.stereo_errors``) the pixels on the near side of a depth
+    jump are left out (unless too few points would remain: then every valid pixel counts),
+    and so are the points above the top height quantile (see
+    :class:`~vlbc.runtime.perception.observation.StereoDepthErrors`).
+    """
     if not mask.any():
         raise ObjectLostError(prompt, "the mask is empty")
-    points = lift_mask(mask, observation)  # (N, 3)
-    points = points[points[:, 2] >= table_z_m - BELOW_TABLE_TOLERANCE_M]
+    points = _above_table(lift_mask(mask, observation), table_z_m)  # (N, 3)
+    errors = observation.stereo_errors
+    if errors is not None and len(points) >= min_points:
+        reliable = _above_table(lift_mask(mask & reliable_depth(observation), observation), table_z_m)
+        if len(reliable) >= min_points:
+            points = reliable
+        points = points[points[:, 2] <= np.quantile(points[:, 2], errors.top_quantile)]
     if len(points) < min_points:
         raise ObjectLostError(prompt, f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
     return points
+
+
+def _above_table(points: Array, table_z_m: float) -> Array:
+    """Points (M, 3) of points (N, 3) not below the table (within :data:`BELOW_TABLE_TOLERANCE_M`)."""
+    return points[points[:, 2] >= table_z_m - BELOW_TABLE_TOLERANCE_M]
 
 
 def compute_anchor(

@@ -18,6 +18,25 @@ T_CVCAM_GLCAM = np.diag([1.0, -1.0, -1.0, 1.0])
 
 
 @dataclass(frozen=True)
+class StereoDepthErrors:
+    """Where a depth image from stereo block matching is unreliable, for the anchors' outlier rejection.
+
+    Attributes:
+        edge_window_px: half-side of the window in which a depth jump is looked for: block
+            matching drags the nearer surface's depth up to half a block (plus the median
+            filter) across a jump (SGBM's foreground fattening).
+        edge_jump_m: a pixel this much nearer than the farthest pixel in its window lies on
+            the near side of a jump, where that dragged depth lands.
+        top_quantile: an object's points above this quantile of their heights are dropped
+            (the highest of many noisy depths is their noise, not the object's top).
+    """
+
+    edge_window_px: int = 3
+    edge_jump_m: float = 0.03
+    top_quantile: float = 0.95
+
+
+@dataclass(frozen=True)
 class CameraObservation:
     """One depth frame of a calibrated pinhole camera.
 
@@ -27,6 +46,8 @@ class CameraObservation:
         T_world_cam: (4, 4) camera pose in the world, OpenCV camera convention.
         time_s: capture time in seconds.
         rgb: optional (H, W, 3) uint8 colour image registered to the depth image.
+        stereo_errors: set when the depth comes from stereo matching (None: an exact depth
+            sensor, whose every valid pixel is kept).
     """
 
     depth_m: NDArray[np.float32]
@@ -34,6 +55,7 @@ class CameraObservation:
     T_world_cam: NDArray[np.float64]
     time_s: float
     rgb: NDArray[np.uint8] | None = None
+    stereo_errors: StereoDepthErrors | None = None
 
     def __post_init__(self) -> None:
         if self.depth_m.ndim != 2:

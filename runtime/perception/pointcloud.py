@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -24,6 +25,20 @@ def backproject(uv_px: Array, depth_m: Array, observation: CameraObservation) ->
     points_cam = np.column_stack([x, y, z])  # (N, 3)
     T = observation.T_world_cam
     return points_cam @ T[:3, :3].T + T[:3, 3]
+
+
+def reliable_depth(observation: CameraObservation) -> NDArray[np.bool_]:
+    """(H, W) True where a depth pixel can be lifted: valid and, for stereo depth, not on the
+    near side of a depth jump (see :class:`~vlbc.runtime.perception.observation.StereoDepthErrors`).
+    """
+    valid = observation.valid_depth
+    errors = observation.stereo_errors
+    if errors is None:
+        return valid
+    depth_m = np.where(valid, observation.depth_m, np.float32(0.0)).astype(np.float32)  # (H, W)
+    side = 2 * errors.edge_window_px + 1
+    farthest_m = cv2.dilate(depth_m, np.ones((side, side), np.uint8))  # (H, W) max depth in the window
+    return np.asarray(valid & (farthest_m - depth_m <= errors.edge_jump_m))
 
 
 def lift_mask(mask: NDArray[np.bool_], observation: CameraObservation) -> Array:

@@ -19,6 +19,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vlbc.runtime.perception.observation import StereoDepthErrors
+
 DISPARITY_SCALE = 16.0
 """SGBM returns fixed-point disparities with four fractional bits."""
 
@@ -41,7 +43,7 @@ class StereoParams:
     """
 
     min_disparity_px: int = 16
-    num_disparities_px: int = 80
+    num_disparities_px: int = 64
     block_size_px: int = 5
     uniqueness_ratio_pct: int = 10
     disp12_max_diff_px: int = 1
@@ -114,6 +116,13 @@ class StereoMatcher:
             mode=cv2.StereoSGBM_MODE_SGBM_3WAY,
         )
 
+    @property
+    def depth_errors(self) -> StereoDepthErrors:
+        """Where this matcher's depth is unreliable: a depth jump drags the nearer depth up to
+        half a block plus half the median filter across it."""
+        p = self.params
+        return StereoDepthErrors(edge_window_px=p.block_size_px // 2 + p.median_px // 2)
+
     def disparity_px(self, left_rgb: NDArray[np.uint8], right_rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
         """Filtered disparity (H, W) in pixels of the left image; NaN where invalid."""
         left, right = _grey(left_rgb), _grey(right_rgb)
@@ -127,8 +136,24 @@ class StereoMatcher:
         return disparity
 
     def depth_m(self, left_rgb: NDArray[np.uint8], right_rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
-        """Z-depth (H, W) in metres in the left camera; 0 where there is no valid match."""
-        return depth_from_disparity(self.disparity_px(left_rgb, right_rgb), self.rig, self.params)
+        """Z-depth (H, W) in metres in the left camera; 0 where there is no valid match.
+
+        Equal to :func:`depth_from_disparity` of :meth:`disparity_px`, computed on the
+        fixed-point disparity in fewer passes over the image.
+        """
+        p = self.params
+        raw = self._sgbm.compute(_grey(left_rgb), _grey(right_rgb))  # (H, W) int16, fixed point
+        lowest = p.min_disparity_px * DISPARITY_SCALE
+        invalid = raw < lowest
+        if p.median_px:
+            raw = cv2.medianBlur(raw, p.median_px)
+            invalid |= raw < lowest
+        scaled = np.float32(self.rig.focal_px * self.rig.baseline_m * DISPARITY_SCALE)
+        # fixed point: depth = f b / (raw / 16); a raw disparity below the lowest one is invalid anyway
+        depth = scaled / np.maximum(raw, np.int16(lowest)).astype(np.float32)
+        invalid |= (depth < p.min_depth_m) | (depth > p.max_depth_m)
+        depth[invalid] = 0.0
+        return depth
 
 
 def depth_from_disparity(

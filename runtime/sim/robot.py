@@ -118,6 +118,7 @@ class MujocoRobot:
             T_world_cam=calibration.T_world_cam,
             time_s=self.time_s,
             rgb=left_rgb if with_rgb else None,
+            stereo_errors=matcher.depth_errors,
         )
 
     def _matcher(self, camera: str, params: StereoParams) -> tuple[str, StereoMatcher]:

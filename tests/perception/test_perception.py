@@ -6,7 +6,7 @@ Scenes are ray-cast analytically in numpy (table plane, yawed boxes, vertical cy
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -20,14 +20,20 @@ from vlbc.runtime.perception.anchors import (
     contact_point_anchor,
     extent_m,
     linear_quantiles,
+    object_points,
     orientation_from_mask,
     rectangle_corners,
     yaw_from_points,
 )
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.grounder import perturb_mask
-from vlbc.runtime.perception.observation import CameraObservation, intrinsics_from_fovy, look_at
-from vlbc.runtime.perception.pointcloud import lift_mask, lift_pixels, project_points
+from vlbc.runtime.perception.observation import (
+    CameraObservation,
+    StereoDepthErrors,
+    intrinsics_from_fovy,
+    look_at,
+)
+from vlbc.runtime.perception.pointcloud import lift_mask, lift_pixels, project_points, reliable_depth
 
 Array = NDArray[np.float64]
 W, H = 640, 480
@@ -166,6 +172,51 @@ def test_lift_mask_skips_pixels_without_depth_return() -> None:
     depth[10:20] = np.inf
     holed = CameraObservation(depth, obs.K, obs.T_world_cam, 0.0)
     assert len(lift_mask(np.ones((H, W), bool), holed)) == np.count_nonzero(ids[20:] == 0)
+
+
+def _dragged(
+    obs: CameraObservation, mask: NDArray[np.bool_], band_px: int, nearer_m: float
+) -> CameraObservation:
+    """The observation as stereo matching leaves it next to an occluder: the leftmost ``band_px``
+    columns of the mask get a depth ``nearer_m`` nearer than the occluder, as SGBM drags it."""
+    depth = obs.depth_m.copy()
+    cols = np.nonzero(mask.any(axis=0))[0]
+    band = mask & (np.arange(W)[None, :] < cols.min() + band_px)
+    depth[band] -= nearer_m
+    # the occluder itself, just left of the mask, at that nearer depth
+    rows = np.nonzero(mask.any(axis=1))[0]
+    left = np.zeros_like(mask)
+    left[rows.min() : rows.max() + 1, cols.min() - 8 : cols.min()] = True
+    depth[left] = np.median(obs.depth_m[mask]) - nearer_m
+    return CameraObservation(depth, obs.K, obs.T_world_cam, 0.0, stereo_errors=StereoDepthErrors())
+
+
+def test_reliable_depth_is_every_valid_pixel_of_an_exact_depth_image() -> None:
+    obs, _ = render({1: [Box((0.0, 0.0, 0.05), (0.05, 0.05, 0.05))]})
+    assert np.array_equal(reliable_depth(obs), obs.valid_depth)
+
+
+def test_reliable_stereo_depth_drops_the_near_side_of_a_depth_jump_and_keeps_the_far_side() -> None:
+    obs, ids = render({1: [Box((0.0, 0.0, 0.05), (0.05, 0.05, 0.05))]})
+    noisy = _dragged(obs, ids == 1, band_px=3, nearer_m=0.06)
+    reliable = reliable_depth(noisy)
+    rows = np.nonzero((ids == 1).any(axis=1))[0]
+    first_col = np.nonzero((ids == 1).any(axis=0))[0].min()
+    row = rows[len(rows) // 2]
+    assert not reliable[row, first_col : first_col + 3].any()  # the dragged band
+    last_col = np.nonzero(ids[row] == 1)[0].max()
+    assert reliable[row, first_col + 8 : last_col - 3].all()  # the box beyond it, off its own far-side rim
+    assert reliable[~noisy.valid_depth | (ids == 0)].sum() > 0.9 * np.count_nonzero(ids == 0)
+
+
+def test_object_points_of_stereo_depth_keep_an_objects_height_despite_an_occluders_dragged_depth() -> None:
+    box = Box((0.0, 0.0, 0.05), (0.05, 0.05, 0.05))
+    obs, ids = render({1: [box]})
+    noisy = _dragged(obs, ids == 1, band_px=3, nearer_m=0.06)
+    hardened = extent_m(object_points(ids == 1, noisy, min_points=30), table_z_m=0.0)
+    raw = extent_m(object_points(ids == 1, replace(noisy, stereo_errors=None)), table_z_m=0.0)
+    assert abs(hardened[2] - 0.1) < 0.005
+    assert raw[2] > 0.12  # what the dragged band did before
 
 
 def test_project_points_inverts_lift_mask_to_the_exact_pixels() -> None:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from vlbc.robots.description import load_robot
+from vlbc.runtime.perception.anchors import compute_anchor
 from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.mask_errors import MaskErrorModel
@@ -65,3 +66,20 @@ def test_the_grounder_with_errors_returns_a_close_mask_and_counts_what_happened(
     iou = (mask & truth).sum() / (mask | truth).sum()
     assert 0.7 < iou < 1.0
     assert grounder.events["boundary"] == 1
+
+
+def test_realistic_anchors_land_within_five_millimetres_of_the_oracles_on_a_seeded_scene() -> None:
+    task = make_task("pouring")
+    placement = task.sample_placement(np.random.default_rng(100), "id")
+    sim = Simulation(load_robot("p1"), task.build_scene(placement))
+    sim.step(0.3)
+    stereo = MujocoRobot(sim, stereo=StereoParams()).observe("scene")
+    exact = MujocoRobot(sim).observe("scene")
+    noisy = SimGrounder(sim, task.labels, "scene", rng=np.random.default_rng(3), errors=MaskErrorModel())
+    oracle = SimGrounder(sim, task.labels, "scene")
+    for prompt in ("the bottle", "the mug"):
+        seen = compute_anchor(noisy.ground(prompt, stereo), stereo, "centroid", True, prompt=prompt)
+        truth = compute_anchor(oracle.ground(prompt, exact), exact, "centroid", True, prompt=prompt)
+        assert np.linalg.norm(seen.position_m - truth.position_m) < 0.005, prompt
+        assert abs(seen.extent_m[2] - truth.extent_m[2]) < 0.005, prompt  # half the geometry tolerance
+    sim.close()
