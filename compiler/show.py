@@ -20,7 +20,7 @@ from vlbc.compiler.display import render_unicode
 from vlbc.compiler.errors import OutputFileError, TraceFileError
 from vlbc.compiler.export import to_btcpp_xml, to_dot, to_svg
 from vlbc.compiler.trace_format import read_trace
-from vlbc.compiler.tree_ir import TreeIR, load_tree, resolve_tree_path
+from vlbc.compiler.tree_ir import SpecNotTreeError, TreeIR, load_tree, resolve_tree_path
 
 FORMATS: tuple[str, ...] = ("unicode", "dot", "svg", "xml")
 
@@ -53,7 +53,7 @@ def tree_and_statuses(tree_arg: str | None, trace_arg: str | None) -> tuple[Tree
             tree, or it was recorded with a different tree than ``tree_arg``.
     """
     if trace_arg is None:
-        return load_tree(resolve_tree_path(tree_arg)), {}
+        return _tree_or_compiled_spec(resolve_tree_path(tree_arg)), {}
     trace = read_trace(trace_arg)
     try:
         recorded = TreeIR.model_validate(trace.header.tree)
@@ -72,6 +72,17 @@ def tree_and_statuses(tree_arg: str | None, trace_arg: str | None) -> tuple[Tree
             f"{tree.source_hash[:12]}; leave out the tree file to draw the trace's own tree",
         )
     return tree, dict(trace.final_statuses)
+
+
+def _tree_or_compiled_spec(path: Path) -> TreeIR:
+    """A tree file, or a spec compiled on the fly (not saved)."""
+    try:
+        return load_tree(path)
+    except SpecNotTreeError:
+        from vlbc.compiler.compile import compile_spec
+        from vlbc.compiler.spec_loader import load_spec
+
+        return compile_spec(load_spec(path))
 
 
 def render(tree: TreeIR, fmt: str, statuses: Mapping[str, str], *, color: bool = False) -> str:

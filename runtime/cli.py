@@ -86,6 +86,7 @@ def _options(args: argparse.Namespace) -> RunOptions:
     return RunOptions(
         closed_loop=not args.no_closed_loop,
         repair=not args.no_repair,
+        grasp_retries=args.grasp_retries,
         interpolation_n=args.n,
         collision_compensation=not args.no_collision_compensation,
         state_aware=not args.no_state_aware,
@@ -333,6 +334,13 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         "--no-repair",
         action="store_true",
         help="ablation: ground at each skill but never rebuild a running subtree",
+    )
+    p.add_argument(
+        "--grasp-retries",
+        type=_int_at_least(0),
+        default=4,
+        metavar="N",
+        help="retries of a grasp that closed on nothing or whose object moved before it (0: none)",
     )
     p.add_argument(
         "--n", type=_int_at_least(1), default=None, help="override the interpolation density n (Eq. 8, >= 1)"

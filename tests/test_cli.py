@@ -101,11 +101,20 @@ def test_run_of_a_spec_compiles_it_on_the_fly(
     assert fake_episodes.seeds_run == [100]
 
 
-def test_show_of_a_spec_says_to_compile_it_first(
+def test_show_of_a_spec_compiles_it_on_the_fly(
     pouring_spec_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["show", str(pouring_spec_path)]) == 2
-    assert "this is a spec, not a compiled tree: run `vlbc compile" in capsys.readouterr().err
+    assert main(["show", str(pouring_spec_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("pouring (p1) · 8 skills") and "re-observe mug (eps 10 mm)" in out
+
+
+def test_grasp_retries_reach_the_run_options(pouring_spec_path: Path) -> None:
+    from vlbc.runtime.cli import _options, build_parser
+
+    args = build_parser().parse_args(["run", str(pouring_spec_path), "--grasp-retries", "0"])
+    assert _options(args).grasp_retries == 0
+    assert _options(build_parser().parse_args(["run", str(pouring_spec_path)])).grasp_retries == 4
 
 
 @pytest.mark.parametrize(
