@@ -24,10 +24,20 @@ TARGET_LOOK = ContainerLook(BOWL_WALL_M, BOWL_MASS_KG, (0.25, 0.7, 0.3, 1.0))
 SOURCE_BOWLS: Variants[ContainerShape] = Variants(
     # Shallow and wide: the beads form a thick bed the spoon is pushed through.
     ContainerShape(0.055, 0.030, sides=20),
-    # OOD: novel shapes of the same height and at least the demo's inner radius (the head
-    # fits), keeping the bead bed as deep (a wider bowl spreads the beads thinner).
+    # OOD: novel sections of the same height and at least the demo's inner radius ...
     square=Novel(ContainerShape(0.055, 0.030, sides=4), "sides", "square section"),
     hexagonal=Novel(ContainerShape(0.058, 0.030, sides=6), "sides", "hexagonal section"),
+    # ... and novel proportions: the rim's height and radius change (the bead bed with them).
+    wide_shallow=Novel(
+        ContainerShape(0.07, 0.022, sides=20),
+        "radius_m",
+        "radius 0.07 m: +27 %, rim 22 mm high: -27 % (a thinner bead bed)",
+    ),
+    narrow_deep=Novel(
+        ContainerShape(0.045, 0.038, sides=20),
+        "height_m",
+        "rim 38 mm high: +27 %, radius 0.045 m: -18 % (a deeper bead bed)",
+    ),
 )
 """White bowls the beads start in."""
 

@@ -120,14 +120,36 @@ CAPPED_PENS: Variants[PenShape] = Variants(
     long=Novel(capped_pen(0.135, 0.008, mass_kg=0.075), "length_m", "length 0.18 m: +29 %"),
     short=Novel(capped_pen(0.055, 0.008, mass_kg=0.05), "length_m", "length 0.10 m: -29 %"),
     flat=Novel(capped_pen(0.095, 0.012, mass_kg=0.08), "half_width_m", "a highlighter: body width +50 %"),
+    # The functional part itself: the tip (what goes into the bore) and the centre line's height.
+    fine_tip=Novel(
+        PenShape(0.14, 0.008, 0.008, 0.045, 0.0032), "tip_half_m", "tip section 6.4 mm square: -27 %"
+    ),
+    long_tip=Novel(PenShape(0.155, 0.008, 0.008, 0.06, 0.0044), "tip_length_m", "tip 60 mm long: +33 %"),
+    marker=Novel(
+        PenShape(0.14, 0.011, 0.011, 0.045, 0.0044, mass_kg=0.08),
+        "half_height_m",
+        "square marker: centre line (and tip) 11 mm above the table, 3 mm higher: +38 %",
+    ),
 )
-"""Pens that take a cap (plugpen): all share the tip, so any cap fits any pen."""
+"""Pens that take a cap (plugpen): every tip fits every cap's bore with 1.5-5 mm clearance on
+each side; tips differ in length and width, centre lines (the tip's height) in height."""
 
 CAPS: Variants[CapShape] = Variants(
     CapShape(0.04),
     long=Novel(CapShape(0.052, crown_length_m=0.024, mass_kg=0.07), "length_m", "length 0.076 m: +27 %"),
     short=Novel(CapShape(0.03, crown_length_m=0.015, mass_kg=0.05), "length_m", "length 0.045 m: -25 %"),
     wide=Novel(CapShape(0.04, side_wall_m=0.006, mass_kg=0.08), "half_width_m", "width 25 mm: +32 %"),
+    # The functional part itself: the bore, and the height of its centre line above the table.
+    wide_bore=Novel(
+        CapShape(0.04, bore_half_m=0.0082, mass_kg=0.07),
+        "bore_half_m",
+        "bore 16.4 mm: +26 %; its centre line 11.2 mm above the table (1.7 mm higher)",
+    ),
+    thick=Novel(
+        CapShape(0.04, wall_m=0.006, mass_kg=0.08),
+        "half_height_m",
+        "6 mm top and bottom walls: the bore's centre line 12.5 mm above the table, 3 mm higher: +32 %",
+    ),
 )
 
 

@@ -57,6 +57,17 @@ PUMPS: Variants[PumpShape] = Variants(
     slim=Novel(PumpShape(0.024), "radius_m", "-25 % radius"),
     wide=Novel(PumpShape(0.040), "radius_m", "+25 % radius"),
     square=Novel(PumpShape(0.030, square=True), "square", "square section"),
+    # Height: the head (cap top 0.17 m in the demo) and the nozzle move with the scale.
+    short=Novel(
+        PumpShape(0.032, height_scale=0.75),
+        "height_scale",
+        "x0.75 height: head top 0.128 m, outlet 4 cm lower",
+    ),
+    tall=Novel(
+        PumpShape(0.032, height_scale=1.25),
+        "height_scale",
+        "x1.25 height: head top 0.213 m, outlet 4 cm higher",
+    ),
 )
 
 

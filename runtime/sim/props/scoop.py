@@ -50,18 +50,29 @@ class ScoopSpoonShape:
 
 
 SPOONS: Variants[ScoopSpoonShape] = Variants(
-    ScoopSpoonShape(0.035, 0.05, 0.016, 0.16),
-    # Each novel one differs by >= 25 % in a main dimension. The handle keeps its length: the
-    # grasp is adapted to the footprint centroid, which a longer handle would move away from
-    # the head (the head would then miss the bowl by the difference).
+    # A head of 40 x 65 mm with 20 mm walls carries a fifth of the 80 beads (a 35 x 50 mm one
+    # carried about ten).
+    ScoopSpoonShape(0.04, 0.065, 0.02, 0.16),
+    # Each novel one differs by >= 25 % in a main dimension.
     wide_head=Novel(
-        ScoopSpoonShape(0.035, 0.065, 0.016, 0.16, head_mass_kg=0.04), "head_width_m", "+30 % head width"
+        ScoopSpoonShape(0.04, 0.082, 0.02, 0.16, head_mass_kg=0.04), "head_width_m", "+26 % head width"
     ),
-    deep_head=Novel(ScoopSpoonShape(0.035, 0.05, 0.022, 0.16), "wall_height_m", "+37 % wall height"),
+    deep_head=Novel(ScoopSpoonShape(0.04, 0.065, 0.026, 0.16), "wall_height_m", "+30 % wall height"),
     thick_handle=Novel(
-        ScoopSpoonShape(0.035, 0.05, 0.016, 0.16, handle_width_m=0.024, handle_mass_kg=0.05),
+        ScoopSpoonShape(0.04, 0.065, 0.02, 0.16, handle_width_m=0.024, handle_mass_kg=0.05),
         "handle_width_m",
         "+33 % handle width",
+    ),
+    # The handle's length moves the head away from (or towards) the footprint centroid.
+    long_handle=Novel(
+        ScoopSpoonShape(0.04, 0.065, 0.02, 0.21, handle_mass_kg=0.05),
+        "handle_length_m",
+        "handle 0.21 m: +31 %; the head 2.3 cm farther from the footprint centroid",
+    ),
+    short_handle=Novel(
+        ScoopSpoonShape(0.04, 0.065, 0.02, 0.12, handle_mass_kg=0.03),
+        "handle_length_m",
+        "handle 0.12 m: -25 %; the head 2 cm nearer the footprint centroid",
     ),
 )
 

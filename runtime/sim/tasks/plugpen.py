@@ -22,10 +22,15 @@ frame (origin mid-length on its axis, +x from the open end towards the crown):
   the cap's open end.
 
 Whether the pen is still held does not matter. OOD episodes draw a novel pen (long, short,
-flat highlighter) and a novel cap (long, short, wide) from
-:data:`~vlbc.runtime.sim.props.pens.CAPPED_PENS` and :data:`~vlbc.runtime.sim.props.pens.CAPS`;
-all instances of a class share the height of their centre line above the table, so the tip
-and the bore meet on one line whichever pair is drawn.
+flat highlighter, fine tip, long tip, square marker) and a novel cap (long, short, wide, wide
+bore, thick walls) from :data:`~vlbc.runtime.sim.props.pens.CAPPED_PENS` and
+:data:`~vlbc.runtime.sim.props.pens.CAPS`. Every tip enters every bore with 1.5-5 mm clearance
+on each side, but the centre lines differ: the marker's tip lies 3 mm higher than the demo
+pen's, the wide-bore cap's bore 1.7 mm and the thick cap's 3 mm higher than the demo cap's.
+The cap's grasp follows its centroid anchor, whose height is the middle of the cap's height,
+so a cap whose centre line is higher is grasped that much higher. The pen's contact-point
+anchor lies on the table, so a pen lying with its tip higher is grasped at the demo's height
+and meets the cap that much higher (known failure of the marker, see the report).
 """
 
 from __future__ import annotations

@@ -32,9 +32,20 @@ the dump turns the head about its centre. The grasp sits far back on the handle 
 gripper does not hide the bowls from the camera (the skills re-ground the bowls while the spoon
 is over them).
 
-Success (judged from the final sim state): at least :data:`SUCCESS_MIN_PARTICLES` beads lie
-inside the target bowl (within its inner radius or half-width, between its floor and its rim,
-in the bowl's frame). The untouched scene has none there.
+Success (judged from the final sim state, after the settling time): at least
+:data:`SUCCESS_MIN_PARTICLES` = ceil(0.2 x :data:`N_PARTICLES`) = 16 of the 80 beads (20 %) have
+their centres inside the target bowl: in the bowl's frame, within its inner radius (its inner
+half-width for a square bowl) of its axis and between its floor and its rim
+(:func:`~vlbc.runtime.sim.props.bowls.particles_inside`). The untouched scene has none there.
+The teacher's demo delivers 21/80 (the head is 40 x 65 mm with 20 mm walls: the earlier
+35 x 50 mm head delivered 8, below this predicate).
+
+Known limits of the method here (measured on seeds 100-105, reported, not hidden): the
+re-planned skills run faster than the teacher and the dump loses beads (8-16 of 80 delivered
+in the ID setting); the grasp follows the spoon's footprint centroid, so a longer or shorter
+handle moves the head by about 2 cm relative to the grasp, which no adaptation corrects; and
+Alg. 1 takes the short-handled spoon's head for its front (its yaw comes out 180 degrees
+turned).
 """
 
 from __future__ import annotations
@@ -66,7 +77,8 @@ from vlbc.runtime.sim.tasks.rejection_sampling import sample_accepted
 
 N_PARTICLES = 80
 PARTICLES = particles.particle_names("bead", N_PARTICLES)
-SUCCESS_MIN_PARTICLES = 5
+SUCCESS_MIN_FRACTION = 0.2
+SUCCESS_MIN_PARTICLES = int(np.ceil(SUCCESS_MIN_FRACTION * N_PARTICLES))  # 16 of 80
 MIN_GAP_M = 0.03  # sampled placements keep the objects' footprints this far apart
 TABLE_HALF_SIZE_M = (0.5, 0.45)  # the table top spans x in [-0.5, 0.5], y in [-0.45, 0.45]
 TABLE_MARGIN_M = 0.02  # the whole spoon lies at least this far inside the table's edges
@@ -190,8 +202,9 @@ def scoop_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
 class ScoopTask(DeclaredTask):
     """Spoon, a bowl of beads and an empty bowl; placements jittered ±8 cm, ±30°.
 
-    OOD episodes draw a novel spoon (wider or deeper head, thicker handle) and novel bowls
-    (square or hexagonal source; wider, taller or square target).
+    OOD episodes draw a novel spoon (wider or deeper head, thicker, longer or shorter handle)
+    and novel bowls (square, hexagonal, wide and shallow, or narrow and deep source; wider,
+    taller or square target).
     """
 
     declaration = TaskDeclaration(

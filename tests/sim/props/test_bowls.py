@@ -6,8 +6,12 @@ import numpy as np
 import pytest
 
 from vlbc.compiler.geometry import make_transform, rot_z
+from vlbc.robots.description import load_robot
+from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import bowls
 from vlbc.runtime.sim.props.bowls import SOURCE_BOWLS, TARGET_BOWLS
+from vlbc.runtime.sim.props.containers import ContainerShape
+from vlbc.runtime.sim.scene import SceneSpec
 
 
 @pytest.mark.parametrize("catalogue", [SOURCE_BOWLS, TARGET_BOWLS])
@@ -17,10 +21,26 @@ def test_each_novel_bowl_differs_from_the_demo_in_its_declared_dimension(catalog
         assert getattr(novel.shape, novel.dimension) != getattr(catalogue.demo, novel.dimension), name
 
 
-def test_novel_source_bowls_fit_the_demo_spoon_head() -> None:
-    for shape in SOURCE_BOWLS.values():
-        assert bowls.inner_radius_m(shape) >= bowls.inner_radius_m(SOURCE_BOWLS.demo)
-        assert shape.height_m == SOURCE_BOWLS.demo.height_m
+def _rim_height_and_inner_radius_m(shape: ContainerShape) -> tuple[float, float]:
+    """The rim's height and the walls' inner radius of a bowl, measured on the built MuJoCo model."""
+    sim = Simulation(load_robot("p1"), SceneSpec(bodies=(bowls.source_bowl("bowl", (0.0, 0.0), 0.0, shape),)))
+    sim.step(0.2)
+    model, data = sim.model, sim.data
+    ids = np.nonzero(model.geom_bodyid == model.body("bowl").id)[0][1:]  # the walls (the floor is first)
+    centre = data.body("bowl").xpos
+    rim = max(data.geom_xpos[g][2] + model.geom_size[g][2] for g in ids)
+    inner = min(np.linalg.norm(data.geom_xpos[g][:2] - centre[:2]) - min(model.geom_size[g][:2]) for g in ids)
+    sim.close()
+    return float(rim), float(inner)
+
+
+def test_novel_source_proportions_move_the_rim_and_the_walls() -> None:
+    rim_demo, inner_demo = _rim_height_and_inner_radius_m(SOURCE_BOWLS.demo)
+    rim_w, inner_w = _rim_height_and_inner_radius_m(SOURCE_BOWLS["wide_shallow"])
+    rim_n, inner_n = _rim_height_and_inner_radius_m(SOURCE_BOWLS["narrow_deep"])
+    assert rim_w / rim_demo <= 0.75 and inner_w / inner_demo >= 1.25  # wide and shallow
+    assert rim_n / rim_demo >= 1.25 and inner_n / inner_demo <= 0.85  # narrow and deep
+    assert inner_demo == pytest.approx(bowls.inner_radius_m(SOURCE_BOWLS.demo), abs=0.001)
 
 
 def test_radii_of_a_square_bowl() -> None:

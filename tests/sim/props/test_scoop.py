@@ -5,15 +5,46 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vlbc.robots.description import load_robot
+from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import scoop
 from vlbc.runtime.sim.props.scoop import SPOONS
+from vlbc.runtime.sim.scene import SceneSpec
 
 
 def test_each_novel_spoon_differs_from_the_demo_in_its_declared_dimension() -> None:
-    assert len(SPOONS.novel) >= 3
+    assert len(SPOONS.novel) >= 5
     for name, novel in SPOONS.novel.items():
         assert getattr(novel.shape, novel.dimension) != getattr(SPOONS.demo, novel.dimension), name
-        assert novel.shape.handle_length_m == SPOONS.demo.handle_length_m  # the grasp stays put
+        assert novel.differs, name
+
+
+def _head_from_footprint_centroid_m(shape: scoop.ScoopSpoonShape, resolution_m: float = 0.0005) -> float:
+    """Distance (along the handle) from the head's centre to the centroid of the spoon's top-down
+    footprint (what the grasp is adapted to), both measured on the built MuJoCo model."""
+    sim = Simulation(load_robot("p1"), SceneSpec(bodies=(scoop.spoon("spoon", (0.0, 0.0), 0.0, shape),)))
+    model = sim.model
+    ids = np.nonzero(model.geom_bodyid == model.body("spoon").id)[0]
+    pos, half = model.geom_pos[ids], model.geom_size[ids]  # (n, 3) boxes in the body frame
+    sim.close()
+    x = np.arange((pos[:, 0] - half[:, 0]).min(), (pos[:, 0] + half[:, 0]).max(), resolution_m)
+    y = np.arange((pos[:, 1] - half[:, 1]).min(), (pos[:, 1] + half[:, 1]).max(), resolution_m)
+    X, Y = np.meshgrid(x, y)
+    covered = np.zeros_like(X, bool)
+    for p, h in zip(pos, half, strict=True):
+        covered |= (np.abs(X - p[0]) <= h[0]) & (np.abs(Y - p[1]) <= h[1])
+    plate_x = pos[0, 0]  # the head's floor plate is the first geom
+    return float(X[covered].mean() - plate_x)
+
+
+@pytest.mark.parametrize(("name", "moves_m"), [("long_handle", 0.015), ("short_handle", -0.012)])
+def test_a_novel_handle_length_moves_the_head_relative_to_the_footprint_centroid(
+    name: str, moves_m: float
+) -> None:
+    demo = _head_from_footprint_centroid_m(SPOONS.demo)
+    novel = _head_from_footprint_centroid_m(SPOONS[name])
+    assert SPOONS.novel[name].dimension == "handle_length_m"
+    assert (novel - demo) / moves_m >= 1.0  # the head lies that much farther (nearer)
 
 
 @pytest.mark.parametrize("variant", sorted(SPOONS))

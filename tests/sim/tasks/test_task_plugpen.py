@@ -61,18 +61,12 @@ def test_scene_rests_on_the_table_and_the_camera_sees_pen_and_cap(pen_variant: s
     assert min(visible.values()) > 100, visible
 
 
-def test_novel_instances_differ_from_the_demo_by_a_quarter() -> None:
-    def differs(a: float, b: float) -> bool:
-        return abs(a / b - 1.0) >= 0.25 - 1e-9
-
-    demo_pen, demo_cap = PENS["demo"], CAPS["demo"]
-    for name, p in PENS.items():
-        if name != "demo":
-            assert differs(p.length_m, demo_pen.length_m) or differs(p.half_width_m, demo_pen.half_width_m)
-    for name, c in CAPS.items():
-        if name != "demo":
-            assert differs(c.length_m, demo_cap.length_m) or differs(c.half_width_m, demo_cap.half_width_m)
-    assert len(PENS) >= 4 and len(CAPS) >= 4
+def test_novel_instances_differ_from_the_demo_by_a_quarter_in_their_declared_dimension() -> None:
+    for catalogue in (PENS, CAPS):
+        for name, novel in catalogue.novel.items():
+            ratio = getattr(novel.shape, novel.dimension) / getattr(catalogue.demo, novel.dimension)
+            assert abs(ratio - 1.0) >= 0.25 - 1e-9, name
+    assert len(PENS) >= 7 and len(CAPS) >= 6
     assert min(s.mass_kg for s in (*PENS.values(), *CAPS.values())) >= 0.05
 
 
@@ -80,7 +74,7 @@ def test_every_cap_takes_the_tip_deep_enough_and_every_tip_fits_the_bore_with_cl
     for c in CAPS.values():
         assert 0.015 <= expected_depth_m(c) <= c.bore_depth_m - 0.004
         for p in PENS.values():
-            assert 0.003 <= 2 * (c.bore_half_m - p.tip_half_m) <= 0.005
+            assert 0.0015 <= c.bore_half_m - p.tip_half_m <= 0.0055  # on each side
 
 
 def test_demo_compiles_to_grasps_lifts_then_replayed_meet_and_push(plugpen_tree: TreeIR) -> None:
@@ -107,6 +101,14 @@ def test_demo_compiles_to_grasps_lifts_then_replayed_meet_and_push(plugpen_tree:
 
 def test_vlbiman_puts_the_cap_on_the_pen_at_a_new_placement(plugpen_tree: TreeIR) -> None:
     result = run_episode(plugpen_tree, EpisodeConfig(seed=100))
+    assert result.success, result.reason
+
+
+@pytest.mark.parametrize(("seed", "pen", "cap"), [(103, "long_tip", "wide_bore"), (101, "long", "thick")])
+def test_vlbiman_caps_a_novel_tip_or_bore(plugpen_tree: TreeIR, seed: int, pen: str, cap: str) -> None:
+    drawn = PlugpenTask().sample_placement(np.random.default_rng(seed), "ood")
+    assert (drawn["pen"].variant, drawn["cap"].variant) == (pen, cap)
+    result = run_episode(plugpen_tree, EpisodeConfig(seed=seed, setting="ood"))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None
