@@ -9,6 +9,9 @@ import numpy as np
 from vlbc.compiler.geometry import Array, make_transform, rot_z, wrap_angle_rad
 from vlbc.runtime.perception.anchors import ObjectAnchor
 
+TABLE_PLANE_TOL_M = 1e-6
+"""An anchor this close to the table plane is a contact point (a centroid lies inside its object)."""
+
 
 @dataclass(frozen=True)
 class StateChange:
@@ -35,16 +38,31 @@ class StateChange:
         return float(np.linalg.norm(self.delta_pos_m[:2]))
 
 
+def _on_table(anchor: ObjectAnchor, table_z_m: float) -> bool:
+    """Whether the anchor is a point on the table plane (a contact point), not inside the object."""
+    return abs(float(anchor.position_m[2]) - table_z_m) <= TABLE_PLANE_TOL_M
+
+
 def state_change(
-    demo: ObjectAnchor, new: ObjectAnchor, geometry_tol_m: float, use_yaw: bool = True
+    demo: ObjectAnchor,
+    new: ObjectAnchor,
+    geometry_tol_m: float,
+    use_yaw: bool = True,
+    table_z_m: float = 0.0,
 ) -> StateChange:
     """Δs = s_new − s_demo for a rigid object from its two anchors.
+
+    Within ε_g the goals move with the anchor, and a contact point on the table (which stays on
+    the table whatever the object's height) is lifted by half the height change: goals move with
+    the middle of the object's height, as they do with a centroid, whose height is that middle
+    (e.g. a pen lying 3 mm higher on its centre line is grasped 3 mm higher).
 
     Args:
         demo: the anchor in the demo's first frame.
         new: the anchor observed now.
         geometry_tol_m: ε_g; a height change below it counts as the same geometry.
         use_yaw: apply Δθ when both anchors carry an orientation.
+        table_z_m: height of the table plane.
     """
     dyaw = 0.0
     if use_yaw and demo.yaw_rad is not None and new.yaw_rad is not None:
@@ -54,6 +72,8 @@ def state_change(
     ratio = float(new.extent_m[2] / demo.extent_m[2]) if abs(dh) > geometry_tol_m else 1.0
     if ratio != 1.0:
         dpos[2] = 0.0  # the anchor rose with the size; heights are scaled about the table instead
+    elif _on_table(demo, table_z_m) and _on_table(new, table_z_m):
+        dpos[2] = 0.5 * dh  # the middle of the object's height, not its contact with the table
     T_about = make_transform(demo.position_m, rot_z(dyaw)) @ make_transform(-demo.position_m, np.eye(3))
     T_delta = make_transform(dpos, np.eye(3)) @ T_about
     return StateChange(dpos, dyaw, ratio, T_delta, float(demo.extent_m[2]))

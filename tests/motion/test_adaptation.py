@@ -49,6 +49,22 @@ def test_a_goal_above_a_taller_object_moves_with_its_top() -> None:
     assert np.isclose(T_new[2, 3], 0.18)
 
 
+def test_a_contact_point_of_a_slightly_taller_object_lifts_goals_by_half_the_height_change() -> None:
+    demo = ObjectAnchor(np.array([0.0, 0.0, 0.0]), 0.0, np.array([0.14, 0.016, 0.016]), 500)
+    marker = ObjectAnchor(np.array([0.02, 0.0, 0.0]), 0.0, np.array([0.14, 0.022, 0.022]), 500)
+    change = state_change(demo, marker, 0.01)
+    assert change.height_ratio == 1.0  # within epsilon_g: the same geometry
+    T_new = adapt_pose(change, make_transform(np.array([0.0, 0.05, 0.029]), np.eye(3)))
+    np.testing.assert_allclose(T_new[:3, 3], [0.02, 0.05, 0.032], atol=1e-12)  # its centre line rose 3 mm
+
+
+def test_a_centroid_anchor_moves_goals_with_its_own_height_only() -> None:
+    demo = ObjectAnchor(np.array([0.0, 0.0, 0.008]), None, np.array([0.05, 0.05, 0.016]), 500)
+    taller = ObjectAnchor(np.array([0.0, 0.0, 0.011]), None, np.array([0.05, 0.05, 0.022]), 500)
+    change = state_change(demo, taller, 0.01)
+    np.testing.assert_allclose(change.delta_pos_m, [0.0, 0.0, 0.003], atol=1e-12)
+
+
 def test_compensation_backs_off_along_the_horizontal_approach_and_lifts() -> None:
     R = np.column_stack([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # tool z along world +y
     T = compensate(make_transform(np.array([0.1, -0.2, 0.07]), R), base_m=0.02, z_m=0.01)

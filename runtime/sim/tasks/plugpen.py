@@ -28,9 +28,10 @@ bore, thick walls) from :data:`~vlbc.runtime.sim.props.pens.CAPPED_PENS` and
 on each side, but the centre lines differ: the marker's tip lies 3 mm higher than the demo
 pen's, the wide-bore cap's bore 1.7 mm and the thick cap's 3 mm higher than the demo cap's.
 The cap's grasp follows its centroid anchor, whose height is the middle of the cap's height,
-so a cap whose centre line is higher is grasped that much higher. The pen's contact-point
-anchor lies on the table, so a pen lying with its tip higher is grasped at the demo's height
-and meets the cap that much higher (known failure of the marker, see the report).
+so a cap whose centre line is higher is grasped that much higher; the pen's contact-point
+anchor lies on the table, and Eq. 7 lifts its goals by half the observed height change
+(:func:`~vlbc.runtime.motion.adaptation.state_change`), so the marker too is grasped as high
+above its centre line as the demo pen was, and the replayed meet puts tip and bore on one line.
 """
 
 from __future__ import annotations

@@ -104,8 +104,12 @@ def test_vlbiman_puts_the_cap_on_the_pen_at_a_new_placement(plugpen_tree: TreeIR
     assert result.success, result.reason
 
 
-@pytest.mark.parametrize(("seed", "pen", "cap"), [(103, "long_tip", "wide_bore"), (101, "long", "thick")])
-def test_vlbiman_caps_a_novel_tip_or_bore(plugpen_tree: TreeIR, seed: int, pen: str, cap: str) -> None:
+@pytest.mark.parametrize(
+    ("seed", "pen", "cap"), [(103, "long_tip", "wide_bore"), (101, "long", "thick"), (106, "marker", "thick")]
+)
+def test_vlbiman_caps_a_novel_tip_bore_or_centre_line_height(
+    plugpen_tree: TreeIR, seed: int, pen: str, cap: str
+) -> None:
     drawn = PlugpenTask().sample_placement(np.random.default_rng(seed), "ood")
     assert (drawn["pen"].variant, drawn["cap"].variant) == (pen, cap)
     result = run_episode(plugpen_tree, EpisodeConfig(seed=seed, setting="ood"))
