@@ -4,12 +4,12 @@ The pump bottle (:mod:`vlbc.runtime.sim.props.pumps`) is articulated: a heavy fr
 a child head on a spring-loaded slide joint ``pump/head``. The demo: the left arm
 side-grasps the cup, lifts it slightly and carries it under the nozzle outlet; the right
 arm comes from above, grips the head's cap with its pads and, once the cup is in place,
-pushes the head down and keeps it down (the teacher presses 27 mm: to the head's 25 mm stop and
-2 mm into it, as a person pushes a pump all the way down). OOD episodes draw a novel pump
+pushes the head down and keeps it down (the teacher presses 25 mm, to the head's stop, as a
+person pushes a pump all the way down). OOD episodes draw a novel pump
 bottle (slim, wide, square, and x0.75 / x1.25 height, whose head and nozzle lie 4 cm lower /
 higher) and a novel cup (tall, short, wide). Eq. 7 scales the goals within the bottle's
 height with it, the press stroke included: on the x0.75 bottle the commanded stroke is
-0.75 x 27 mm (the head still goes down 14 mm of the 12 mm needed on seed 104).
+0.75 x 25 mm (the head still goes down 14 mm of the 12 mm needed on seed 104).
 
 Success, judged from sim state at episode end (privileged, :meth:`PressingTask.evaluate`):
 
@@ -93,7 +93,7 @@ CUP_LIFT_M = 0.025
 CUP_GRASP_FRACTION = 0.69  # of the cup height: a side grasp lower than ~4 cm puts the wrist on the table
 CUP_HOLD_Z_M = 0.085  # TCP height under the nozzle: rim ~2 cm below the pressed nozzle
 CAP_BACKOFF_M = 0.07  # pre-grasp distance back along the approach before closing around the cap
-PRESS_DEPTH_M = 0.027  # past the 25 mm stop: the teacher presses the head all the way down
+PRESS_DEPTH_M = 0.025  # to the 25 mm stop: the teacher presses the head all the way down
 
 
 def pressing_demo_script(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
