@@ -67,6 +67,7 @@ _KEYWORDS: Final = (
     *_ANCHOR_WORDS,
     "oriented",
     "unoriented",
+    "part_of",
     "as",
     *_ARM_WORDS,
     *_TYPE_WORDS,
@@ -124,6 +125,7 @@ object_prop: STRING                           -> prompt
            | ({_words(_KIND_WORDS)})          -> kind
            | ({_words(_ANCHOR_WORDS)})        -> anchor
            | (KW_ORIENTED | KW_UNORIENTED)    -> orientation
+           | KW_PART_OF word                  -> part_of
            | KW_AS word                       -> rename
 skill_prop: ({_words(_ARM_WORDS)})            -> arm
           | ({_words(tuple(_TYPE_WORDS))})    -> type
@@ -402,7 +404,7 @@ class _Builder:
             return _Field("orientation", word == "oriented", first, first)
         if kind == "segment_auto":
             return _Field("segment", "auto", first, tokens[1])
-        key = "name" if kind == "rename" else "object"
+        key = {"rename": "name", "part_of": "part_of"}.get(kind, "object")
         return _Field(key, self.value(tokens[1]), first, tokens[1])
 
     def settings(self, kind: str, keyword: lark.Token, parts: Sequence[object]) -> None:
@@ -536,6 +538,8 @@ def _object_line(entry: Mapping[str, Any]) -> str:
     parts.extend(str(entry[key]) for key in ("kind", "anchor") if key in entry)
     if "orientation" in entry:
         parts.append("oriented" if entry["orientation"] else "unoriented")
+    if "part_of" in entry:
+        parts.append(f"part_of {_bare_or_quoted(entry['part_of'])}")
     return " ".join(parts)
 
 

@@ -40,7 +40,7 @@ _TOP_LEVEL: Final = (
     "compensation",
 )
 _ENTRY_FIELDS: Final = {
-    "objects": ("use", "name", "prompt", "kind", "anchor", "orientation"),
+    "objects": ("use", "name", "prompt", "kind", "anchor", "orientation", "part_of"),
     "skills": ("use", "name", "arm", "type", "object", "segment"),
 }
 _SETTING_FIELDS: Final = {

@@ -69,6 +69,8 @@ class ObjectSpec(_Model):
         kind: rigid, articulated or deformable.
         anchor: representative point used for the position change.
         orientation: estimate the principal-axis orientation (Alg. 1) and adapt yaw.
+        part_of: the declared object this one is a part of (a bottle's cap): its demo anchor is
+            carried along with that object's demo motion, as the object's own is.
     """
 
     name: str = Field(
@@ -84,6 +86,10 @@ class ObjectSpec(_Model):
     )
     orientation: bool = Field(
         default=False, description="estimate the principal-axis orientation (Alg. 1) and adapt yaw with it"
+    )
+    part_of: str | None = Field(
+        default=None,
+        description="the declared object this one is part of: its demo anchor moves along with that one's",
     )
 
 

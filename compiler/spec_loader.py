@@ -670,6 +670,19 @@ def _duplicate_names(loaded: LoadedSpec, section: str, names: list[str], what: s
 def _unknown_objects(loaded: LoadedSpec) -> list[SpecError]:
     declared = loaded.spec.object_names
     errors: list[SpecError] = []
+    for i, obj in enumerate(loaded.spec.objects):
+        if obj.part_of is None or (obj.part_of in declared and obj.part_of != obj.name):
+            continue
+        others = tuple(n for n in declared if n != obj.name)
+        problem = f"objects[{i}].part_of: unknown object '{obj.part_of}'" + _did_you_mean(obj.part_of, others)
+        errors.append(
+            SpecError(
+                loaded.locate(("objects", i, "part_of")),
+                problem,
+                "the name of another declared object",
+                others,
+            )
+        )
     for i, skill in enumerate(loaded.spec.skills):
         if skill.object in declared:
             continue

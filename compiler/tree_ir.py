@@ -83,6 +83,7 @@ class ObjectIR(_Model):
     kind: str
     anchor: str
     orientation: bool
+    part_of: str | None = None
 
 
 class SkillIR(_Model):

@@ -15,6 +15,9 @@ objects:
   # Lying, its footprint is elongated: Alg. 1 gives its axis, the narrower cap end is the front
   # (this task's bottles have a long, narrow cap so that the end test is unambiguous).
   - {use: unscrew.bottle, orientation: true}
+  # The cap, grounded as an object of its own; part_of the bottle, so its demo anchor is carried
+  # with the bottle the left arm stands up (it starts where the lying cap was).
+  - use: unscrew.bottle_cap
 skills:
   # The left arm's motions until it holds the bottle depend on where and how it lies.
   - use: unscrew.approach_bottle
@@ -24,21 +27,20 @@ skills:
   - {name: reorient_bottle, arm: left, type: state_invariant, object: bottle}
   # Set down at the spot while the right arm turns its gripper downwards (as in unscrew).
   - use: unscrew.present_bottle
-  # unscrew's cap skills (four twists with regrasps), but referred to the bottle: the cap's
-  # demo anchor would be where the lying cap was (the compiler carries an anchor only along
-  # the gripper holding that very object), while the bottle's is carried along the left
-  # gripper's demo motion (it stands at the spot); the bottle is re-observed standing where
-  # the SI carry above put it.
-  - {name: approach_cap, arm: right, type: state_conditioned, object: bottle}
-  - {name: grasp_cap, arm: right, type: state_conditioned, object: bottle}
-  - {name: twist_cap, arm: right, type: state_conditioned, object: bottle}
-  - {name: regrasp_cap, arm: right, type: state_conditioned, object: bottle}
-  - {name: twist_cap_2, arm: right, type: state_conditioned, object: bottle}
-  - {name: regrasp_cap_2, arm: right, type: state_conditioned, object: bottle}
-  - {name: twist_cap_3, arm: right, type: state_conditioned, object: bottle}
-  - {name: regrasp_cap_3, arm: right, type: state_conditioned, object: bottle}
-  - {name: twist_cap_4, arm: right, type: state_conditioned, object: bottle}
-  - {name: lift_cap, arm: right, type: state_conditioned, object: bottle}
+  # unscrew's cap skills (four twists with regrasps), on the cap as an object of its own.
+  - use: unscrew.approach_cap
+  - use: unscrew.grasp_cap
+  - use: unscrew.twist_cap
+  - use: unscrew.release_cap
+  - use: unscrew.regrasp_cap
+  - use: unscrew.twist_cap_2
+  - use: unscrew.release_cap_2
+  - use: unscrew.regrasp_cap_2
+  - use: unscrew.twist_cap_3
+  - use: unscrew.release_cap_3
+  - use: unscrew.regrasp_cap_3
+  - use: unscrew.twist_cap_4
+  - use: unscrew.lift_cap
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

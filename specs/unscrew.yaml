@@ -17,6 +17,7 @@ objects:
     prompt: the green cap
     kind: rigid             # on a thread until it has turned a full turn, then free
     anchor: centroid        # the cap's own centre: its height follows the bottle's
+    part_of: bottle         # its demo anchor moves with the bottle's (carried by the left arm)
 skills:
   # The left arm's motions until it holds the bottle depend on where it stands.
   - {name: approach_bottle, arm: left, type: state_conditioned, object: bottle}
@@ -29,13 +30,17 @@ skills:
   - {name: approach_cap, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: grasp_cap, arm: right, type: state_conditioned, object: bottle_cap}
   # A full turn takes four twists of the wrist: each twist follows the grasped cap (the change
-  # measured before the grasp) and ends by opening; each regrasp turns the open wrist back,
-  # with the cap seen again (it rose on the thread), and ends by closing on it.
+  # measured before the grasp) and ends by opening; each release lifts the open hand off the cap
+  # turning the wrist back; each regrasp comes down on the cap, seen again from above (it rose
+  # on the thread; the fingers around it no longer hide part of it), and ends by closing on it.
   - {name: twist_cap, arm: right, type: state_conditioned, object: bottle_cap}
+  - {name: release_cap, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: regrasp_cap, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: twist_cap_2, arm: right, type: state_conditioned, object: bottle_cap}
+  - {name: release_cap_2, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: regrasp_cap_2, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: twist_cap_3, arm: right, type: state_conditioned, object: bottle_cap}
+  - {name: release_cap_3, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: regrasp_cap_3, arm: right, type: state_conditioned, object: bottle_cap}
   - {name: twist_cap_4, arm: right, type: state_conditioned, object: bottle_cap}
   # Off the thread the cap is free: lifted off the neck, held by the fingers.

@@ -29,10 +29,13 @@ skills:
   - use: unscrew.approach_cap
   - use: unscrew.grasp_cap
   - use: unscrew.twist_cap
+  - use: unscrew.release_cap
   - use: unscrew.regrasp_cap
   - use: unscrew.twist_cap_2
+  - use: unscrew.release_cap_2
   - use: unscrew.regrasp_cap_2
   - use: unscrew.twist_cap_3
+  - use: unscrew.release_cap_3
   - use: unscrew.regrasp_cap_3
   - use: unscrew.twist_cap_4
   - use: unscrew.lift_cap

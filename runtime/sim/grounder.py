@@ -77,6 +77,9 @@ class SimGrounder:
         body_ids = self._sim.render_body_ids(self._camera)
         target = self._sim.body_id(label.body)
         mask = body_ids == target if self._errors is None else self._degraded(body_ids, target, self._errors)
+        mask = mask | _touching_parts(
+            body_ids, body_ids == target, [self._sim.body_id(p) for p in label.parts]
+        )
         if self._noise_px > 0:
             mask = perturb_mask(mask, self._rng, self._noise_px)
         if not mask.any():
@@ -92,6 +95,23 @@ class SimGrounder:
         out = degrade(errors, scene, target, self._largest_px[target], self._rng)
         self.events.update(out.events)
         return out.mask
+
+
+def _touching_parts(
+    body_ids: NDArray[np.int32], target: NDArray[np.bool_], parts: Sequence[int]
+) -> NDArray[np.bool_]:
+    """The pixels (H, W) of the parts whose image touches the target's (within one pixel)."""
+    grown = target.copy()
+    grown[1:] |= target[:-1]
+    grown[:-1] |= target[1:]
+    grown[:, 1:] |= target[:, :-1]
+    grown[:, :-1] |= target[:, 1:]
+    out = np.zeros_like(target)
+    for part in parts:
+        pixels = body_ids == part
+        if (pixels & grown).any():
+            out |= pixels
+    return out
 
 
 def _mean_colour(sim: Simulation, body_id: int) -> Rgb:

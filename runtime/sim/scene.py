@@ -188,7 +188,8 @@ class SceneSpec:
     Attributes:
         bodies: world bodies (objects, particles), each with a free joint named ``<name>/free``.
         equalities: extra ``<equality>`` children, e.g. a ``<joint>`` coupling of a thread
-            (never ``weld``/``connect``: nothing may attach a held object to a gripper).
+            (a ``weld``/``connect`` only between two parts of one prop, e.g. a thread's nut and its
+            cap, never involving a gripper or robot body: nothing may attach a held object to a gripper).
         timestep_s: physics timestep.
     """
 

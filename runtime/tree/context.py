@@ -127,7 +127,8 @@ def demo_anchors(tree: TreeIR, demo: Demo) -> dict[str, ObjectAnchor]:
 
     The demo's first frame shows every object once. An object that a gripper carried
     in an earlier skill (bind = 1 throughout it) has moved rigidly with that gripper
-    since, so its first-frame anchor is carried along the gripper's demo motion.
+    since, so its first-frame anchor is carried along the gripper's demo motion; so are
+    the anchors of its parts (objects declared ``part_of`` it, a bottle's cap).
     """
     f0 = demo.frame0
     obs = CameraObservation(depth_m=f0.depth_m, K=f0.K, T_world_cam=f0.T_world_cam, time_s=0.0)
@@ -143,7 +144,8 @@ def demo_anchors(tree: TreeIR, demo: Demo) -> dict[str, ObjectAnchor]:
             held = skill.bound_objects.get(arm)
             if held is not None:
                 T_delta = skill_pose(skill, arm, -1) @ invert_transform(skill_pose(skill, arm, 0))
-                moved[held] = T_delta @ moved[held]
+                for name in (held, *(o.name for o in tree.objects if o.part_of == held and o.name != held)):
+                    moved[name] = T_delta @ moved[name]
     return anchors
 
 

@@ -210,7 +210,10 @@ def test_numbers_are_written_so_that_dsl_and_yaml_read_them_back_exactly(value: 
 def test_read_document_keeps_use_entries_unexpanded() -> None:
     root = read_document(SPECS / "reorient_unscrew.yaml").root
 
-    assert isinstance(root, dict) and root["objects"] == [{"use": "unscrew.bottle", "orientation": True}]
+    assert isinstance(root, dict) and root["objects"] == [
+        {"use": "unscrew.bottle", "orientation": True},
+        {"use": "unscrew.bottle_cap"},
+    ]
 
 
 # --------------------------------------------------------------------------- syntax errors

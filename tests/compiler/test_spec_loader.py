@@ -254,13 +254,21 @@ def test_unsupported_version_lists_the_supported_one(tmp_path: Path) -> None:
     assert err.choices == ("1",)
 
 
+def test_part_of_an_undeclared_object_is_named_with_the_declared_ones(tmp_path: Path) -> None:
+    text = POURING.replace("    orientation: true\n", "    orientation: true\n    part_of: bottel\n", 1)
+    err = spec_error(tmp_path, text)
+
+    assert "part_of: unknown object 'bottel'" in err.problem
+    assert "bottle" in err.choices
+
+
 def test_unknown_field_is_located_at_the_key_and_lists_valid_fields(tmp_path: Path) -> None:
     text = POURING.replace("    orientation: true\n", "    orientation: true\n    colour: red\n")
     err = spec_error(tmp_path, text)
 
     assert_located(err, tmp_path / "spec.yaml", *position_of(text, "colour"))
     assert "unknown field 'colour'" in err.problem
-    assert err.choices == ("name", "prompt", "kind", "anchor", "orientation")
+    assert err.choices == ("name", "prompt", "kind", "anchor", "orientation", "part_of")
 
 
 def test_misspelled_field_is_reported_as_unknown_before_the_missing_one(tmp_path: Path) -> None:

@@ -6,12 +6,14 @@ import re
 
 import mujoco
 import numpy as np
+import pytest
 
 from vlbc.robots.description import load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.sim.mjcf import build_mjcf
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.sim.tasks.declaration import DeclaredTask
+from vlbc.runtime.sim.tasks.registry import make_task, task_names
 
 
 def test_scene_has_no_weld_or_connect_constraints() -> None:
@@ -20,6 +22,28 @@ def test_scene_has_no_weld_or_connect_constraints() -> None:
     assert not re.search(r"<(weld|connect)\b", xml)
     model = mujoco.MjModel.from_xml_string(xml)
     assert model.neq == 0
+
+
+def _root_name(model: mujoco.MjModel, body_id: int) -> str:
+    return str(model.body(int(model.body_rootid[body_id])).name)
+
+
+@pytest.mark.parametrize("name", task_names())
+def test_welds_only_join_two_parts_of_one_prop_and_never_a_gripper(name: str) -> None:
+    """A weld/connect may join two parts of one prop (a thread's nut and its cap), never a robot body."""
+    task = make_task(name)
+    if not isinstance(task, DeclaredTask):
+        pytest.skip("not a declared task")
+    model = mujoco.MjModel.from_xml_string(
+        build_mjcf(load_robot("p1"), task.build_scene(task.demo_placement()))
+    )
+    parts = {p.name: {p.name, *p.carries} for p in task.declaration.props}
+    for eq in range(model.neq):
+        if model.eq_type[eq] not in (mujoco.mjtEq.mjEQ_WELD, mujoco.mjtEq.mjEQ_CONNECT):
+            continue
+        roots = {_root_name(model, int(model.eq_obj1id[eq])), _root_name(model, int(model.eq_obj2id[eq]))}
+        assert "world" not in roots and not any(r.startswith(("left/", "right/")) for r in roots)
+        assert any(roots <= group for group in parts.values()), (model.equality(eq).name, roots)
 
 
 def test_pinocchio_fk_matches_the_simulator_tcp_for_random_postures() -> None:

@@ -12,7 +12,7 @@ turned :data:`THREAD_END_RAD` (one full turn), :func:`engage_thread` (the tasks'
 switches the weld and the coupling off for good, and the cap is a free body: it rests on the
 neck where it is let go, and it leaves the neck only when something carries it -- a gripper, by
 finger friction. One twist of the wrist turns the cap about 115 deg, so the teacher regrasps:
-twist, open, turn the wrist back, close, twist again (:func:`cap_unscrew_steps`).
+twist, open, rise turning the wrist back, come down, close, twist again (:func:`cap_unscrew_steps`).
 
 The builders share the cap and the thread (:class:`ThreadedBottle`, the bottle and its cap):
 
@@ -84,7 +84,9 @@ WELD_SOLREF_S = 0.005
 WELD_SOLIMP = "0.9 0.95 0.001"
 ENGAGED_CAP_ARMATURE = 0.01  # conditions the welded cap's DOFs (a tiny armature makes the solver diverge)
 FREE_CAP_ARMATURE = 0.0001
-CAP_MASS_KG = 0.12  # heavy for a cap: a lighter one, welded on the thread between stiff finger contacts, diverges
+CAP_MASS_KG = (
+    0.12  # heavy for a cap: a lighter one, welded on the thread between stiff finger contacts, diverges
+)
 
 
 @dataclass(frozen=True)
@@ -569,8 +571,10 @@ def lifted_cap_pose(shape: ThreadedBottleShape, xy_m: Array) -> Array:
 
 def cap_unscrew_steps(shape: ThreadedBottleShape, xy_m: Array) -> list[DemoStep]:
     """The right arm's cap skills on a standing bottle: approach, grasp, then :data:`N_TWISTS`
-    twists of :data:`TWIST_RAD`, each but the last followed by a regrasp (open, turn the wrist
-    back, close), then the lift-off."""
+    twists of :data:`TWIST_RAD`, each but the last followed by a release (open, rise
+    :data:`CAP_PREGRASP_M` off the cap turning the wrist back) and a regrasp (down onto the cap,
+    close), then the lift-off. The open hand rises before it regrasps so that the cap is seen
+    again unoccluded by the fingers around it (their shadow on its mask biases its centroid)."""
     T = make_transform
     psi0, psi1 = CAP_PSI0_RAD, CAP_PSI0_RAD + TWIST_RAD
     out: list[DemoStep] = [
@@ -584,9 +588,14 @@ def cap_unscrew_steps(shape: ThreadedBottleShape, xy_m: Array) -> list[DemoStep]
         turned = (k + 1) * TWIST_RAD
         out += [MoveTo({"right": cap_grasp_pose(shape, xy_m, turned, psi1)}, 1.8), Hold(0.3)]  # twist_cap
         if k < N_TWISTS - 1:
+            back = cap_grasp_pose(shape, xy_m, turned, psi0)
+            above = back.copy()
+            above[2, 3] += CAP_PREGRASP_M
             out += [
                 Grip({"right": False}, 0.6),
-                MoveTo({"right": cap_grasp_pose(shape, xy_m, turned, psi0)}, 1.2),  # regrasp_cap
+                MoveTo({"right": above}, 1.4),  # release_cap: up off the cap, the open wrist turned back
+                Hold(0.4),
+                MoveTo({"right": back}, 1.2),  # regrasp_cap: down onto the cap, seen again from above
                 Hold(0.3),
                 Grip({"right": True}, 0.8),
             ]

@@ -65,10 +65,18 @@ class InterferenceSpec:
 
 @dataclass(frozen=True)
 class GroundingLabel:
-    """The words by which the simulated grounder recognises a scene body."""
+    """The words by which the simulated grounder recognises a scene body.
+
+    Attributes:
+        body: the scene body.
+        words: the prompt words that name it.
+        parts: other bodies seen as part of it wherever their image touches its own (a capped
+            bottle's cap, while it sits on the bottle), as one segment of a segmenter.
+    """
 
     body: str
     words: tuple[str, ...]
+    parts: tuple[str, ...] = ()
 
 
 class Task(ABC):

@@ -20,20 +20,28 @@ trials draw one of the novel bottles (fat/slim body +-27 %, square section, big 
 +30 %, -25 % / +25 % height, a smaller cap on a thinner neck), all of which lie on their
 body (the cap is narrower than the body).
 
-The cap skills here refer to the bottle, not to the cap as an object of its own (as
-unscrew's do): the compiler carries a demo anchor only along the gripper that holds that
-very object, so the lying cap's first-frame anchor would not follow the bottle the left arm
-stood up, and the cap's demo anchor would be where it lay.
+The cap skills are unscrew's, on the cap as an object of its own, declared ``part_of`` the
+bottle: its first-frame anchor (where the lying cap was) is carried along the left gripper's
+demo motion with the bottle's. The grounder's segment of "the capped bottle" takes in the cap
+wherever the cap's image touches the bottle's (:attr:`ReorientUnscrewTask.labels`): Alg. 1
+tells the lying bottle's ends apart by its long cap.
 
 Success (judged from the simulator at the end of the episode): the bottle stands
 upright (its axis within :data:`MAX_TILT_DEG` = 20 deg of vertical), and its cap is off
 (``threaded.cap_off``: let go by the thread, its centre 3 cm above the neck's top or clear
 of it sideways, touching the bottle nowhere).
+
+Simplifications: the thread is a coupling of an invisible nut's turn and lift, and the cap
+hangs on that nut by a weld (two parts of one prop, never a gripper) until the thread ends
+after exactly one turn (no modelled thread flanks; the release is a switch, not a gradual
+disengagement); the thread's resistance is a constant joint friction; the cap weighs 120 g
+(a 30 g cap, welded on the nut between stiff finger contacts, makes the solver diverge).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -42,7 +50,7 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import threaded
 from vlbc.runtime.sim.props.threaded import GRASP_Z_M, LONG_CAP_BOTTLES, UNSCREW_XY
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import GroundingLabel, ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
@@ -125,6 +133,13 @@ class ReorientUnscrewTask(threaded.ThreadedCapTask):
     declaration = TaskDeclaration(
         "reorient+unscrew", (BOTTLE,), teacher=reorient_unscrew_demo_script, time_limit_s=60.0, settle_s=1.0
     )
+
+    @property
+    def labels(self) -> tuple[GroundingLabel, ...]:
+        """The cap's label, and the bottle's, whose segment takes in the cap where it sits on it
+        (Alg. 1 tells the lying bottle's ends apart by the cap)."""
+        bottle, *others = super().labels
+        return (replace(bottle, parts=(threaded.cap_name("bottle"),)), *others)
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         shape = BOTTLE.shape(placement)

@@ -19,11 +19,14 @@ height; a smaller cap on a thinner neck).
 Success (judged from the simulator at the end of the episode): the cap is off the bottle --
 the thread let it go, its centre is ``CAP_CLEAR_ABOVE_M`` (3 cm) above the neck's top along
 the bottle's axis or ``CAP_CLEAR_ASIDE_M`` clear of the neck sideways, and it touches the
-bottle nowhere (it does not rest on the neck).
+bottle nowhere (it does not rest on the neck); and the bottle still stands, its axis within
+``MAX_TILT_DEG`` (20 deg) of vertical.
 
 Simplifications: the thread is a coupling of an invisible nut's turn and lift, and the cap
-hangs on that nut by a weld until the thread ends (no modelled thread flanks); the thread's
-resistance is a constant joint friction.
+hangs on that nut by a weld (two parts of one prop, never a gripper) until the thread ends
+after exactly one turn (no modelled thread flanks; the release is a switch, not a gradual
+disengagement); the thread's resistance is a constant joint friction; the cap weighs 120 g
+(a 30 g cap, welded on the nut between stiff finger contacts, makes the solver diverge).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from vlbc.runtime.sim.tasks.base import Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep
 
+MAX_TILT_DEG = 20.0  # the held bottle still stands: a cap twisted off a bottle knocked over does not count
 BOTTLE = Prop(
     "bottle",
     threaded.standing_bottle,
@@ -69,14 +73,17 @@ class UnscrewTask(threaded.ThreadedCapTask):
         shape = BOTTLE.shape(placement)
         cap = threaded.read_cap(sim, shape)
         tilt = float(np.degrees(tilt_rad(cap.T_world_bottle)))
-        ok, reason = threaded.cap_off(cap, shape)
+        unscrewed, reason = threaded.cap_off(cap, shape)
+        ok = bool(unscrewed and tilt <= MAX_TILT_DEG)
         metrics = {
             "cap_turn_rad": cap.turn_rad,
             "cap_above_neck_m": cap.above_neck_m,
             "cap_off_axis_m": cap.off_axis_m,
             "bottle_tilt_deg": tilt,
         }
-        return Outcome(ok, f"{reason}; bottle tilt {tilt:.0f} deg", metrics)
+        return Outcome(
+            ok, f"{reason}; bottle tilt {tilt:.0f} deg (upright within {MAX_TILT_DEG:.0f})", metrics
+        )
 
 
 TASK = UnscrewTask

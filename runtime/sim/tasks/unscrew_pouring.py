@@ -23,6 +23,12 @@ inside the mug (within its inner radius, between its floor and its rim, mug fram
 
 OOD: a novel bottle (fat, slim, square body, big cap, -25 % / +25 % height, a smaller cap on
 a thinner neck) and a novel mug (no handle, tall, short).
+
+Simplifications: the thread is a coupling of an invisible nut's turn and lift, and the cap
+hangs on that nut by a weld (two parts of one prop, never a gripper) until the thread ends
+after exactly one turn (no modelled thread flanks; the release is a switch, not a gradual
+disengagement); the thread's resistance is a constant joint friction; the cap weighs 120 g
+(a 30 g cap, welded on the nut between stiff finger contacts, makes the solver diverge).
 """
 
 from __future__ import annotations

@@ -5,8 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.demo import load_demo
 from vlbc.compiler.geometry import wrap_angle_rad
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import load_robot
@@ -15,13 +17,21 @@ from vlbc.runtime.perception.anchors import compute_anchor
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props.threaded import UNSCREW_XY
 from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.reorient_unscrew import BOTTLES, LYING_XY, ReorientUnscrewTask, upright_tilt_deg
+from vlbc.runtime.tree.context import demo_anchors
 
 SPECS = Path(__file__).resolve().parents[3] / "specs"
 SPEC = SPECS / "reorient_unscrew.yaml"
+
+
+def _unscrew_cap_skills() -> list[tuple[str, str, tuple[str, ...]]]:
+    """unscrew's right-arm skills (the cap's), as compiled from its own demo."""
+    tree = compile_spec(load_spec(SPECS / "unscrew.yaml"))
+    return [(s.name, s.type, s.arms) for s in tree.skills if s.arms == ("right",)]
 
 
 def test_scene_builds_with_the_bottle_lying_on_its_side() -> None:
@@ -92,15 +102,47 @@ def test_demo_compiles_to_the_expected_skills() -> None:
         ("lift_bottle", "SC", ("left",)),
         ("reorient_bottle", "SI", ("left",)),
         ("present_bottle", "SI", ("left", "right")),
-        ("approach_cap", "SC", ("right",)),
-        ("grasp_cap", "SC", ("right",)),
-        ("twist_cap", "SC", ("right",)),
-        ("lift_cap", "SC", ("right",)),
+        *_unscrew_cap_skills(),
     ]
     by_name = {s.name: s for s in tree.skills}
     assert by_name["grasp_bottle"].gripper_events == {"left": "close"}
     assert by_name["grasp_cap"].gripper_events == {"right": "close"}
     assert by_name["lift_bottle"].holds_object and by_name["approach_bottle"].pregrasp
+    assert {s.object for s in tree.skills if s.arms == ("right",)} == {"bottle_cap"}
+    assert {o.name: o.part_of for o in tree.objects} == {"bottle": None, "bottle_cap": "bottle"}
+
+
+def test_cap_demo_anchor_is_carried_with_the_bottle_stood_up() -> None:
+    """The cap is part_of the bottle: its demo anchor at approach_cap is where the standing cap was."""
+    tree = compile_spec(load_spec(SPEC))
+    demo = load_demo(Path(tree.demo_path))
+    anchors = demo_anchors(tree, demo)
+    cap = anchors["approach_cap"].position_m
+    bottle = anchors["present_bottle"].position_m
+    assert cap[2] > 0.1  # well above the lying cap (its centre ~3 cm above the table)
+    assert np.hypot(*(cap[:2] - np.asarray(UNSCREW_XY))) < 0.02  # above the unscrew spot
+    assert cap[2] > bottle[2]
+
+
+def test_ood_episode_on_a_short_bottle_stands_it_up_and_unscrews_the_cap() -> None:
+    tree = compile_spec(load_spec(SPEC))
+    result = run_episode(tree, EpisodeConfig(seed=101, setting="ood"))  # seed 101: the short bottle
+    assert result.success, result.reason
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the tall bottle (seed 106): reorient_bottle's demo replay needs a wrist_3 flip of 3.14 rad",
+)
+def test_ood_episode_on_a_tall_bottle_stands_it_up_and_unscrews_the_cap() -> None:
+    tree = compile_spec(load_spec(SPEC))
+    result = run_episode(tree, EpisodeConfig(seed=106, setting="ood"))  # seed 106: the tall bottle
+    assert result.success, result.reason
+
+
+def test_replay_on_a_new_placement_fails() -> None:
+    tree = compile_spec(load_spec(SPEC))
+    assert not run_episode(tree, EpisodeConfig(seed=100, setting="id", method="replay")).success
 
 
 def test_one_id_episode_stands_the_bottle_up_and_unscrews_the_cap() -> None:

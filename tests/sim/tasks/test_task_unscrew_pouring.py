@@ -14,7 +14,13 @@ from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import load_robot
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.props.threaded import NECK_INNER_M, WATER_BOTTLES, cap_state
+from vlbc.runtime.sim.props.threaded import (
+    THREAD_END_RAD,
+    WATER_BOTTLES,
+    cap_turn_rad,
+    neck_bore_m,
+    thread_engaged,
+)
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.unscrew_pouring import (
@@ -49,9 +55,8 @@ def test_particles_start_inside_the_capped_bottle(settled: tuple[UnscrewPouringT
     local = (T[:3, :3].T @ (points - T[:3, 3]).T).T
     assert np.all(np.linalg.norm(local[:, :2], axis=1) < shape.radius_m)
     assert np.all((local[:, 2] > 0.0) & (local[:, 2] < shape.cap_bottom_m))
-    hinge, slide = cap_state(sim)
-    assert abs(hinge) < 0.05 and abs(slide) < 0.002  # screwed home
-    assert 2 * PARTICLE_RADIUS_M < 2 * NECK_INNER_M  # the open neck lets the water out
+    assert abs(cap_turn_rad(sim)) < 0.05 and thread_engaged(sim)  # screwed home
+    assert 2 * neck_bore_m(shape) > 2 * PARTICLE_RADIUS_M  # the open neck lets the water out
 
 
 def test_untouched_scene_is_judged_a_failure(settled: tuple[UnscrewPouringTask, Simulation]) -> None:
@@ -67,7 +72,7 @@ def test_spec_reuses_the_unscrew_skills_and_the_pouring_mug() -> None:
     used = [s["use"] for s in raw["skills"] if "use" in s]
     unscrew = load_spec(SPECS / "unscrew.yaml").spec
     assert used == [f"unscrew.{s.name}" for s in unscrew.skills]
-    assert [o["use"] for o in raw["objects"]] == ["unscrew.bottle", "pouring.mug"]
+    assert [o["use"] for o in raw["objects"]] == ["unscrew.bottle", "unscrew.bottle_cap", "pouring.mug"]
     spec = load_spec(SPEC).spec
     for mine, theirs in zip(spec.skills, unscrew.skills, strict=False):
         assert (mine.name, mine.arm, mine.type, mine.object) == (
@@ -86,10 +91,7 @@ def test_demo_compiles_to_the_expected_skills() -> None:
         ("grasp_bottle", "SC", ("left",)),
         ("lift_bottle", "SC", ("left",)),
         ("present_bottle", "SI", ("left", "right")),
-        ("approach_cap", "SC", ("right",)),
-        ("grasp_cap", "SC", ("right",)),
-        ("twist_cap", "SC", ("right",)),
-        ("lift_cap", "SC", ("right",)),
+        *[(s.name, s.type, s.arms) for s in compile_spec(load_spec(SPECS / "unscrew.yaml")).skills[4:]],
         ("drop_cap", "SI", ("left", "right")),
         ("carry_bottle", "SC", ("left",)),
         ("pour_water", "SC", ("left",)),
@@ -115,6 +117,27 @@ def test_one_id_episode_unscrews_and_pours() -> None:
     assert result.success, result.reason
 
 
+def test_ood_episode_on_a_short_bottle_unscrews_and_pours() -> None:
+    tree = compile_spec(load_spec(SPEC))
+    result = run_episode(tree, EpisodeConfig(seed=102, setting="ood"))  # seed 102: the short bottle
+    assert result.success, result.reason
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="tall bottle (seed 104): the cap seen among the open fingers is grounded far off (release_cap_2)",
+)
+def test_ood_episode_on_a_tall_bottle_unscrews_and_pours() -> None:
+    tree = compile_spec(load_spec(SPEC))
+    result = run_episode(tree, EpisodeConfig(seed=104, setting="ood"))  # seed 104: the tall bottle
+    assert result.success, result.reason
+
+
+def test_replay_on_a_new_placement_fails() -> None:
+    tree = compile_spec(load_spec(SPEC))
+    assert not run_episode(tree, EpisodeConfig(seed=100, setting="id", method="replay")).success
+
+
 def test_mug_stands_on_the_camera_side_clear_of_the_left_hand() -> None:
     task = UnscrewPouringTask()
     rng = np.random.default_rng(1)
@@ -134,11 +157,11 @@ def test_tilted_open_bottle_drains_through_its_shoulder(variant: str) -> None:
     }
     sim = Simulation(load_robot("p1"), task.build_scene(placement))
     m, d = sim.model, sim.data
-    hinge = m.joint("bottle/cap_hinge").qposadr[0]
-    d.qpos[hinge] = 2.0  # past the thread's end, lifted and pushed off the neck: released
-    d.qpos[m.joint("bottle/cap_slide").qposadr[0]] = 0.03
+    d.qpos[m.joint("bottle/cap_hinge").qposadr[0]] = THREAD_END_RAD  # a full turn: the thread lets go
     task.physics_hook(sim)
-    d.qpos[m.joint("bottle/cap_x").qposadr[0]] = 0.3
+    assert not thread_engaged(sim)
+    cap_adr = m.joint("bottle_cap/free").qposadr[0]
+    d.qpos[cap_adr : cap_adr + 3] = (0.3, -0.2, 0.03)  # the cap set aside on the table
     q_adr, v_adr = m.joint("bottle/free").qposadr[0], m.joint("bottle/free").dofadr[0]
     lift = np.array([0.0, 0.0, 0.3])
     with sim.privileged("interference"):
