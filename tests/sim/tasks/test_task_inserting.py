@@ -117,9 +117,10 @@ def test_the_teachers_cup_pre_grasp_holds_the_open_fingers_around_the_cup(insert
 def test_only_compensation_keeps_a_new_placements_approach_off_a_wide_cups_rim(
     inserting_tree: TreeIR, compensation: bool
 ) -> None:
-    # seed 8 (OOD): a wide cup 6 cm off the demo's x; the approach sweeps the left fingers across it
-    options = RunOptions(collision_compensation=compensation)
-    result = run_episode(inserting_tree, EpisodeConfig(seed=8, setting="ood", options=options))
+    # seed 129 (OOD): a wide cup 4 cm off the demo's x; the approach sweeps the left fingers across it.
+    # Without retries: the grasp retry would otherwise re-approach the knocked cup and hide Eq. 9's effect.
+    options = RunOptions(collision_compensation=compensation, grasp_retries=0)
+    result = run_episode(inserting_tree, EpisodeConfig(seed=129, setting="ood", options=options))
     assert result.success == compensation, result.reason
     if not compensation:
         assert result.failure_class == "execution/grasp"
