@@ -53,6 +53,7 @@ __all__ = [
     "TABLE_CLEARANCE_M",
     "BirdseyeMask",
     "ObjectAnchor",
+    "ObjectPoints",
     "arc_length_quantiles",
     "birdseye_mask",
     "centroid_anchor",
@@ -64,6 +65,7 @@ __all__ = [
     "largest_component",
     "largest_contour",
     "linear_quantiles",
+    "object_point_sets",
     "object_points",
     "order_corners",
     "orientation_from_mask",
@@ -98,16 +100,24 @@ def height_range(points: Array, table_z_m: float | None = None) -> tuple[float, 
     return z_lo, z_hi
 
 
-def centroid_anchor(points: Array, resolution_m: float = 0.002, table_z_m: float | None = None) -> Array:
+def centroid_anchor(
+    points: Array,
+    resolution_m: float = 0.002,
+    table_z_m: float | None = None,
+    footprint_points: Array | None = None,
+) -> Array:
     """Robust, viewpoint-stable centroid (3,) of an object's visible points (N, 3).
 
     (x, y) is the centroid of the object's bird's-eye footprint (the top-down analogue of the
     paper's 2-D mask centroid: the visible sides project onto the footprint's rim, so the
     point does not drift towards the camera as a median of the points would); z is the
     middle of the robust height range (see :func:`height_range`). With ``table_z_m`` the
-    footprint leaves out points on the table (see :func:`raised_points`).
+    footprint leaves out points on the table (see :func:`raised_points`). ``footprint_points``
+    (M, 3), when given, are the points whose (x, y) make the footprint (see
+    :class:`ObjectPoints`); by default ``points``.
     """
-    footprint = points if table_z_m is None else raised_points(points, table_z_m)
+    xy_points = points if footprint_points is None else footprint_points
+    footprint = xy_points if table_z_m is None else raised_points(xy_points, table_z_m)
     bev = birdseye_mask(footprint, resolution_m)
     m = cv2.moments(bev.mask.astype(np.uint8), binaryImage=True)
     xy_m = bev.pixel_to_world_xy(np.array([[m["m10"] / m["m00"], m["m01"] / m["m00"]]]))[0]  # (2,)
@@ -183,14 +193,21 @@ def robust_range(values_m: Array, gap_m: float = OUTLIER_GAP_M) -> tuple[float, 
     return float(s[starts[best]]), float(s[ends[best]])
 
 
-def extent_m(points: Array, gap_m: float = OUTLIER_GAP_M, table_z_m: float | None = None) -> Array:
+def extent_m(
+    points: Array,
+    gap_m: float = OUTLIER_GAP_M,
+    table_z_m: float | None = None,
+    footprint_points: Array | None = None,
+) -> Array:
     """Robust size (3,) in metres of points (N, 3) along world x, y, z (see :func:`robust_range`).
 
     With ``table_z_m`` the x and y sizes leave out points on the table (see
     :func:`raised_points`) and the height of a resting object starts at the table (see
-    :func:`height_range`).
+    :func:`height_range`). ``footprint_points`` (M, 3), when given, give the x and y sizes
+    (see :class:`ObjectPoints`); by default ``points``.
     """
-    footprint = points if table_z_m is None else raised_points(points, table_z_m)
+    xy_points = points if footprint_points is None else footprint_points
+    footprint = xy_points if table_z_m is None else raised_points(xy_points, table_z_m)
     ranges = [robust_range(footprint[:, 0], gap_m), robust_range(footprint[:, 1], gap_m)]
     ranges.append(height_range(points, table_z_m))
     return np.array([hi - lo for lo, hi in ranges])
@@ -213,28 +230,68 @@ class ObjectAnchor:
     n_points: int
 
 
+@dataclass(frozen=True)
+class ObjectPoints:
+    """An object's world points, split by what each set is trusted for.
+
+    Attributes:
+        footprint: (N, 3) the valid points of the mask not below the table: the silhouette,
+            for stereo depth without the points within ``table_clearance_m`` of the table,
+            whose (x, y) give the bird's-eye footprint (stereo's depth errors near a jump
+            move a point mostly along the viewing ray, so little in (x, y) for a low object,
+            while dropping those pixels would cut the footprint's rim).
+        heights: (M, 3) the points whose z is trusted: for stereo depth, without the pixels
+            on the near side of a depth jump and the points above the top height quantile
+            (see :func:`object_points`); for an exact depth sensor, the same as ``footprint``.
+    """
+
+    footprint: Array
+    heights: Array
+
+
+def object_point_sets(
+    mask: Mask, observation: CameraObservation, table_z_m: float = 0.0, min_points: int = 30, prompt: str = ""
+) -> ObjectPoints:
+    """The footprint and height point sets of a mask (see :class:`ObjectPoints`).
+
+    Raises:
+        ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
+    """
+    if not mask.any():
+        raise ObjectLostError(prompt, "the mask is empty")
+    footprint = _above_table(lift_mask(mask, observation), table_z_m)  # (N, 3)
+    if len(footprint) < min_points:
+        raise _too_few(prompt, len(footprint), min_points)
+    errors = observation.stereo_errors
+    if errors is None:
+        return ObjectPoints(footprint, footprint)
+    reliable = _above_table(lift_mask(mask & reliable_depth(observation), observation), table_z_m)
+    heights = reliable if len(reliable) >= min_points else footprint
+    heights = heights[heights[:, 2] <= np.quantile(heights[:, 2], errors.top_quantile)]
+    if len(heights) < min_points:
+        raise _too_few(prompt, len(heights), min_points)
+    raised = footprint[footprint[:, 2] > table_z_m + errors.table_clearance_m]
+    if len(raised) >= MIN_FOOTPRINT_POINTS:
+        footprint = raised
+    return ObjectPoints(footprint, heights)
+
+
 def object_points(
     mask: Mask, observation: CameraObservation, table_z_m: float = 0.0, min_points: int = 30, prompt: str = ""
 ) -> Array:
-    """World points (N, 3) of a mask, without those below the table; ObjectLostError if too few.
+    """World points (N, 3) of a mask whose heights are trusted; ObjectLostError if too few.
 
     With stereo depth (``observation.stereo_errors``) the pixels on the near side of a depth
     jump are left out (unless too few points would remain: then every valid pixel counts),
     and so are the points above the top height quantile (see
-    :class:`~vlbc.runtime.perception.observation.StereoDepthErrors`).
+    :class:`~vlbc.runtime.perception.observation.StereoDepthErrors`). These are
+    :attr:`ObjectPoints.heights` of :func:`object_point_sets`.
     """
-    if not mask.any():
-        raise ObjectLostError(prompt, "the mask is empty")
-    points = _above_table(lift_mask(mask, observation), table_z_m)  # (N, 3)
-    errors = observation.stereo_errors
-    if errors is not None and len(points) >= min_points:
-        reliable = _above_table(lift_mask(mask & reliable_depth(observation), observation), table_z_m)
-        if len(reliable) >= min_points:
-            points = reliable
-        points = points[points[:, 2] <= np.quantile(points[:, 2], errors.top_quantile)]
-    if len(points) < min_points:
-        raise ObjectLostError(prompt, f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
-    return points
+    return object_point_sets(mask, observation, table_z_m, min_points, prompt).heights
+
+
+def _too_few(prompt: str, n_points: int, min_points: int) -> ObjectLostError:
+    return ObjectLostError(prompt, f"only {n_points} valid 3-D point(s) in the mask, need {min_points}")
 
 
 def _above_table(points: Array, table_z_m: float) -> Array:
@@ -270,12 +327,14 @@ def compute_anchor(
     """
     if anchor not in ANCHOR_KINDS:
         raise ValueError(f"unknown anchor kind '{anchor}'; valid choices: {', '.join(ANCHOR_KINDS)}")
-    points = object_points(mask, observation, table_z_m, min_points, prompt)  # (N, 3)
+    sets = object_point_sets(mask, observation, table_z_m, min_points, prompt)
+    points, footprint = sets.heights, sets.footprint  # (N, 3), (M, 3)
     if anchor == "centroid":
-        position_m = centroid_anchor(points, table_z_m=table_z_m)
+        position_m = centroid_anchor(points, table_z_m=table_z_m, footprint_points=footprint)
     else:
         position_m = contact_point_anchor(points, np.asarray(toward_xy, float), table_z_m)
     yaw_rad = None
-    if orientation and footprint_elongation(points, table_z_m) >= MIN_ELONGATION:
-        yaw_rad = yaw_from_points(points, table_z_m=table_z_m)
-    return ObjectAnchor(position_m, yaw_rad, extent_m(points, table_z_m=table_z_m), len(points))
+    if orientation and footprint_elongation(footprint, table_z_m) >= MIN_ELONGATION:
+        yaw_rad = yaw_from_points(footprint, table_z_m=table_z_m)
+    extent = extent_m(points, table_z_m=table_z_m, footprint_points=footprint)
+    return ObjectAnchor(position_m, yaw_rad, extent, len(points))

@@ -29,11 +29,16 @@ class StereoDepthErrors:
             the near side of a jump, where that dragged depth lands.
         top_quantile: an object's points above this quantile of their heights are dropped
             (the highest of many noisy depths is their noise, not the object's top).
+        table_clearance_m: an object's footprint leaves out its points this close to the table
+            (the exact-depth footprint's 4 mm clearance plus stereo's height noise near the
+            table: SGBM's smoothing lifts the table-level end of a leaning object, e.g. a
+            spoon's, by several millimetres, so a 4 mm cut would keep a random part of it).
     """
 
     edge_window_px: int = 3
     edge_jump_m: float = 0.03
     top_quantile: float = 0.95
+    table_clearance_m: float = 0.008
 
 
 @dataclass(frozen=True)

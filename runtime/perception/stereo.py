@@ -42,8 +42,8 @@ class StereoParams:
         max_depth_m: farther returns are discarded.
     """
 
-    min_disparity_px: int = 16
-    num_disparities_px: int = 64
+    min_disparity_px: int = 32
+    num_disparities_px: int = 48
     block_size_px: int = 5
     uniqueness_ratio_pct: int = 10
     disp12_max_diff_px: int = 1
