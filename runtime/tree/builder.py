@@ -110,7 +110,7 @@ def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str
             leaves.Gripper(f"open {arm} gripper", ctx, skill, arm, closed=False) for arm in closing
         ]
         steps += [
-            leaves.PlanRetreat(f"plan lift clear ({ctx.options.retreat_m * 1000:.0f} mm up)", ctx, skill),
+            leaves.PlanRetreat(f"plan lift ({ctx.options.retreat_m * 1000:.0f} mm) and back", ctx, skill),
             leaves.TimeTrajectory("time with TOPP-RA", ctx, skill),
             leaves.Follow("follow trajectory", ctx, skill),
         ]

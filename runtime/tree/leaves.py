@@ -199,7 +199,11 @@ class PlanApproach(SkillLeaf):
 
 
 class PlanRetreat(SkillLeaf):
-    """Plan a straight lift of each arm's TCP by ``retreat_m``, clear of the object, before a retry."""
+    """Before a retry: lift each arm's TCP straight up by ``retreat_m``, then back to its ready posture.
+
+    The ready (home) posture takes the arm out of the camera's view of the object, so the
+    approach that follows grounds it unoccluded.
+    """
 
     writes = ("waypoints",)
     failure_class = "planning/IK"
@@ -212,10 +216,12 @@ class PlanRetreat(SkillLeaf):
             T_world_tcp = kin.fk(q_now)
             T_world_goal = T_world_tcp.copy()
             T_world_goal[2, 3] += lift_m
-            path = progressive_ik(kin, T_world_tcp, T_world_goal, n, q_now)  # (n, 6)
-            waypoints[arm] = np.vstack([q_now, path])
+            lift = progressive_ik(kin, T_world_tcp, T_world_goal, n, q_now)  # (n, 6)
+            s = np.linspace(0.0, 1.0, n + 1)[1:, None]  # (n, 1)
+            home = (1.0 - s) * lift[-1] + s * kin.home_rad  # (n, 6)
+            waypoints[arm] = np.vstack([q_now, lift, home])
         self.bb.waypoints = waypoints
-        self.feedback_message = f"lift {lift_m * 1000:.0f} mm"
+        self.feedback_message = f"lift {lift_m * 1000:.0f} mm, then the ready posture"
         return Status.SUCCESS
 
 

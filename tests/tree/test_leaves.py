@@ -100,13 +100,14 @@ def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulat
     assert "closed on nothing" in grip.feedback_message
 
 
-def test_retreat_plans_a_straight_lift_of_the_tcp_by_the_retreat_distance(ctx: RuntimeContext) -> None:
+def test_retreat_lifts_the_tcp_straight_up_then_returns_to_the_ready_posture(ctx: RuntimeContext) -> None:
     skill = ctx.tree.skill("grasp_bottle")
     retreat = leaves.PlanRetreat("plan lift clear", ctx, skill)
     assert _tick(retreat) == Status.SUCCESS
-    kin = ctx.kinematics["right"]
-    path = retreat.bb.waypoints["right"]  # (n + 1, 6)
-    p_start_m, p_end_m = kin.fk(path[0])[:3, 3], kin.fk(path[-1])[:3, 3]
-    assert p_end_m[2] - p_start_m[2] == pytest.approx(ctx.options.retreat_m, abs=1e-3)
-    assert np.linalg.norm(p_end_m[:2] - p_start_m[:2]) < 1e-3
-    assert len(path) == ctx.interpolation_n + 1
+    kin, n = ctx.kinematics["right"], ctx.interpolation_n
+    path = retreat.bb.waypoints["right"]  # (2 n + 1, 6)
+    p_start_m, p_lifted_m = kin.fk(path[0])[:3, 3], kin.fk(path[n])[:3, 3]
+    assert p_lifted_m[2] - p_start_m[2] == pytest.approx(ctx.options.retreat_m, abs=1e-3)
+    assert np.linalg.norm(p_lifted_m[:2] - p_start_m[:2]) < 1e-3
+    assert len(path) == 2 * n + 1
+    np.testing.assert_allclose(path[-1], kin.home_rad, atol=1e-9)
