@@ -11,6 +11,9 @@ grounding + one anchor, for both perception modes:
 The budget of the issue is 30 ms per frame for what realistic perception adds on top of
 rendering the images (the renders stand in for the camera driver, which a real
 system does not pay for in software): ``SGBM + error model``.
+
+``--compare`` also times SGBM with the previous disparity range (16-80 px, 0.69-3.46 m)
+against the current one, interleaved call by call so that a loaded machine slows both alike.
 """
 
 from __future__ import annotations
@@ -20,7 +23,12 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
 
 import argparse
+import dataclasses
 import platform
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from bench_pipeline import median_ms  # run as a script: benchmarks/ is on the path
@@ -35,6 +43,18 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.registry import make_task
 
 CAMERA = "scene"
+PREVIOUS_RANGE = {"min_disparity_px": 16, "num_disparities_px": 64}
+
+
+def interleaved_median_ms(fns: dict[str, Callable[[], Any]], repeats: int) -> dict[str, float]:
+    """The median wall time (ms) of each function, calling them in turn ``repeats`` times."""
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append((time.perf_counter() - t0) * 1000)
+    return {name: statistics.median(t) for name, t in times.items()}
 
 
 def _scene() -> Simulation:
@@ -44,7 +64,7 @@ def _scene() -> Simulation:
     return sim
 
 
-def bench(repeats: int) -> None:
+def bench(repeats: int, compare: bool = False) -> None:
     """Print the stage timings of both modes."""
     sim = _scene()
     labels = make_task("pouring").labels
@@ -81,13 +101,20 @@ def bench(repeats: int) -> None:
         print(f"{name:48s} {ms:7.1f} ms")
     added = t_sgbm + max(t_ground - t_seg, 0.0)
     print(f"{'realistic adds (SGBM + error model)':48s} {added:7.1f} ms  (budget 30 ms)")
+    if compare:
+        previous = StereoMatcher(matcher.rig, dataclasses.replace(StereoParams(), **PREVIOUS_RANGE))
+        fns = {"current": lambda: matcher.depth_m(*images), "previous": lambda: previous.depth_m(*images)}
+        for name, ms in interleaved_median_ms(fns, repeats).items():
+            print(f"{'SGBM depth, interleaved, ' + name + ' range':48s} {ms:7.1f} ms")
     sim.close()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=20)
-    bench(parser.parse_args().repeats)
+    parser.add_argument("--compare", action="store_true", help="time SGBM ranges")
+    args = parser.parse_args()
+    bench(args.repeats, args.compare)
 
 
 if __name__ == "__main__":

@@ -235,11 +235,11 @@ class ObjectPoints:
     """An object's world points, split by what each set is trusted for.
 
     Attributes:
-        footprint: (N, 3) the valid points of the mask not below the table: the silhouette,
-            for stereo depth without the points within ``table_clearance_m`` of the table,
-            whose (x, y) give the bird's-eye footprint (stereo's depth errors near a jump
-            move a point mostly along the viewing ray, so little in (x, y) for a low object,
-            while dropping those pixels would cut the footprint's rim).
+        footprint: (N, 3) the points whose (x, y) give the bird's-eye footprint: every valid
+            point of the mask not below the table; for stereo depth, only the reliable pixels'
+            (an occluder's dragged depth, e.g. a held mug's in front of the funnel, would move
+            the footprint: taking every pixel cost the funnel 4 of 5 ID successes) and without
+            the points within ``table_clearance_m`` of the table.
         heights: (M, 3) the points whose z is trusted: for stereo depth, without the pixels
             on the near side of a depth jump and the points above the top height quantile
             (see :func:`object_points`); for an exact depth sensor, the same as ``footprint``.
@@ -270,6 +270,8 @@ def object_point_sets(
     heights = heights[heights[:, 2] <= np.quantile(heights[:, 2], errors.top_quantile)]
     if len(heights) < min_points:
         raise _too_few(prompt, len(heights), min_points)
+    if len(reliable) >= min_points:
+        footprint = reliable
     raised = footprint[footprint[:, 2] > table_z_m + errors.table_clearance_m]
     if len(raised) >= MIN_FOOTPRINT_POINTS:
         footprint = raised
