@@ -85,3 +85,23 @@ def test_realistic_anchors_land_within_a_centimetre_in_xy_and_five_millimetres_i
         assert abs(error_m[2]) < 0.005, prompt
         assert abs(seen.extent_m[2] - truth.extent_m[2]) < 0.005, prompt  # half the geometry tolerance
     sim.close()
+
+
+@pytest.mark.parametrize("seed", [100, 101, 102])
+def test_the_realistic_spoon_anchor_lands_within_two_centimetres_of_the_oracles(seed: int) -> None:
+    """The spoon leans from the table (its low end) to 69 mm: stereo lifts the low end by a few
+    millimetres, which a 4 mm footprint clearance kept at random (a 16-25 mm bias along it)."""
+    task = make_task("tool-use-scoop")
+    sim = Simulation(
+        load_robot("p1"), task.build_scene(task.sample_placement(np.random.default_rng(seed), "id"))
+    )
+    sim.step(0.3)
+    stereo = MujocoRobot(sim, stereo=StereoParams()).observe("scene")
+    exact = MujocoRobot(sim).observe("scene")
+    noisy = SimGrounder(sim, task.labels, "scene", rng=np.random.default_rng(seed), errors=MaskErrorModel())
+    oracle = SimGrounder(sim, task.labels, "scene")
+    seen = compute_anchor(noisy.ground("the spoon", stereo), stereo, "centroid", True, prompt="spoon")
+    truth = compute_anchor(oracle.ground("the spoon", exact), exact, "centroid", True, prompt="spoon")
+    sim.close()
+    assert np.linalg.norm(seen.position_m[:2] - truth.position_m[:2]) < 0.02
+    assert abs(seen.extent_m[2] - truth.extent_m[2]) < 0.005
