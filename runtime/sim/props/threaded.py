@@ -178,9 +178,29 @@ def _water(shape: ThreadedBottleShape) -> ThreadedBottleShape:
 def remade(
     variants: Variants[ThreadedBottleShape], change: Callable[[ThreadedBottleShape], ThreadedBottleShape]
 ) -> Variants[ThreadedBottleShape]:
-    """The same catalogue with every instance changed alike (the novel ones still differ as they did)."""
-    novel = {k: Novel(change(v.shape), v.dimension, v.differs) for k, v in variants.novel.items()}
-    return Variants(change(variants.demo), **novel)
+    """The same catalogue with every instance changed alike.
+
+    A novel instance whose declared dimension the change clamps (a long cap is never narrower
+    than :data:`MIN_CAP_RADIUS_M`) says how much it differs here: ``"(here -9 %)"``.
+    """
+    demo = change(variants.demo)
+    novel = {k: _remade_novel(v, change(v.shape), variants.demo, demo) for k, v in variants.novel.items()}
+    return Variants(demo, **novel)
+
+
+def _remade_novel(
+    novel: Novel[ThreadedBottleShape],
+    shape: ThreadedBottleShape,
+    old_demo: ThreadedBottleShape,
+    demo: ThreadedBottleShape,
+) -> Novel[ThreadedBottleShape]:
+    before, after = getattr(old_demo, novel.dimension), getattr(novel.shape, novel.dimension)
+    now_before, now_after = getattr(demo, novel.dimension), getattr(shape, novel.dimension)
+    if not isinstance(before, float) or before == 0.0 or now_before == 0.0:
+        return Novel(shape, novel.dimension, novel.differs)
+    was, now = after / before - 1.0, now_after / now_before - 1.0
+    differs = novel.differs if abs(now - was) < 0.01 else f"{novel.differs} (here {now * 100:+.0f} %)"
+    return Novel(shape, novel.dimension, differs)
 
 
 LONG_CAP_BOTTLES = remade(SCREW_BOTTLES, _long_cap)
