@@ -17,7 +17,11 @@ from vlbc.runtime.sim.tasks.registry import make_task, task_names
 @pytest.mark.parametrize("name", sorted(task_names()))
 def test_every_task_declares_how_each_of_its_objects_may_be_disturbed(name: str) -> None:
     task = make_task(name)
-    assert {s.body for s in task.interference} == {label.body for label in task.labels}
+    disturbed = {s.body for s in task.interference}
+    carried = {body for s in task.interference for body in s.carried}  # e.g. a cap on its bottle
+    labelled = {label.body for label in task.labels}
+    assert disturbed <= labelled
+    assert labelled <= disturbed | carried, f"never disturbed: {labelled - disturbed - carried}"
 
 
 def test_the_workspace_keeps_a_footprint_on_the_table_and_near_its_trial_region() -> None:
