@@ -377,7 +377,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="log repairs and leaf activity")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("compile", help="spec + demo -> behaviour-tree JSON")
-    p.add_argument("spec")
+    p.add_argument("spec", help="the task spec (.yaml or .vlb); its demo is found from the spec")
     p.add_argument("-o", "--output", help="tree file (default .vlbc/<task>.tree.json)")
     p.set_defaults(func=_cmd_compile)
     p = sub.add_parser("run", help="run a compiled tree in simulation")

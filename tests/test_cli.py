@@ -269,3 +269,20 @@ def test_an_interrupted_eval_says_where_its_episodes_are_and_resume_finishes_it(
     assert fake.seeds_run == [102]
     assert [e["seed"] for e in json.loads((in_tmp / "out.json").read_text())["episodes"]] == [100, 101, 102]
     assert "[1/" not in capsys.readouterr().err  # --quiet: no progress
+
+
+def test_every_command_has_a_description_and_every_argument_help() -> None:
+    import argparse
+
+    from vlbc.runtime.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    described = {c.dest for c in sub._choices_actions if c.help}
+    assert described == set(sub.choices), f"commands without a description: {set(sub.choices) - described}"
+    missing = [
+        f"{name} {action.dest}"
+        for name, parser in sub.choices.items()
+        for action in parser._actions
+        if not isinstance(action, argparse._HelpAction | argparse._SubParsersAction) and not action.help
+    ]
+    assert missing == []
