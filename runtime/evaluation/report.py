@@ -88,6 +88,9 @@ def column(record: Record) -> str:
     parts = [record["method"]]
     options = record.get("options", {})
     parts += [label for key, label in _FLAGS.items() if options.get(key, _DEFAULTS[key]) != _DEFAULTS[key]]
+    retries = options.get("grasp_retries", _DEFAULTS["grasp_retries"])
+    if retries != _DEFAULTS["grasp_retries"]:
+        parts.append("no grasp retry" if retries == 0 else f"{retries} grasp retries")
     if options.get("interpolation_n"):
         parts.append(f"n={options['interpolation_n']}")
     if options.get("mask_noise_px"):

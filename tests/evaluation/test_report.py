@@ -67,3 +67,11 @@ def test_a_later_record_of_the_same_task_and_column_supersedes_the_earlier_one()
     assert len(latest) == len(RECORDS)
     assert latest[0] is remeasured
     assert "| pouring | 4/4 |" in report.success_table(latest)
+
+
+def test_a_column_without_grasp_retries_is_its_own_column() -> None:
+    full = _record("pouring", "id", "vlbiman", [None])
+    no_retry = _record("pouring", "id", "vlbiman", ["recovery"], grasp_retries=0)
+    assert report.column(full) == "vlbiman · ID"
+    assert report.column(no_retry) == "vlbiman, no grasp retry · ID"
+    assert len(report.latest_records([full, no_retry])) == 2
