@@ -201,6 +201,9 @@ class PlanApproach(SkillLeaf):
 class PlanRetreat(SkillLeaf):
     """Before a retry: lift each arm's TCP straight up by ``retreat_m``, then back to its ready posture.
 
+    Where the straight lift only exists through a joint flip (a hand at the top of its reach),
+    the lifted pose is reached through joint space (the hand is open and above the object).
+
     The ready (home) posture takes the arm out of the camera's view of the object, so the
     approach that follows grounds it unoccluded.
     """
@@ -216,7 +219,7 @@ class PlanRetreat(SkillLeaf):
             T_world_tcp = kin.fk(q_now)
             T_world_goal = T_world_tcp.copy()
             T_world_goal[2, 3] += lift_m
-            lift = progressive_ik(kin, T_world_tcp, T_world_goal, n, q_now)  # (n, 6)
+            lift = approach_path(kin, T_world_tcp, T_world_goal, n, q_now)  # (n, 6); joint space past a flip
             s = np.linspace(0.0, 1.0, n + 1)[1:, None]  # (n, 1)
             home = (1.0 - s) * lift[-1] + s * kin.home_rad  # (n, 6)
             waypoints[arm] = np.vstack([q_now, lift, home])
