@@ -565,8 +565,13 @@ def approach_path(kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_s
         except UnreachablePoseError:
             raise exc from None
         log.info("%s arm: approach through joint space (%s)", kin.arm, exc.reason)
+    return joint_line(q_start, q_goal, n)
+
+
+def joint_line(q_from: Array, q_to: Array, n: int) -> Array:
+    """``n`` evenly spaced joint-space waypoints (n, 6) after ``q_from``, the last one ``q_to``."""
     s = np.linspace(0.0, 1.0, n + 1)[1:, None]  # (n, 1)
-    return (1.0 - s) * np.asarray(q_start, dtype=float) + s * q_goal  # (n, 6)
+    return (1.0 - s) * np.asarray(q_from, dtype=float) + s * np.asarray(q_to, dtype=float)
 
 
 __all__ = [
@@ -579,5 +584,6 @@ __all__ = [
     "approach_path",
     "ik_path",
     "interpolate_poses",
+    "joint_line",
     "progressive_ik",
 ]

@@ -16,7 +16,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
-from vlbc.runtime.motion.kinematics import approach_path, ik_path, progressive_ik
+from vlbc.runtime.motion.kinematics import approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import compute_anchor
 from vlbc.runtime.perception.errors import ObjectLostError
@@ -220,9 +220,7 @@ class PlanRetreat(SkillLeaf):
             T_world_goal = T_world_tcp.copy()
             T_world_goal[2, 3] += lift_m
             lift = approach_path(kin, T_world_tcp, T_world_goal, n, q_now)  # (n, 6); joint space past a flip
-            s = np.linspace(0.0, 1.0, n + 1)[1:, None]  # (n, 1)
-            home = (1.0 - s) * lift[-1] + s * kin.home_rad  # (n, 6)
-            waypoints[arm] = np.vstack([q_now, lift, home])
+            waypoints[arm] = np.vstack([q_now, lift, joint_line(lift[-1], kin.home_rad, n)])
         self.bb.waypoints = waypoints
         self.feedback_message = f"lift {lift_m * 1000:.0f} mm, then the ready posture"
         return Status.SUCCESS
