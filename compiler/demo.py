@@ -55,6 +55,13 @@ _SCHEMA: dict[str, tuple[str, tuple[int | str, ...]]] = {
     "object_names": ("str", ("N",)),
 }
 REQUIRED_KEYS: tuple[str, ...] = tuple(_SCHEMA)
+# Optional, together: the first frame's stereo partner image and the pair's baseline, so that
+# a run whose depth comes from stereo matching perceives the demo's frame with the same matcher.
+_STEREO_SCHEMA: dict[str, tuple[str, tuple[int | str, ...]]] = {
+    "frame0_right_rgb": ("uint8", ("H", "W", 3)),
+    "frame0_stereo_baseline_m": ("float", ()),
+}
+STEREO_KEYS: tuple[str, ...] = tuple(_STEREO_SCHEMA)
 _MASK_SCHEMA: tuple[str, tuple[int | str, ...]] = ("bool", ("H", "W"))
 _DTYPE_KINDS = {"int": "iu", "str": "U", "float": "f", "bool": "b", "uint8": "u"}
 
@@ -69,6 +76,10 @@ class DemoObservation:
         masks: per object name, the (H, W) bool mask a grounder returned for it.
         K: (3, 3) pinhole intrinsics.
         T_world_cam: (4, 4) camera pose in the robot world frame (OpenCV camera convention).
+        right_rgb: (H, W, 3) uint8 image of the stereo partner of the camera (rectified, same
+            intrinsics, ``stereo_baseline_m`` to its right), when the camera is a stereo
+            pair's left camera; None otherwise.
+        stereo_baseline_m: the pair's baseline in metres (None without ``right_rgb``).
     """
 
     rgb: NDArray[np.uint8]
@@ -76,6 +87,8 @@ class DemoObservation:
     masks: Mapping[str, NDArray[np.bool_]]
     K: NDArray[np.float64]
     T_world_cam: NDArray[np.float64]
+    right_rgb: NDArray[np.uint8] | None = None
+    stereo_baseline_m: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "masks", MappingProxyType(dict(self.masks)))
@@ -206,6 +219,9 @@ def _observation_arrays(obs: DemoObservation) -> dict[str, np.ndarray]:
     }
     for name, mask in obs.masks.items():
         arrays[MASK_KEY_PREFIX + name] = np.asarray(mask)
+    if obs.right_rgb is not None and obs.stereo_baseline_m is not None:
+        arrays["frame0_right_rgb"] = np.asarray(obs.right_rgb)
+        arrays["frame0_stereo_baseline_m"] = np.array(obs.stereo_baseline_m, dtype=np.float64)
     return arrays
 
 
@@ -275,12 +291,15 @@ def demo_from_arrays(arrays: Mapping[str, np.ndarray]) -> Demo:
 def _observation_from_arrays(arrays: Mapping[str, np.ndarray]) -> DemoObservation:
     """The first camera frame of validated archive arrays."""
     names = [str(n) for n in arrays["object_names"]]
+    stereo = "frame0_right_rgb" in arrays
     return DemoObservation(
         rgb=np.asarray(arrays["frame0_rgb"], dtype=np.uint8),
         depth_m=np.asarray(arrays["frame0_depth_m"], dtype=np.float32),
         masks={name: np.asarray(arrays[MASK_KEY_PREFIX + name], dtype=np.bool_) for name in names},
         K=np.asarray(arrays["frame0_K"], dtype=np.float64),
         T_world_cam=np.asarray(arrays["frame0_T_world_cam"], dtype=np.float64),
+        right_rgb=np.asarray(arrays["frame0_right_rgb"], dtype=np.uint8) if stereo else None,
+        stereo_baseline_m=float(arrays["frame0_stereo_baseline_m"][()]) if stereo else None,
     )
 
 
@@ -295,6 +314,7 @@ def _validate(path: str, arrays: Mapping[str, np.ndarray]) -> None:
     _check_keys(path, arrays, REQUIRED_KEYS)
     dims = _check_schema(path, arrays)
     _check_masks(path, arrays, dims)
+    _check_stereo(path, arrays, dims)
     _check_values(path, arrays)
 
 
@@ -372,6 +392,23 @@ def _check_masks(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, in
                 f"{_describe_shape(pattern, dims)}",
             )
         _check_array(path, key, arrays[key], dtype, pattern, dims)
+
+
+def _check_stereo(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, int]) -> None:
+    """Check the optional stereo keys: both or neither, an image like frame0_rgb, a positive baseline."""
+    present = [k for k in STEREO_KEYS if k in arrays]
+    if not present:
+        return
+    if len(present) != len(STEREO_KEYS):
+        missing = [k for k in STEREO_KEYS if k not in arrays]
+        raise DemoError(path, f"key '{present[0]}' needs {', '.join(repr(k) for k in missing)} too")
+    for key, (dtype, pattern) in _STEREO_SCHEMA.items():
+        _check_array(path, key, arrays[key], dtype, pattern, dims)
+    baseline = arrays["frame0_stereo_baseline_m"]
+    if not np.isfinite(baseline) or float(baseline) <= 0.0:
+        raise DemoError(
+            path, f"key 'frame0_stereo_baseline_m' must be a positive length, got {float(baseline)}"
+        )
 
 
 def _check_values(path: str, arrays: Mapping[str, np.ndarray]) -> None:

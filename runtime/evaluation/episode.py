@@ -25,6 +25,7 @@ from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.perception.demo_view import demo_observation
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.robot.io import RobotIO
@@ -196,15 +197,15 @@ def _setup(
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
-    realistic = config.perception == "realistic"
-    robot = MujocoRobot(sim, stereo=StereoParams() if realistic else None)
+    stereo = StereoParams() if config.perception == "realistic" else None
+    robot = MujocoRobot(sim, stereo=stereo)
     sim_grounder = SimGrounder(
         sim,
         task.labels,
         CAMERA,
         config.options.mask_noise_px,
         np.random.default_rng(rng.integers(2**32)),
-        errors=MaskErrorModel() if realistic else None,
+        errors=MaskErrorModel() if stereo is not None else None,
     )
     grounder: Grounder = sim_grounder
     for observer in observers:
@@ -214,7 +215,7 @@ def _setup(
         tree=tree_ir,
         description=description,
         kinematics={a: ArmKinematics(description, a) for a in description.arms},
-        demo_anchors=demo_anchors(tree_ir, demo),
+        demo_anchors=demo_anchors(tree_ir, demo, demo_observation(demo.frame0, stereo, tree_ir.demo_path)),
         options=config.options,
     )
     if config.method == "replay":

@@ -110,12 +110,20 @@ def record_demo(task: Task, description: RobotDescription, script: DemoScript, c
 
 
 def _first_frame(sim: Simulation, task: Task, camera: str) -> DemoObservation:
+    """The camera's first frame, its masks, and its stereo partner's image when it has one."""
     obs = sim.observe(camera, with_rgb=True)
     grounder = SimGrounder(sim, task.labels, camera)
     masks = {lab.body: grounder.ground(lab.words[0], obs) for lab in task.labels}
     assert obs.rgb is not None
+    pair = sim.description.stereo_partner(camera)
     return DemoObservation(
-        rgb=obs.rgb, depth_m=obs.depth_m, masks=masks, K=obs.K, T_world_cam=obs.T_world_cam
+        rgb=obs.rgb,
+        depth_m=obs.depth_m,
+        masks=masks,
+        K=obs.K,
+        T_world_cam=obs.T_world_cam,
+        right_rgb=None if pair is None else sim.render_rgb(pair[0].name),
+        stereo_baseline_m=None if pair is None else pair[1],
     )
 
 

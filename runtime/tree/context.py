@@ -13,6 +13,7 @@ from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import ObjectAnchor, compute_anchor
+from vlbc.runtime.perception.demo_view import demo_observation
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.robot.io import RobotIO
 
@@ -122,8 +123,14 @@ def skill_pose(skill: SkillIR, arm: str, index: int) -> Array:
     return pose_to_transform(np.array(sample.pos_m), np.array(sample.quat_wxyz))
 
 
-def demo_anchors(tree: TreeIR, demo: Demo) -> dict[str, ObjectAnchor]:
+def demo_anchors(
+    tree: TreeIR, demo: Demo, observation: CameraObservation | None = None
+) -> dict[str, ObjectAnchor]:
     """Per skill, the demo anchor of its reference object at the skill's start.
+
+    ``observation`` is the demo's first frame as the run perceives it
+    (:func:`~vlbc.runtime.perception.demo_view.demo_observation`); by default its recorded
+    depth image.
 
     The demo's first frame shows every object once. An object that a gripper carried
     in an earlier skill (bind = 1 throughout it) has moved rigidly with that gripper
@@ -131,7 +138,7 @@ def demo_anchors(tree: TreeIR, demo: Demo) -> dict[str, ObjectAnchor]:
     the anchors of its parts (objects declared ``part_of`` it, a bottle's cap).
     """
     f0 = demo.frame0
-    obs = CameraObservation(depth_m=f0.depth_m, K=f0.K, T_world_cam=f0.T_world_cam, time_s=0.0)
+    obs = observation if observation is not None else demo_observation(f0, None)
     first = {
         o.name: compute_anchor(f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt)
         for o in tree.objects

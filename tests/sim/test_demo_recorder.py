@@ -19,3 +19,6 @@ def test_recorded_pouring_demo_matches_the_shipped_one(pouring_demo: Demo) -> No
         assert demo.gripper_closed[arm].any() and not demo.gripper_closed[arm][0]
         np.testing.assert_allclose(demo.ee_pos_m[arm], pouring_demo.ee_pos_m[arm], atol=1e-3)
     assert set(demo.frame0.masks) == {"bottle", "mug"}
+    assert demo.frame0.right_rgb is not None and pouring_demo.frame0.right_rgb is not None
+    np.testing.assert_array_equal(demo.frame0.right_rgb, pouring_demo.frame0.right_rgb)
+    assert demo.frame0.stereo_baseline_m == pouring_demo.frame0.stereo_baseline_m == 0.12
