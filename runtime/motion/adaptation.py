@@ -43,6 +43,19 @@ def _on_table(anchor: ObjectAnchor, table_z_m: float) -> bool:
     return abs(float(anchor.position_m[2]) - table_z_m) <= TABLE_PLANE_TOL_M
 
 
+def yaw_change_rad(demo: ObjectAnchor, new: ObjectAnchor) -> float:
+    """Δθ in (-pi, pi]; in [-pi/2, pi/2] when either anchor's front end is undecided.
+
+    An undecided front (see :class:`~vlbc.runtime.perception.anchors.ObjectAnchor`) leaves the
+    axis's sense open, so of the two rotations that align the axes the smaller is taken.
+    """
+    assert demo.yaw_rad is not None and new.yaw_rad is not None
+    dyaw = wrap_angle_rad(new.yaw_rad - demo.yaw_rad)
+    if demo.front_decided and new.front_decided:
+        return dyaw
+    return float(dyaw - np.pi * np.round(dyaw / np.pi))
+
+
 def state_change(
     demo: ObjectAnchor,
     new: ObjectAnchor,
@@ -66,7 +79,7 @@ def state_change(
     """
     dyaw = 0.0
     if use_yaw and demo.yaw_rad is not None and new.yaw_rad is not None:
-        dyaw = wrap_angle_rad(new.yaw_rad - demo.yaw_rad)
+        dyaw = yaw_change_rad(demo, new)
     dpos = new.position_m - demo.position_m  # (3,)
     dh = float(new.extent_m[2] - demo.extent_m[2])
     ratio = float(new.extent_m[2] / demo.extent_m[2]) if abs(dh) > geometry_tol_m else 1.0

@@ -24,6 +24,7 @@ from vlbc.runtime.perception.birdseye import (
     birdseye_mask,
     footprint_elongation,
     raised_points,
+    yaw_estimate_from_points,
     yaw_from_points,
 )
 from vlbc.runtime.perception.deformable import (
@@ -76,6 +77,7 @@ __all__ = [
     "robust_range",
     "smooth_mask",
     "smooth_path",
+    "yaw_estimate_from_points",
     "yaw_from_points",
 ]
 
@@ -222,12 +224,15 @@ class ObjectAnchor:
         yaw_rad: front-direction yaw about world +z, or None when orientation was not asked for.
         extent_m: (3,) robust size along world x, y, z.
         n_points: number of 3-D points the anchor was computed from.
+        front_decided: whether Alg. 1 told the front end from the back one; when False,
+            ``yaw_rad`` is only known modulo pi (the ends looked alike).
     """
 
     position_m: Array
     yaw_rad: float | None
     extent_m: Array
     n_points: int
+    front_decided: bool = True
 
 
 @dataclass(frozen=True)
@@ -335,8 +340,8 @@ def compute_anchor(
         position_m = centroid_anchor(points, table_z_m=table_z_m, footprint_points=footprint)
     else:
         position_m = contact_point_anchor(points, np.asarray(toward_xy, float), table_z_m)
-    yaw_rad = None
+    yaw_rad, front_decided = None, True
     if orientation and footprint_elongation(footprint, table_z_m) >= MIN_ELONGATION:
-        yaw_rad = yaw_from_points(footprint, table_z_m=table_z_m)
+        yaw_rad, front_decided = yaw_estimate_from_points(footprint, table_z_m=table_z_m)
     extent = extent_m(points, table_z_m=table_z_m, footprint_points=footprint)
-    return ObjectAnchor(position_m, yaw_rad, extent, len(points))
+    return ObjectAnchor(position_m, yaw_rad, extent, len(points), front_decided)

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vlbc.runtime.perception.errors import ObjectLostError
-from vlbc.runtime.perception.orientation import Array, Mask, orientation_from_mask
+from vlbc.runtime.perception.orientation import Array, Mask, orientation_estimate
 
 TABLE_CLEARANCE_M = 0.004  # points this close to the table may be table pixels in a dilated mask
 MIN_FOOTPRINT_POINTS = 10
@@ -98,11 +98,27 @@ def yaw_from_points(
         radius_m: Alg. 1 endpoint radius in metres (default: a quarter of the object's length).
         table_z_m: when given, points on the table (see :func:`raised_points`) are left out.
     """
+    return yaw_estimate_from_points(points_world, resolution_m, radius_m, table_z_m)[0]
+
+
+def yaw_estimate_from_points(
+    points_world: Array,
+    resolution_m: float = 0.002,
+    radius_m: float | None = None,
+    table_z_m: float | None = None,
+) -> tuple[float, bool]:
+    """:func:`yaw_from_points`, and whether Alg. 1 could tell the front end from the back one.
+
+    Returns:
+        The yaw (radians, in (-pi, pi]) and ``front_decided`` (see
+        :class:`~vlbc.runtime.perception.orientation.Orientation`).
+    """
     footprint = points_world if table_z_m is None else raised_points(points_world, table_z_m)
     bev = birdseye_mask(footprint, resolution_m)
     radius_px = None if radius_m is None else radius_m / resolution_m
-    theta_rad = np.radians(orientation_from_mask(bev.mask, radius_px))
-    return float(np.pi - (np.pi - theta_rad) % (2 * np.pi))
+    estimate = orientation_estimate(bev.mask, radius_px)
+    theta_rad = np.radians(estimate.theta_deg)
+    return float(np.pi - (np.pi - theta_rad) % (2 * np.pi)), estimate.front_decided
 
 
 def footprint_elongation(points_world: Array, table_z_m: float | None = None) -> float:

@@ -6,6 +6,8 @@ Image conventions: x = column, y = row (pixel ``(u, v)``), so angles in images t
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
@@ -14,6 +16,32 @@ from vlbc.runtime.perception.errors import ObjectLostError
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
+
+FRONT_WIDTH_MARGIN = 0.2
+"""The two ends' widths must differ by this fraction of the wider one for the narrower to count
+as the front. Closer widths (a round object, or a handle blurred by stereo depth, whose end then
+reads as wide as the other: measured 24.5 against 23.9 px where exact depth gives 8 against 26)
+leave the front undecided: the axis is known, its sense is not."""
+
+FRONT_SKEW_MIN = 0.2
+"""The mask's area must also be skewed towards the narrow end (its standardised third moment
+along the axis, which points to the thin tail: a handle, a tip) by at least this much. Exact
+masks of the shipped objects give 0.21 to 0.30; stereo footprints that lose a part lying on the
+table (a spoon's handle end) can turn the width test round while their skew drops below 0.15."""
+
+
+class Orientation(NamedTuple):
+    """Alg. 1's result: the principal axis, and whether its front end could be told apart.
+
+    Attributes:
+        theta_deg: angle in [0, 360) of the axis pointing to the narrower end.
+        front_decided: whether the ends' widths differ by :data:`FRONT_WIDTH_MARGIN` and the
+            area is skewed towards the narrow end (:data:`FRONT_SKEW_MIN`); when False,
+            ``theta_deg`` is only known modulo 180 degrees.
+    """
+
+    theta_deg: float
+    front_decided: bool
 
 
 def largest_contour(mask: Mask) -> Array:
@@ -49,8 +77,32 @@ def _end_width(points_xy: Array, end_xy: Array, axis: Array, radius_px: float) -
     return float(q.max() - q.min())
 
 
+def axis_skew(mask: Mask, axis: Array) -> float:
+    """Standardised third moment of the mask's pixels along a unit axis (2,) ``(x, y)``.
+
+    Positive when the area trails off towards ``+axis`` (a thin tail there); 0 when symmetric.
+    """
+    m = cv2.moments(mask.astype(np.uint8), binaryImage=True)
+    if m["m00"] == 0:
+        return 0.0
+    ax, ay = float(axis[0]), float(axis[1])
+    m2 = ax * ax * m["mu20"] + 2 * ax * ay * m["mu11"] + ay * ay * m["mu02"]
+    m3 = ax**3 * m["mu30"] + 3 * ax * ax * ay * m["mu21"] + 3 * ax * ay * ay * m["mu12"] + ay**3 * m["mu03"]
+    if m2 <= 0:
+        return 0.0
+    return float((m3 / m["m00"]) / (m2 / m["m00"]) ** 1.5)
+
+
 def orientation_from_mask(mask: Mask, radius_px: float | None = None) -> float:
     """Alg. 1: orientation of a mask's principal axis, pointing towards its narrower ("front") end.
+
+    The angle of :func:`orientation_estimate` (which also says whether the front was decided).
+    """
+    return orientation_estimate(mask, radius_px).theta_deg
+
+
+def orientation_estimate(mask: Mask, radius_px: float | None = None) -> Orientation:
+    """Alg. 1 with the confidence of its front/back test.
 
     Args:
         mask: (H, W) bool object mask.
@@ -58,7 +110,10 @@ def orientation_from_mask(mask: Mask, radius_px: float | None = None) -> float:
             measured; default a quarter of the contour's length along the axis.
 
     Returns:
-        theta in degrees in [0, 360), ``atan2(a_y, a_x)`` with x = column and y = row.
+        theta in degrees in [0, 360), ``atan2(a_y, a_x)`` with x = column and y = row, and
+        whether the front is decided: the ends' widths differ by :data:`FRONT_WIDTH_MARGIN`
+        of the wider one and the area is skewed towards the narrow end by
+        :data:`FRONT_SKEW_MIN` (see :func:`axis_skew`).
 
     Raises:
         ObjectLostError: when the mask is empty.
@@ -72,4 +127,6 @@ def orientation_from_mask(mask: Mask, radius_px: float | None = None) -> float:
     e_front = e_max if w_max < w_min else e_min
     if axis @ (e_front - centroid) < 0:
         axis = -axis
-    return float(np.degrees(np.arctan2(axis[1], axis[0])) % 360.0)
+    widths_differ = abs(w_max - w_min) >= FRONT_WIDTH_MARGIN * max(w_max, w_min)
+    decided = widths_differ and axis_skew(mask, axis) >= FRONT_SKEW_MIN
+    return Orientation(float(np.degrees(np.arctan2(axis[1], axis[0])) % 360.0), bool(decided))

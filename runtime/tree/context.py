@@ -165,4 +165,4 @@ def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:
     if anchor.yaw_rad is not None and keeps_up:
         yaw = wrap_angle_rad(anchor.yaw_rad + float(np.arctan2(R[1, 0], R[0, 0])))
     extent = np.abs(R) @ anchor.extent_m  # (3,) the box around the turned extents
-    return ObjectAnchor(position, yaw, extent, anchor.n_points)
+    return ObjectAnchor(position, yaw, extent, anchor.n_points, anchor.front_decided)

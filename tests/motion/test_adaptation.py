@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from vlbc.compiler.geometry import make_transform, rot_z
@@ -125,3 +127,21 @@ def test_each_skill_gets_its_objects_demo_anchor_at_the_skill_start(pouring_tree
     np.testing.assert_allclose(anchors["grasp_mug"].position_m, start)  # not carried yet
     lifted = anchors["bring_together"].position_m  # the mug, carried up by lift_mug
     assert 0.13 < lifted[2] - start[2] < 0.17
+
+
+def test_an_undecided_front_takes_the_smaller_of_the_two_aligning_rotations() -> None:
+    demo = _anchor(0.0, 0.0, -np.pi / 2)
+    flipped = replace(_anchor(0.0, 0.0, np.radians(103.0)), front_decided=False)  # axis at -77 deg
+    change = state_change(demo, flipped, 0.01)
+    assert np.isclose(np.degrees(change.delta_yaw_rad), 13.0)
+
+
+def test_a_decided_front_keeps_a_half_turn() -> None:
+    change = state_change(_anchor(0.0, 0.0, -np.pi / 2), _anchor(0.0, 0.0, np.radians(103.0)), 0.01)
+    assert np.isclose(np.degrees(change.delta_yaw_rad), -167.0)
+
+
+def test_an_undecided_demo_front_is_undecided_too() -> None:
+    demo = replace(_anchor(0.0, 0.0, 0.0), front_decided=False)
+    change = state_change(demo, _anchor(0.0, 0.0, np.radians(-120.0)), 0.01)
+    assert np.isclose(np.degrees(change.delta_yaw_rad), 60.0)

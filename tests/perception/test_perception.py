@@ -33,6 +33,7 @@ from vlbc.runtime.perception.observation import (
     intrinsics_from_fovy,
     look_at,
 )
+from vlbc.runtime.perception.orientation import axis_skew, orientation_estimate
 from vlbc.runtime.perception.pointcloud import lift_mask, lift_pixels, project_points, reliable_depth
 
 Array = NDArray[np.float64]
@@ -575,3 +576,23 @@ def test_linear_quantiles_ignore_a_separate_noise_blob() -> None:
 def test_linear_quantiles_raise_object_lost_on_an_empty_mask() -> None:
     with pytest.raises(ObjectLostError):
         linear_quantiles(np.zeros((H, W), bool), 4)
+
+
+@pytest.mark.parametrize("theta_deg", [0.0, 135.0])
+def test_a_narrow_handle_decides_the_front(theta_deg: float) -> None:
+    estimate = orientation_estimate(disc_with_handle(theta_deg))
+    assert estimate.front_decided and abs(angle_diff_deg(estimate.theta_deg, theta_deg)) < 3.0
+
+
+def test_an_ellipse_leaves_the_front_undecided_but_finds_its_axis() -> None:
+    img = np.zeros((H, W), np.uint8)
+    cv2.ellipse(img, (320, 240), (120, 50), 30.0, 0, 360, 1, -1)
+    estimate = orientation_estimate(img.astype(bool))
+    assert not estimate.front_decided
+    assert min(abs(angle_diff_deg(estimate.theta_deg, a)) for a in (30.0, 210.0)) < 3.0
+
+
+def test_the_area_of_a_disc_with_a_handle_trails_off_towards_the_handle() -> None:
+    mask = disc_with_handle(0.0)
+    assert axis_skew(mask, np.array([1.0, 0.0])) > 0.2
+    assert axis_skew(mask, np.array([-1.0, 0.0])) < -0.2
