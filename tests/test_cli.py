@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -13,6 +14,7 @@ from typing import Any
 import pytest
 from episode_fakes import FakeEpisodes, install
 
+from vlbc.compiler.demo import Demo, save_demo
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.cli import main
 from vlbc.runtime.sim.tasks.registry import make_task
@@ -52,6 +54,17 @@ def test_missing_demo_is_a_named_error_not_a_traceback(
     (in_tmp / "pouring.yaml").write_text(pouring_spec_path.read_text())
     assert main(["compile", "pouring.yaml"]) == 2
     assert "bad demo file" in capsys.readouterr().err
+
+
+def test_realistic_run_of_a_demo_without_its_stereo_pair_exits_2_naming_the_fix(
+    in_tmp: Path, pouring_spec_path: Path, pouring_demo: Demo, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (in_tmp / "pouring.yaml").write_text(pouring_spec_path.read_text())
+    mono = dataclasses.replace(pouring_demo.frame0, right_rgb=None, stereo_baseline_m=None)
+    save_demo(in_tmp / "pouring_demo.npz", dataclasses.replace(pouring_demo, frame0=mono))
+    assert main(["run", "pouring.yaml", "--perception", "realistic", "--seed", "100"]) == 2
+    err = capsys.readouterr().err
+    assert "frame0_right_rgb" in err and "vlbc demo record" in err
 
 
 def test_run_without_a_compiled_tree_exits_2(in_tmp: Path, capsys: pytest.CaptureFixture[str]) -> None:
