@@ -46,7 +46,7 @@ from vlbc.runtime.perception.orientation import (
     orientation_from_mask,
     principal_axis,
 )
-from vlbc.runtime.perception.pointcloud import lift_mask, reliable_depth
+from vlbc.runtime.perception.pointcloud import lift_mask, rays_to_plane, reliable_depth
 
 __all__ = [
     "ANCHOR_KINDS",
@@ -70,6 +70,8 @@ __all__ = [
     "object_points",
     "order_corners",
     "orientation_from_mask",
+    "plane_contact_point",
+    "plane_footprint",
     "principal_axis",
     "principal_path",
     "raised_points",
@@ -86,6 +88,10 @@ BELOW_TABLE_TOLERANCE_M = 0.005
 RESTING_BAND_M = 0.01  # an object seen this close to the table rests on it
 OUTLIER_GAP_M = 0.03  # an empty slab this wide separates outliers from the object (> point spacing)
 MIN_ELONGATION = 1.15  # below it a footprint is round: its principal axis (Alg. 1) is noise
+FLAT_MAX_HEIGHT_M = 0.03
+"""With stereo depth, an object whose top is at most this high (a lying pen, a cap, a spoon) gets
+its footprint from its mask carried onto a plane (:func:`plane_footprint`): stereo turned a
+lying cap's bird's-eye axis by 30 degrees and moved a pen's contact point by 15 mm."""
 
 
 def height_range(points: Array, table_z_m: float | None = None) -> tuple[float, float]:
@@ -181,6 +187,18 @@ def contact_point_anchor(
     return np.array([*_foremost_xy(band[:, :2], direction, front_tolerance_m), table_z_m])
 
 
+def plane_contact_point(
+    footprint: Array, toward_xy: Array, table_z_m: float = 0.0, front_tolerance_m: float = 0.002
+) -> Array:
+    """Foremost point (3,) along ``toward_xy`` (2,) of a plane footprint (N, 3), on the table plane.
+
+    The contact point of a flat object whose footprint is its mask carried onto a plane
+    (:func:`plane_footprint`): the whole object lies within its height of the table.
+    """
+    direction = np.asarray(toward_xy, float) / np.linalg.norm(toward_xy)  # (2,)
+    return np.array([*_foremost_xy(footprint[:, :2], direction, front_tolerance_m), table_z_m])
+
+
 def robust_range(values_m: Array, gap_m: float = OUTLIER_GAP_M) -> tuple[float, float]:
     """Min and max of the largest run of values (N,) with no empty gap wider than ``gap_m``.
 
@@ -245,13 +263,18 @@ class ObjectPoints:
             (an occluder's dragged depth, e.g. a held mug's in front of the funnel, would move
             the footprint: taking every pixel cost the funnel 4 of 5 ID successes) and without
             the points within ``table_clearance_m`` of the table.
+            For stereo depth and a flat object (see :data:`FLAT_MAX_HEIGHT_M`), the mask's
+            pixels carried by their camera rays onto the plane through the object's
+            mid-height instead (see :func:`plane_footprint`).
         heights: (M, 3) the points whose z is trusted: for stereo depth, without the pixels
             on the near side of a depth jump and the points above the top height quantile
             (see :func:`object_points`); for an exact depth sensor, the same as ``footprint``.
+        on_plane: whether ``footprint`` is the mask carried onto a plane (no depth in it).
     """
 
     footprint: Array
     heights: Array
+    on_plane: bool = False
 
 
 def object_point_sets(
@@ -277,10 +300,26 @@ def object_point_sets(
         raise _too_few(prompt, len(heights), min_points)
     if len(reliable) >= min_points:
         footprint = reliable
+    z_lo, z_hi = height_range(heights, table_z_m)
+    if z_hi - table_z_m <= FLAT_MAX_HEIGHT_M:
+        return ObjectPoints(plane_footprint(mask, observation, 0.5 * (z_lo + z_hi)), heights, on_plane=True)
     raised = footprint[footprint[:, 2] > table_z_m + errors.table_clearance_m]
     if len(raised) >= MIN_FOOTPRINT_POINTS:
         footprint = raised
     return ObjectPoints(footprint, heights)
+
+
+def plane_footprint(mask: Mask, observation: CameraObservation, plane_z_m: float) -> Array:
+    """Points (N, 3) where the camera rays of a mask's pixels meet the plane ``z = plane_z_m``.
+
+    A flat object's footprint without its depth: the segmenter's mask is more precise than
+    stereo depth (a pixel of boundary error is 1.5 mm on the table at P1's range, SGBM's
+    depth noise several millimetres, and the lower half of a lying pen falls under the
+    stereo table clearance), and a flat object's top and sides lie within half its height of
+    that plane.
+    """
+    rows, cols = np.nonzero(mask)
+    return rays_to_plane(np.column_stack([cols, rows]).astype(np.float64), plane_z_m, observation)
 
 
 def object_points(
@@ -338,6 +377,8 @@ def compute_anchor(
     points, footprint = sets.heights, sets.footprint  # (N, 3), (M, 3)
     if anchor == "centroid":
         position_m = centroid_anchor(points, table_z_m=table_z_m, footprint_points=footprint)
+    elif sets.on_plane:
+        position_m = plane_contact_point(footprint, np.asarray(toward_xy, float), table_z_m)
     else:
         position_m = contact_point_anchor(points, np.asarray(toward_xy, float), table_z_m)
     yaw_rad, front_decided = None, True

@@ -27,6 +27,22 @@ def backproject(uv_px: Array, depth_m: Array, observation: CameraObservation) ->
     return points_cam @ T[:3, :3].T + T[:3, 3]
 
 
+def rays_to_plane(uv_px: Array, plane_z_m: float, observation: CameraObservation) -> Array:
+    """World points (N, 3) where the camera rays of pixels (N, 2) ``(u, v)`` meet the plane ``z = plane_z_m``.
+
+    No depth is used: the points follow from the calibration alone (rays parallel to the plane,
+    which a camera looking down at the table does not have for its pixels, give non-finite points).
+    """
+    K, T = observation.K, observation.T_world_cam
+    d_cam = np.column_stack(
+        [(uv_px[:, 0] - K[0, 2]) / K[0, 0], (uv_px[:, 1] - K[1, 2]) / K[1, 1], np.ones(len(uv_px))]
+    )  # (N, 3) ray directions in the camera frame, unit z
+    d_world = d_cam @ T[:3, :3].T  # (N, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (plane_z_m - T[2, 3]) / d_world[:, 2]  # (N,)
+    return T[:3, 3] + s[:, None] * d_world
+
+
 def reliable_depth(observation: CameraObservation) -> NDArray[np.bool_]:
     """(H, W) True where a depth pixel can be lifted: valid and, for stereo depth, not on the
     near side of a depth jump (see :class:`~vlbc.runtime.perception.observation.StereoDepthErrors`).

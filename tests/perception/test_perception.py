@@ -20,6 +20,7 @@ from vlbc.runtime.perception.anchors import (
     contact_point_anchor,
     extent_m,
     linear_quantiles,
+    object_point_sets,
     object_points,
     orientation_from_mask,
     rectangle_corners,
@@ -34,7 +35,13 @@ from vlbc.runtime.perception.observation import (
     look_at,
 )
 from vlbc.runtime.perception.orientation import axis_skew, orientation_estimate
-from vlbc.runtime.perception.pointcloud import lift_mask, lift_pixels, project_points, reliable_depth
+from vlbc.runtime.perception.pointcloud import (
+    lift_mask,
+    lift_pixels,
+    project_points,
+    rays_to_plane,
+    reliable_depth,
+)
 
 Array = NDArray[np.float64]
 W, H = 640, 480
@@ -596,3 +603,40 @@ def test_the_area_of_a_disc_with_a_handle_trails_off_towards_the_handle() -> Non
     mask = disc_with_handle(0.0)
     assert axis_skew(mask, np.array([1.0, 0.0])) > 0.2
     assert axis_skew(mask, np.array([-1.0, 0.0])) < -0.2
+
+
+def test_rays_to_plane_meet_the_table_where_the_depth_image_does() -> None:
+    obs, _ = render({})
+    uv = np.array([[100.0, 400.0], [320.0, 240.0], [600.0, 300.0]])
+    np.testing.assert_allclose(rays_to_plane(uv, 0.0, obs), lift_pixels(uv, obs, window_px=0), atol=2e-3)
+
+
+def _noisy_stereo(obs: CameraObservation, noise_m: float, seed: int = 0) -> CameraObservation:
+    """The observation's depth with Gaussian noise, marked as stereo depth."""
+    rng = np.random.default_rng(seed)
+    depth = (obs.depth_m + rng.normal(0.0, noise_m, obs.depth_m.shape)).astype(np.float32)
+    return CameraObservation(depth, obs.K, obs.T_world_cam, 0.0, stereo_errors=StereoDepthErrors())
+
+
+def test_a_flat_object_under_stereo_depth_gets_its_footprint_from_its_mask_on_a_plane() -> None:
+    pen = Box((0.02, 0.05, 0.008), (0.07, 0.008, 0.008), yaw_rad=np.radians(-60.0))
+    obs, ids = render({1: [pen]})
+    sets = object_point_sets(ids == 1, _noisy_stereo(obs, 0.004))
+    assert sets.on_plane
+    np.testing.assert_allclose(sets.footprint[:, 2], sets.footprint[0, 2])  # one plane
+    assert 0.004 < sets.footprint[0, 2] < 0.012  # about the pen's mid-height
+
+
+def test_a_lying_pens_axis_and_tip_survive_stereo_depth_noise() -> None:
+    pen = Box((0.02, 0.05, 0.008), (0.07, 0.008, 0.008), yaw_rad=np.radians(-60.0))
+    obs, ids = render({1: [pen]})
+    anchor = compute_anchor(ids == 1, _noisy_stereo(obs, 0.004), "contact_point", True, toward_xy=(0.0, -1.0))
+    axis_deg = np.degrees(anchor.yaw_rad)
+    assert min(abs(angle_diff_deg(axis_deg, a)) for a in (-60.0, 120.0)) < 3.0
+    tip = np.array([0.02, 0.05]) + 0.07 * np.array([np.cos(np.radians(-60.0)), np.sin(np.radians(-60.0))])
+    assert np.linalg.norm(anchor.position_m[:2] - tip) < 0.012  # the foremost corner, within the half-width
+
+
+def test_a_tall_object_under_stereo_depth_keeps_its_depth_footprint() -> None:
+    obs, ids = render({1: mug((0.0, 0.0), 0.0)})
+    assert not object_point_sets(ids == 1, _noisy_stereo(obs, 0.002)).on_plane
