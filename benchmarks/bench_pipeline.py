@@ -96,7 +96,7 @@ def bench_episode(seed: int) -> None:
     import numpy as np
 
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=seed))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=seed))
     desc = load_robot(tree.robot)
     task = make_task(tree.task)
     sim = Simulation(desc, task.build_scene(task.sample_placement(np.random.default_rng(seed), "id")))

@@ -7,13 +7,14 @@
 # Usage: bash benchmarks/interference_sweep.sh [OUT_DIR] [WORKERS] [TRIALS]
 # KS="1 3 5" and ROWS="k5_no_retry" (any of k1_no_retry k5_no_retry k1_no_repair k1_no_closed_loop)
 # measure a subset.
+# PERCEPTION=realistic measures it under realistic perception (default: oracle, as published).
 set -euo pipefail
 out=${1:-docs/results/interference}
 workers=${2:-2}
 trials=${3:-10}
 specs=(specs/pouring.yaml specs/handover.yaml specs/inserting.yaml specs/pressing.yaml specs/unscrew.yaml specs/plugpen.yaml)
 mkdir -p "$out"
-run() { local name=$1; shift; vlbc eval "${specs[@]}" --setting id --trials "$trials" --workers "$workers" "$@" --json "$out/$name.json" >/dev/null; }
+run() { local name=$1; shift; vlbc eval "${specs[@]}" --setting id --trials "$trials" --workers "$workers" --perception "${PERCEPTION:-oracle}" "$@" --json "$out/$name.json" >/dev/null; }
 read -r -a ks <<< "${KS-1 2 3 4 5}"
 read -r -a rows <<< "${ROWS-k1_no_retry k5_no_retry k1_no_repair k1_no_closed_loop}"
 for k in "${ks[@]}"; do run "k$k" --interference "$k"; done

@@ -3,6 +3,8 @@
 # (seeds 0-24), one eval JSON per task (so a long run keeps what it finished), then the table.
 # Usage: bash benchmarks/table_b.sh [OUT_DIR] [WORKERS] [TRIALS] [extra vlbc eval flags...]
 # TASKS="unscrew plugpen" bash benchmarks/table_b.sh ... measures only those tasks' rows.
+# PERCEPTION=realistic (default: oracle, the table's published perception) and METHODS=vlbiman
+# (default: vlbiman,replay; the replay never looks at the camera) choose the cells.
 set -euo pipefail
 out=${1:-docs/results/table_b}
 workers=${2:-2}
@@ -12,7 +14,8 @@ all_tasks="pouring handover inserting pressing unscrew plugpen tool_use_funnel r
 read -r -a tasks <<< "${TASKS:-$all_tasks}"
 mkdir -p "$out"
 for task in "${tasks[@]}"; do
-  vlbc eval "specs/$task.yaml" --trials "$trials" --setting id,ood --method vlbiman,replay --workers "$workers" \
+  vlbc eval "specs/$task.yaml" --trials "$trials" --setting id,ood --method "${METHODS:-vlbiman,replay}" \
+    --perception "${PERCEPTION:-oracle}" --workers "$workers" \
     "$@" --json "$out/$task.json" >/dev/null
 done
 vlbc table $(printf "$out/%s.json " "${tasks[@]}") --markdown "$out/tables.md" --csv "$out/episodes.csv"

@@ -352,9 +352,9 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--perception",
-        default="oracle",
-        help="oracle (exact depth and masks) or realistic (stereo SGBM depth, segmenter errors);"
-        " eval takes a comma list",
+        default="realistic",
+        help="realistic (the default: stereo SGBM depth, segmenter errors) or oracle (ablation: exact"
+        " depth and masks); eval takes a comma list",
     )
 
 

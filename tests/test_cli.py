@@ -67,6 +67,15 @@ def test_realistic_run_of_a_demo_without_its_stereo_pair_exits_2_naming_the_fix(
     assert "frame0_right_rgb" in err and "vlbc demo record" in err
 
 
+def test_realistic_perception_is_the_default_and_the_oracle_an_ablation() -> None:
+    from vlbc.runtime.cli import build_parser
+    from vlbc.runtime.evaluation.episode import EpisodeConfig
+
+    assert build_parser().parse_args(["run"]).perception == "realistic"
+    assert build_parser().parse_args(["eval", "specs/pouring.yaml"]).perception == "realistic"
+    assert EpisodeConfig().perception == "realistic"
+
+
 def test_run_without_a_compiled_tree_exits_2(in_tmp: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["run"]) == 2
     assert "vlbc compile" in capsys.readouterr().err

@@ -49,7 +49,7 @@ def test_the_tutorial_spec_compiles_into_five_state_conditioned_skills(box_lift_
 
 
 def test_an_id_episode_lifts_the_box_with_both_arms(box_lift: Task, box_lift_tree: TreeIR) -> None:
-    result = run_episode(box_lift_tree, EpisodeConfig(seed=103, setting="id"))
+    result = run_episode(box_lift_tree, EpisodeConfig(perception="oracle", seed=103, setting="id"))
     assert result.success, result.reason
     assert result.reason.startswith("box lifted")
 

@@ -59,7 +59,7 @@ class EpisodeConfig:
     interference: int = 0
     method: str = "vlbiman"
     options: RunOptions = field(default_factory=RunOptions)
-    perception: str = "oracle"
+    perception: str = "realistic"
 
 
 @dataclass(frozen=True)

@@ -68,7 +68,9 @@ def logged(
     sink = RerunSink(folder / "nested" / "run.rrd")
     recorder = TraceRecorder(folder / "run.jsonl", sinks=[sink])
     with _evaluator_only():
-        result = run_episode(pouring_tree, EpisodeConfig(seed=103, interference=1), observers=[recorder])
+        result = run_episode(
+            pouring_tree, EpisodeConfig(perception="oracle", seed=103, interference=1), observers=[recorder]
+        )
     assert (folder / "nested" / "run.rrd").stat().st_size > 100_000
     return _read_rows(folder / "nested" / "run.rrd"), read_trace(folder / "run.jsonl"), result
 

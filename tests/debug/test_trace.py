@@ -35,7 +35,9 @@ def traced(pouring_tree: TreeIR, tmp_path_factory: pytest.TempPathFactory) -> Tr
     """One pouring episode with one interference (seed 103: bottle and mug moved once, repaired), traced."""
     path = tmp_path_factory.mktemp("trace") / "run.jsonl"
     result = run_episode(
-        pouring_tree, EpisodeConfig(seed=103, interference=1), observers=[TraceRecorder(path)]
+        pouring_tree,
+        EpisodeConfig(perception="oracle", seed=103, interference=1),
+        observers=[TraceRecorder(path)],
     )
     return read_trace(path), result, path
 

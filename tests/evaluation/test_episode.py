@@ -31,7 +31,7 @@ RUNTIME_MIND = ["tree", "motion", "perception", "robot"]
 
 
 def test_vlbiman_pours_most_water_into_the_mug_at_a_new_placement(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=100))
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None
@@ -52,7 +52,7 @@ def test_runtime_reads_no_object_state_from_the_simulator(
             yield sim
 
     monkeypatch.setattr(Simulation, "privileged", evaluator_only)
-    result = run_episode(pouring_tree, EpisodeConfig(seed=101))
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=101))
     assert result.success, result.reason
     assert set(roles) == {"evaluator"}
 
@@ -68,7 +68,7 @@ def test_runtime_modules_do_not_touch_simulator_state(module: str) -> None:
 
 
 def test_one_interference_moves_each_object_once_and_the_repaired_pour_succeeds(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=103, interference=1))
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=103, interference=1))
     assert sorted(e.body for e in result.interference_log) == ["bottle", "mug"]
     assert result.strikes_skipped == ()
     offsets_m = [np.linalg.norm(e.offset_m) for e in result.interference_log]
@@ -80,13 +80,13 @@ def test_one_interference_moves_each_object_once_and_the_repaired_pour_succeeds(
 
 
 def test_open_loop_replay_fails_on_a_new_placement(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=100, method="replay"))
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=100, method="replay"))
     assert not result.success
 
 
 def test_same_seed_gives_the_same_episode(pouring_tree: TreeIR) -> None:
-    a = run_episode(pouring_tree, EpisodeConfig(seed=105))
-    b = run_episode(pouring_tree, EpisodeConfig(seed=105))
+    a = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=105))
+    b = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=105))
     assert (a.success, a.reason, a.sim_time_s) == (b.success, b.reason, b.sim_time_s)
 
 
@@ -129,7 +129,7 @@ def test_observers_are_called_in_order_see_only_the_robot_and_are_closed_when_cu
 ) -> None:
     watchers = [_Watcher(), _Watcher()]
     with pytest.raises(_CutOffError):
-        run_episode(pouring_tree, EpisodeConfig(seed=100), observers=watchers)
+        run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=100), observers=watchers)
     first, second = watchers
     assert first.calls == ["wrap_grounder", "begin scene 640x480", *["sample", "tick"] * 3, "close"]
     assert second.calls == [*first.calls[:-2], "close"]  # the first observer cut the third tick short
@@ -148,7 +148,7 @@ def test_pouring_succeeds_under_realistic_perception_and_records_mask_errors(
 
 
 def test_without_repair_the_moved_object_is_struck_but_no_subtree_is_rebuilt(pouring_tree: TreeIR) -> None:
-    config = EpisodeConfig(seed=103, interference=1, options=RunOptions(repair=False))
+    config = EpisodeConfig(perception="oracle", seed=103, interference=1, options=RunOptions(repair=False))
     result = run_episode(pouring_tree, config)
     assert result.strikes == 2
     assert result.repairs == 0
@@ -165,7 +165,7 @@ def test_an_episode_whose_physics_diverges_ends_as_a_named_failure(
             raise SimulationUnstableError(self.time_s, 7)
 
     monkeypatch.setattr(Simulation, "step", diverge_at_2_s)
-    result = run_episode(pouring_tree, EpisodeConfig(seed=100))
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=100))
     assert not result.success
     assert result.failure_class == "execution/grasp"
     assert "became unstable" in result.reason and result.sim_time_s == pytest.approx(2.0, abs=0.05)

@@ -14,7 +14,7 @@ from vlbc.runtime.evaluation.evaluate import EvalInterruptedError, EvalReport, e
 
 
 def test_one_and_two_workers_give_identical_per_seed_results(pouring_tree: TreeIR) -> None:
-    base = EpisodeConfig(seed=100)
+    base = EpisodeConfig(perception="oracle", seed=100)
     one = evaluate(pouring_tree, base, trials=2, workers=1, progress=False)
     two = evaluate(pouring_tree, base, trials=2, workers=2, progress=False)
     key = [(e.seed, e.success, e.reason, e.sim_time_s, e.repairs) for e in one.episodes]
@@ -39,7 +39,10 @@ def test_each_finished_episode_is_streamed_and_resume_runs_only_the_missing_seed
 ) -> None:
     install(monkeypatch, fake)
     stream = tmp_path / "out.episodes.jsonl"
-    groups = [(pouring_tree, EpisodeConfig(seed=100)), (pouring_tree, EpisodeConfig(seed=100, setting="ood"))]
+    groups = [
+        (pouring_tree, EpisodeConfig(perception="oracle", seed=100)),
+        (pouring_tree, EpisodeConfig(seed=100, setting="ood")),
+    ]
 
     evaluate_many(groups, trials=2, progress=False, stream=stream)
     lines = [json.loads(line) for line in stream.read_text().splitlines()]
@@ -64,7 +67,12 @@ def test_an_interrupt_keeps_every_finished_episode_and_says_how_to_resume(
     stream = tmp_path / "out.episodes.jsonl"
 
     with pytest.raises(EvalInterruptedError) as error:
-        evaluate_many([(pouring_tree, EpisodeConfig(seed=100))], trials=5, progress=False, stream=stream)
+        evaluate_many(
+            [(pouring_tree, EpisodeConfig(perception="oracle", seed=100))],
+            trials=5,
+            progress=False,
+            stream=stream,
+        )
 
     assert (error.value.finished, error.value.total) == (3, 5)
     assert str(stream) in str(error.value) and "--resume" in str(error.value)
@@ -80,12 +88,21 @@ def test_a_line_cut_short_by_a_kill_is_ignored_on_resume(
 ) -> None:
     install(monkeypatch, fake)
     stream = tmp_path / "out.episodes.jsonl"
-    evaluate_many([(pouring_tree, EpisodeConfig(seed=100))], trials=1, progress=False, stream=stream)
+    evaluate_many(
+        [(pouring_tree, EpisodeConfig(perception="oracle", seed=100))],
+        trials=1,
+        progress=False,
+        stream=stream,
+    )
     stream.write_text(stream.read_text() + '{"format": "vlbc-eval-epis')
     fake.seeds_run.clear()
 
     report = evaluate_many(
-        [(pouring_tree, EpisodeConfig(seed=100))], trials=2, progress=False, stream=stream, resume=True
+        [(pouring_tree, EpisodeConfig(perception="oracle", seed=100))],
+        trials=2,
+        progress=False,
+        stream=stream,
+        resume=True,
     )
 
     assert fake.seeds_run == [101]
@@ -100,7 +117,7 @@ def test_progress_is_one_plain_line_per_episode_when_not_on_a_terminal(
 ) -> None:
     install(monkeypatch, fake)
 
-    evaluate_many([(pouring_tree, EpisodeConfig(seed=100))], trials=2, progress="lines")
+    evaluate_many([(pouring_tree, EpisodeConfig(perception="oracle", seed=100))], trials=2, progress="lines")
 
     err = capsys.readouterr().err.splitlines()
     assert err == [

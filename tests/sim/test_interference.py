@@ -36,13 +36,13 @@ def test_asking_interference_of_a_task_without_disturbances_is_a_named_error(
 ) -> None:
     monkeypatch.setattr(type(make_task("pouring")), "interference", property(lambda self: ()))
     with pytest.raises(NoInterferenceError, match="pouring declares no disturbances") as info:
-        run_episode(pouring_tree, EpisodeConfig(seed=104, interference=1))
+        run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=104, interference=1))
     assert "handover" in info.value.choices
 
 
 @pytest.fixture(scope="module")
 def twice(pouring_tree: TreeIR) -> EpisodeResult:
-    return run_episode(pouring_tree, EpisodeConfig(seed=104, interference=2))
+    return run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=104, interference=2))
 
 
 def test_k_interferences_plan_k_strikes_per_object_and_account_for_each(twice: EpisodeResult) -> None:
@@ -61,5 +61,5 @@ def test_strikes_on_one_object_are_spread_out_and_move_it_4_to_8_cm(twice: Episo
 
 
 def test_without_interference_nothing_is_struck(pouring_tree: TreeIR) -> None:
-    result = run_episode(pouring_tree, EpisodeConfig(seed=104))
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=104))
     assert result.strikes == 0 and result.strikes_skipped == ()

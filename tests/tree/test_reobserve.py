@@ -8,7 +8,7 @@ from vlbc.runtime.tree.context import RunOptions
 
 # Seed 100 with one interference: the mug is moved while the left arm approaches it and the
 # left gripper then closes on nothing (seen with grasp_retries=0 below).
-DISTURBED = EpisodeConfig(seed=100, interference=1)
+DISTURBED = EpisodeConfig(perception="oracle", seed=100, interference=1)
 
 
 def test_a_grasp_that_closed_on_nothing_is_tried_again_and_the_task_succeeds(pouring_tree: TreeIR) -> None:
@@ -20,7 +20,7 @@ def test_a_grasp_that_closed_on_nothing_is_tried_again_and_the_task_succeeds(pou
 
 
 def test_without_retries_the_same_disturbed_grasp_fails_as_a_recovery(pouring_tree: TreeIR) -> None:
-    config = EpisodeConfig(seed=100, interference=1, options=RunOptions(grasp_retries=0))
+    config = EpisodeConfig(perception="oracle", seed=100, interference=1, options=RunOptions(grasp_retries=0))
     result = run_episode(pouring_tree, config)
     assert not result.success
     assert result.failure is not None and "closed on nothing" in result.failure

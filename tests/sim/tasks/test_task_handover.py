@@ -76,7 +76,7 @@ def test_demo_compiles_to_the_declared_skills_with_the_handover_grip_order(hando
 
 
 def test_vlbiman_hands_the_spoon_over_and_places_it_at_a_new_placement(handover_tree: TreeIR) -> None:
-    result = run_episode(handover_tree, EpisodeConfig(seed=100))
+    result = run_episode(handover_tree, EpisodeConfig(perception="oracle", seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None

@@ -98,7 +98,7 @@ def test_demo_compiles_to_grasps_lifts_then_replayed_meet_and_insertion(insertin
 
 
 def test_vlbiman_puts_the_pen_into_the_cup_at_a_new_placement(inserting_tree: TreeIR) -> None:
-    result = run_episode(inserting_tree, EpisodeConfig(seed=100))
+    result = run_episode(inserting_tree, EpisodeConfig(perception="oracle", seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None
@@ -120,7 +120,9 @@ def test_only_compensation_keeps_a_new_placements_approach_off_a_wide_cups_rim(
     # seed 129 (OOD): a wide cup 4 cm off the demo's x; the approach sweeps the left fingers across it.
     # Without retries: the grasp retry would otherwise re-approach the knocked cup and hide Eq. 9's effect.
     options = RunOptions(collision_compensation=compensation, grasp_retries=0)
-    result = run_episode(inserting_tree, EpisodeConfig(seed=129, setting="ood", options=options))
+    result = run_episode(
+        inserting_tree, EpisodeConfig(perception="oracle", seed=129, setting="ood", options=options)
+    )
     assert result.success == compensation, result.reason
     if not compensation:
         assert result.failure_class == "execution/grasp"

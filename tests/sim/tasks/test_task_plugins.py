@@ -179,6 +179,6 @@ def test_the_cli_reports_a_broken_plugin_as_an_error_not_a_traceback(
 def test_eval_workers_load_the_plugin_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv(PLUGIN_ENV_VAR, str(TUTORIAL / "box_lift.py"))
     tree = compile_spec(load_spec(TUTORIAL / "box_lift.yaml"))
-    report = evaluate(tree, EpisodeConfig(seed=100), trials=2, workers=2, progress=False)
+    report = evaluate(tree, EpisodeConfig(perception="oracle", seed=100), trials=2, workers=2, progress=False)
     assert [e.seed for e in report.episodes] == [100, 101]
     assert report.successes == 2

@@ -100,7 +100,13 @@ def test_demo_compiles_to_grasps_lifts_then_replayed_meet_and_push(plugpen_tree:
 
 
 def test_vlbiman_puts_the_cap_on_the_pen_at_a_new_placement(plugpen_tree: TreeIR) -> None:
-    result = run_episode(plugpen_tree, EpisodeConfig(seed=100))
+    result = run_episode(plugpen_tree, EpisodeConfig(perception="oracle", seed=100))
+    assert result.success, result.reason
+
+
+def test_vlbiman_caps_the_pen_under_realistic_perception(plugpen_tree: TreeIR) -> None:
+    # stereo depth: the lying pen and cap get their footprints from their masks on a plane
+    result = run_episode(plugpen_tree, EpisodeConfig(perception="realistic", seed=101))
     assert result.success, result.reason
 
 
@@ -112,7 +118,7 @@ def test_vlbiman_caps_a_novel_tip_bore_or_centre_line_height(
 ) -> None:
     drawn = PlugpenTask().sample_placement(np.random.default_rng(seed), "ood")
     assert (drawn["pen"].variant, drawn["cap"].variant) == (pen, cap)
-    result = run_episode(plugpen_tree, EpisodeConfig(seed=seed, setting="ood"))
+    result = run_episode(plugpen_tree, EpisodeConfig(perception="oracle", seed=seed, setting="ood"))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None

@@ -111,7 +111,7 @@ def test_demo_compiles_to_cup_and_cap_grasps_then_a_two_arm_press(tree: TreeIR) 
 
 
 def test_one_id_episode_presses_the_pump_with_the_cup_under_the_nozzle(tree: TreeIR) -> None:
-    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=100, setting="id"))
     assert result.success, result.reason
     assert result.failure is None
 
@@ -120,5 +120,5 @@ def test_one_id_episode_presses_the_pump_with_the_cup_under_the_nozzle(tree: Tre
 def test_vlbiman_presses_a_pump_of_novel_height(tree: TreeIR, seed: int, pump: str) -> None:
     drawn = PressingTask().sample_placement(np.random.default_rng(seed), "ood")
     assert drawn["pump"].variant == pump  # its head and nozzle 4 cm lower / higher than the demo's
-    result = run_episode(tree, EpisodeConfig(seed=seed, setting="ood"))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=seed, setting="ood"))
     assert result.success, result.reason

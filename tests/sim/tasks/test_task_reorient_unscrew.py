@@ -126,7 +126,9 @@ def test_cap_demo_anchor_is_carried_with_the_bottle_stood_up() -> None:
 
 def test_ood_episode_on_a_short_bottle_stands_it_up_and_unscrews_the_cap() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=101, setting="ood"))  # seed 101: the short bottle
+    result = run_episode(
+        tree, EpisodeConfig(perception="oracle", seed=101, setting="ood")
+    )  # seed 101: the short bottle
     assert result.success, result.reason
 
 
@@ -136,16 +138,20 @@ def test_ood_episode_on_a_short_bottle_stands_it_up_and_unscrews_the_cap() -> No
 )
 def test_ood_episode_on_a_tall_bottle_stands_it_up_and_unscrews_the_cap() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=106, setting="ood"))  # seed 106: the tall bottle
+    result = run_episode(
+        tree, EpisodeConfig(perception="oracle", seed=106, setting="ood")
+    )  # seed 106: the tall bottle
     assert result.success, result.reason
 
 
 def test_replay_on_a_new_placement_fails() -> None:
     tree = compile_spec(load_spec(SPEC))
-    assert not run_episode(tree, EpisodeConfig(seed=100, setting="id", method="replay")).success
+    assert not run_episode(
+        tree, EpisodeConfig(perception="oracle", seed=100, setting="id", method="replay")
+    ).success
 
 
 def test_one_id_episode_stands_the_bottle_up_and_unscrews_the_cap() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=100, setting="id"))
     assert result.success, result.reason

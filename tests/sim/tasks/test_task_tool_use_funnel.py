@@ -110,7 +110,7 @@ def test_demo_compiles_to_grasps_a_placement_on_the_bottle_and_a_pour(funnel_tre
 
 
 def test_vlbiman_puts_the_funnel_on_the_bottle_and_pours_through_it(funnel_tree: TreeIR) -> None:
-    result = run_episode(funnel_tree, EpisodeConfig(seed=100))
+    result = run_episode(funnel_tree, EpisodeConfig(perception="oracle", seed=100))
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None

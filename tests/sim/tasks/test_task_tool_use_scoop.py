@@ -187,5 +187,5 @@ def test_recorded_demo_lifts_beads_on_the_head_and_ends_with_them_in_the_target(
     strict=False,
 )
 def test_vlbiman_scoops_beads_into_the_target_bowl(scoop_tree: TreeIR) -> None:
-    result = run_episode(scoop_tree, EpisodeConfig(seed=100))
+    result = run_episode(scoop_tree, EpisodeConfig(perception="oracle", seed=100))
     assert result.success, result.reason

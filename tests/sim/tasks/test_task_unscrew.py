@@ -154,17 +154,17 @@ def test_demo_compiles_to_the_expected_skills() -> None:
 def test_ood_episodes_on_a_short_and_a_tall_bottle_unscrew_the_cap() -> None:
     tree = compile_spec(load_spec(SPEC))
     for seed in (101, 106):  # seed 101: the short bottle; 106: the tall one
-        result = run_episode(tree, EpisodeConfig(seed=seed, setting="ood"))
+        result = run_episode(tree, EpisodeConfig(perception="oracle", seed=seed, setting="ood"))
         assert result.success, (seed, result.reason)
 
 
 def test_replay_on_a_new_placement_fails() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=100, setting="id", method="replay"))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=100, setting="id", method="replay"))
     assert not result.success
 
 
 def test_one_id_episode_unscrews_the_cap() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=100, setting="id"))
     assert result.success, result.reason

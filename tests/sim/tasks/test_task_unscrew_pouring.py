@@ -113,13 +113,15 @@ def test_ood_placements_use_novel_bottles_and_mugs() -> None:
 
 def test_one_id_episode_unscrews_and_pours() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=100, setting="id"))
+    result = run_episode(tree, EpisodeConfig(perception="oracle", seed=100, setting="id"))
     assert result.success, result.reason
 
 
 def test_ood_episode_on_a_short_bottle_unscrews_and_pours() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=102, setting="ood"))  # seed 102: the short bottle
+    result = run_episode(
+        tree, EpisodeConfig(perception="oracle", seed=102, setting="ood")
+    )  # seed 102: the short bottle
     assert result.success, result.reason
 
 
@@ -129,13 +131,17 @@ def test_ood_episode_on_a_short_bottle_unscrews_and_pours() -> None:
 )
 def test_ood_episode_on_a_tall_bottle_unscrews_and_pours() -> None:
     tree = compile_spec(load_spec(SPEC))
-    result = run_episode(tree, EpisodeConfig(seed=104, setting="ood"))  # seed 104: the tall bottle
+    result = run_episode(
+        tree, EpisodeConfig(perception="oracle", seed=104, setting="ood")
+    )  # seed 104: the tall bottle
     assert result.success, result.reason
 
 
 def test_replay_on_a_new_placement_fails() -> None:
     tree = compile_spec(load_spec(SPEC))
-    assert not run_episode(tree, EpisodeConfig(seed=100, setting="id", method="replay")).success
+    assert not run_episode(
+        tree, EpisodeConfig(perception="oracle", seed=100, setting="id", method="replay")
+    ).success
 
 
 def test_mug_stands_on_the_camera_side_clear_of_the_left_hand() -> None:
