@@ -184,7 +184,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from vlbc.compiler.compile import compile_spec
     from vlbc.compiler.spec_loader import load_spec
     from vlbc.runtime.evaluation.episode import METHODS, PERCEPTION_MODES
-    from vlbc.runtime.evaluation.evaluate import EvalInterruptedError, check_cell, evaluate_many
+    from vlbc.runtime.evaluation.evaluate import EvalInterruptedError, check_cell, eval_json, evaluate_many
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
     stream = _stream_path(args)
@@ -231,17 +231,21 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     records = [r.to_json() for r in reports]
     n_episodes = sum(len(r.episodes) for r in reports)
     print(f"{n_episodes} episodes in {elapsed_s:.0f} s wall with {args.workers} worker(s)")
-    _report(records, args)
+    _report(records, args, eval_json(records))
     return EXIT_OK
 
 
-def _report(records: list[dict[str, object]], args: argparse.Namespace) -> None:
+def _report(
+    records: list[dict[str, object]], args: argparse.Namespace, document: dict[str, object] | None = None
+) -> None:
+    """Print the tables of ``records``; write ``document`` (the eval JSON) and the CSV/markdown asked for."""
     from vlbc.runtime.evaluation import report
 
     tables = f"{report.success_table(records)}\n\nFailures by class:\n\n{report.failure_table(records)}\n"
     print()
     print(tables)
-    _write(getattr(args, "json", None), json.dumps(records[0] if len(records) == 1 else records, indent=1))
+    if document is not None:
+        _write(args.json, json.dumps(document, indent=1))
     _write(args.csv, report.episodes_csv(records))
     _write(args.markdown, tables)
 
@@ -253,7 +257,6 @@ def _cmd_table(args: argparse.Namespace) -> int:
         if path:
             check_output_path(path)
     records = [record for path in args.results for record in read_results(Path(path))]
-    args.json = None
     _report(latest_records(records), args)
     return EXIT_OK
 

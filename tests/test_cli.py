@@ -201,7 +201,7 @@ def test_eval_whose_stdout_reader_went_away_still_writes_its_results(
     os.close(write_end)
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr
-    assert json.loads(out.read_text())["trials"] == 2
+    assert json.loads(out.read_text())["cells"][0]["trials"] == 2
 
 
 def test_table_of_a_spec_or_of_unrelated_json_exits_2_naming_the_file(
@@ -209,6 +209,8 @@ def test_table_of_a_spec_or_of_unrelated_json_exits_2_naming_the_file(
 ) -> None:
     (in_tmp / "other.json").write_text(json.dumps({"name": "not a result"}))
     (in_tmp / "spec.json").write_text("version: 1\ntask: pouring\n")
+    (in_tmp / "future.json").write_text(json.dumps({"schema_version": 3, "cells": []}))
+    (in_tmp / "number.json").write_text("7")
 
     assert main(["table", str(pouring_spec_path)]) == 2
     assert "this is a task spec" in capsys.readouterr().err
@@ -216,6 +218,36 @@ def test_table_of_a_spec_or_of_unrelated_json_exits_2_naming_the_file(
     assert "other.json: not an eval result: the record lacks task" in capsys.readouterr().err
     assert main(["table", "spec.json"]) == 2
     assert "spec.json: not an eval result: invalid JSON at 1:1" in capsys.readouterr().err
+    assert main(["table", "future.json"]) == 2
+    assert "future.json: not an eval result: schema_version 3 is not one this vlbc reads" in (
+        capsys.readouterr().err
+    )
+    assert main(["table", "number.json"]) == 2
+    assert 'number.json: not an eval result: it is a JSON int, expected an object {"schema_version": 2' in (
+        capsys.readouterr().err
+    )
+
+
+@pytest.mark.parametrize("settings", ["id", "id,ood"])
+def test_the_eval_json_has_one_shape_for_one_cell_or_many_and_table_reads_it(
+    in_tmp: Path,
+    pouring_spec_path: Path,
+    fake_episodes: FakeEpisodes,
+    capsys: pytest.CaptureFixture[str],
+    settings: str,
+) -> None:
+    args = ["eval", str(pouring_spec_path), "--trials", "2", "--seed", "100", "--setting", settings]
+    assert main([*args, "--json", "out.json", "--quiet"]) == 0
+    capsys.readouterr()
+
+    document = json.loads((in_tmp / "out.json").read_text())
+
+    assert set(document) == {"schema_version", "cells"} and document["schema_version"] == 2
+    assert [(c["task"], c["setting"], c["trials"], c["successes"]) for c in document["cells"]] == [
+        ("pouring", setting, 2, 1) for setting in settings.split(",")
+    ]
+    assert main(["table", "out.json"]) == 0
+    assert "| pouring | 1/2 |" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
@@ -289,7 +321,8 @@ def test_an_interrupted_eval_says_where_its_episodes_are_and_resume_finishes_it(
     fake = install(monkeypatch, FakeEpisodes())
     assert main([*args, "--resume", "--quiet"]) == 0
     assert fake.seeds_run == [102]
-    assert [e["seed"] for e in json.loads((in_tmp / "out.json").read_text())["episodes"]] == [100, 101, 102]
+    cells = json.loads((in_tmp / "out.json").read_text())["cells"]
+    assert [e["seed"] for e in cells[0]["episodes"]] == [100, 101, 102]
     assert "[1/" not in capsys.readouterr().err  # --quiet: no progress
 
 

@@ -25,6 +25,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.evaluation.environment import environment
 from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult, run_episode
+from vlbc.runtime.evaluation.report import EVAL_SCHEMA_VERSION
 
 Progress = Literal["bar", "lines", "none"]
 """How :func:`evaluate_many` shows progress on stderr: a tqdm bar, one line per episode, or nothing."""
@@ -140,8 +141,9 @@ class EvalReport:
         return int(sum(bool(e.success) for e in self.episodes))
 
     def to_json(self) -> dict[str, object]:
-        """The eval JSON: ``{task, setting, method, interference, perception, options, trials, successes,
-        environment, episodes}``; ``environment`` is :func:`.environment.environment`'s object."""
+        """One cell of the eval JSON (:func:`eval_json`): ``{task, setting, method, interference,
+        perception, options, trials, successes, environment, episodes}``; ``environment`` is
+        :func:`.environment.environment`'s object, each episode :meth:`EpisodeRecord.summary`."""
         return {
             **cell_of(self.task, self.config),
             "trials": len(self.episodes),
@@ -149,6 +151,18 @@ class EvalReport:
             "environment": environment(),
             "episodes": [e.summary() for e in self.episodes],
         }
+
+
+def eval_json(cells: Sequence[Mapping[str, object]]) -> dict[str, object]:
+    """The eval JSON ``vlbc eval --json`` writes, of one shape for any number of cells.
+
+    Args:
+        cells: each group's :meth:`EvalReport.to_json`.
+
+    Returns:
+        ``{"schema_version": 2, "cells": [cell, ...]}`` (:data:`.report.EVAL_SCHEMA_VERSION`).
+    """
+    return {"schema_version": EVAL_SCHEMA_VERSION, "cells": [dict(cell) for cell in cells]}
 
 
 def cell_of(task: str, config: EpisodeConfig) -> dict[str, Any]:

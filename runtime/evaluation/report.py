@@ -1,7 +1,7 @@
 """Eval reports: the paper's Table B layout, failure classes and CSV, from eval JSON records.
 
-Every function takes the JSON records that ``vlbc eval --json`` writes (one per task ×
-setting × method group), so tables can be rebuilt from saved results with ``vlbc table``.
+Every function takes the cells of the eval JSON that ``vlbc eval --json`` writes (one per
+task × setting × method group), so tables can be rebuilt from saved results with ``vlbc table``.
 """
 
 from __future__ import annotations
@@ -27,8 +27,13 @@ _FLAGS = {
 }
 
 
+EVAL_SCHEMA_VERSION = 2
+"""The version of the eval JSON ``vlbc eval --json`` writes: ``{"schema_version": 2, "cells": [...]}``.
+
+Version 1 (before it) was one cell object for a single cell, else a list of cells;
+:func:`read_results` reads both."""
 RECORD_KEYS = ("task", "setting", "method", "trials", "successes", "episodes")
-"""The keys every eval JSON record has (``vlbc table`` needs them)."""
+"""The keys every cell of an eval JSON has (``vlbc table`` needs them)."""
 EPISODE_KEYS = ("seed", "success", "repairs", "sim_time_s", "wall_s", "reason")
 
 
@@ -47,11 +52,14 @@ class ResultsFileError(VlbcError):
 
 
 def read_results(path: Path) -> list[Record]:
-    """The eval records of a file written by ``vlbc eval --json`` (one record or a list of them).
+    """The cells of an eval JSON written by ``vlbc eval --json``.
+
+    Reads the current shape (``{"schema_version": 2, "cells": [...]}``) and the version-1
+    shapes the older results files have (one cell object, or a list of cells).
 
     Raises:
-        ResultsFileError: missing, unreadable, not JSON (a spec, a trace), or records without
-            the :data:`RECORD_KEYS`.
+        ResultsFileError: missing, unreadable, not JSON (a spec, a trace), another schema
+            version, or cells without the :data:`RECORD_KEYS`.
     """
     if path.suffix in (".yaml", ".yml", ".vlb"):
         raise ResultsFileError(str(path), "this is a task spec (run `vlbc eval` on it first)")
@@ -65,22 +73,49 @@ def read_results(path: Path) -> list[Record]:
         raise ResultsFileError(str(path), "nested too deeply") from None
     except json.JSONDecodeError as exc:
         raise ResultsFileError(str(path), f"invalid JSON at {exc.lineno}:{exc.colno} ({exc.msg})") from None
-    records = data if isinstance(data, list) else [data]
-    for i, record in enumerate(records):
-        where = f"record {i}" if isinstance(data, list) else "the record"
-        if not isinstance(record, dict):
-            raise ResultsFileError(
-                str(path), f"{where} is a JSON {type(record).__name__}, expected an object"
-            )
-        missing = [k for k in RECORD_KEYS if k not in record]
-        if missing:
-            raise ResultsFileError(str(path), f"{where} lacks {', '.join(missing)}")
-        episodes = record["episodes"]
-        if not isinstance(episodes, list) or any(
-            not isinstance(e, dict) or any(k not in e for k in EPISODE_KEYS) for e in episodes
-        ):
-            raise ResultsFileError(str(path), f"{where}: episodes need {', '.join(EPISODE_KEYS)}")
-    return records
+    cells = _cells(str(path), data)
+    for where, cell in cells:
+        _check_cell(str(path), where, cell)
+    return [cell for _, cell in cells]
+
+
+def _cells(path: str, data: object) -> list[tuple[str, Any]]:
+    """The cells of a parsed eval JSON of any known shape, each with how a message names it."""
+    if isinstance(data, list):
+        return [(f"cell {i}", cell) for i, cell in enumerate(data)]
+    if not isinstance(data, dict):
+        raise ResultsFileError(
+            path,
+            f'it is a JSON {type(data).__name__}, expected an object {{"schema_version":'
+            f' {EVAL_SCHEMA_VERSION}, "cells": [...]}}',
+        )
+    if "schema_version" not in data and "cells" not in data:
+        return [("the record", data)]  # version 1: a single cell
+    version = data.get("schema_version")
+    if version != EVAL_SCHEMA_VERSION:
+        raise ResultsFileError(
+            path,
+            f"schema_version {version!r} is not one this vlbc reads (valid: {EVAL_SCHEMA_VERSION},"
+            " or the older single cell or list of cells)",
+        )
+    cells = data.get("cells")
+    if not isinstance(cells, list):
+        raise ResultsFileError(path, f"'cells' is a JSON {type(cells).__name__}, expected a list of cells")
+    return [(f"cell {i}", cell) for i, cell in enumerate(cells)]
+
+
+def _check_cell(path: str, where: str, cell: object) -> None:
+    """Refuse a cell without the :data:`RECORD_KEYS` or with episodes without the :data:`EPISODE_KEYS`."""
+    if not isinstance(cell, dict):
+        raise ResultsFileError(path, f"{where} is a JSON {type(cell).__name__}, expected an object")
+    missing = [k for k in RECORD_KEYS if k not in cell]
+    if missing:
+        raise ResultsFileError(path, f"{where} lacks {', '.join(missing)}")
+    episodes = cell["episodes"]
+    if not isinstance(episodes, list) or any(
+        not isinstance(e, dict) or any(k not in e for k in EPISODE_KEYS) for e in episodes
+    ):
+        raise ResultsFileError(path, f"{where}: episodes need {', '.join(EPISODE_KEYS)}")
 
 
 def column(record: Record) -> str:

@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
+import pytest
+
 from vlbc.runtime.evaluation import report
+from vlbc.runtime.evaluation.evaluate import eval_json
+
+RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results"
 
 
 def _record(task: str, setting: str, method: str, outcomes: list[str | None], **options: object) -> dict:
@@ -75,3 +83,48 @@ def test_a_column_without_grasp_retries_is_its_own_column() -> None:
     assert report.column(full) == "vlbiman · ID"
     assert report.column(no_retry) == "vlbiman, no grasp retry · ID"
     assert len(report.latest_records([full, no_retry])) == 2
+
+
+def test_the_current_eval_json_reads_back_as_its_cells(tmp_path: Path) -> None:
+    path = tmp_path / "out.json"
+    path.write_text(json.dumps(eval_json(RECORDS[:2])))
+
+    assert report.read_results(path) == RECORDS[:2]
+
+
+def test_the_shipped_results_files_of_the_older_shapes_still_load() -> None:
+    cells = report.read_results(RESULTS / "table_b" / "pouring.json")  # a list of cells
+    single = report.read_results(RESULTS / "unpinned" / "pouring_id_vlbiman.json")  # one cell
+
+    assert [(c["setting"], c["method"], c["successes"], c["trials"]) for c in cells] == [
+        ("id", "vlbiman", 25, 25),
+        ("ood", "vlbiman", 25, 25),
+        ("id", "replay", 3, 25),
+        ("ood", "replay", 0, 25),
+    ]
+    assert [(c["task"], c["setting"], c["successes"], len(c["episodes"])) for c in single] == [
+        ("pouring", "id", 25, 25)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("document", "problem"),
+    [
+        ({"schema_version": 1, "cells": []}, "schema_version 1 is not one this vlbc reads (valid: 2"),
+        ({"cells": []}, "schema_version None is not one this vlbc reads"),
+        ({"schema_version": 2, "cells": {"task": "pouring"}}, "'cells' is a JSON dict, expected a list"),
+        ({"schema_version": 2, "cells": [RECORDS[0], 3]}, "cell 1 is a JSON int, expected an object"),
+        ({"schema_version": 2, "cells": [{"task": "pouring"}]}, "cell 0 lacks setting, method"),
+        ("results", "it is a JSON str, expected an object"),
+    ],
+)
+def test_any_other_json_is_a_named_error_naming_the_file(
+    tmp_path: Path, document: object, problem: str
+) -> None:
+    path = tmp_path / "odd.json"
+    path.write_text(json.dumps(document))
+
+    with pytest.raises(report.ResultsFileError) as error:
+        report.read_results(path)
+
+    assert str(error.value).startswith(f"{path}: not an eval result: {problem}")
