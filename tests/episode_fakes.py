@@ -17,7 +17,10 @@ from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult
 
 @dataclass
 class FakeEpisodes:
-    """Replaces ``run_episode``: even seeds succeed; ``interrupt_at`` raises Ctrl-C at that seed."""
+    """Replaces ``run_episode``: even seeds succeed; ``interrupt_at`` raises Ctrl-C at that seed.
+
+    Its predicate's one metric, ``fake_fraction``, is the seed / 1000.
+    """
 
     interrupt_at: int | None = None
     seeds_run: list[int] = field(default_factory=list)
@@ -39,6 +42,7 @@ class FakeEpisodes:
             failure=None,
             repair_log=(),
             interference_log=(),
+            metrics={"fake_fraction": config.seed / 1000},
         )
 
 

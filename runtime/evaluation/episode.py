@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
 
@@ -64,7 +64,12 @@ class EpisodeConfig:
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """The judged outcome of one episode."""
+    """The judged outcome of one episode.
+
+    ``metrics`` are the quantities the task's success predicate measured
+    (:attr:`~vlbc.runtime.sim.tasks.base.Outcome.metrics`, e.g. ``fraction_in_mug``); empty
+    when nothing was judged (the physics diverged).
+    """
 
     seed: int
     success: bool
@@ -79,6 +84,7 @@ class EpisodeResult:
     interference_log: tuple[InterferenceEvent, ...]
     mask_errors: Mapping[str, int] = field(default_factory=dict)
     strikes_skipped: tuple[InterferenceEvent, ...] = ()
+    metrics: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def strikes(self) -> int:
@@ -102,6 +108,7 @@ class EpisodeResult:
             "interference_log": [asdict(e) for e in self.interference_log],
             "strikes_skipped": [asdict(e) for e in self.strikes_skipped],
             "mask_errors": dict(self.mask_errors),
+            "metrics": {name: float(value) for name, value in self.metrics.items()},
         }
 
 
@@ -321,7 +328,8 @@ def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
     failure_class = None if outcome.success else classify_failure(ep, status)
     success = bool(outcome.success)
-    return _result(ep, success, reason, failure_class, status.name, failure, ep.sim.time_s, wall0)
+    result = _result(ep, success, reason, failure_class, status.name, failure, ep.sim.time_s, wall0)
+    return replace(result, metrics={name: float(value) for name, value in outcome.metrics.items()})
 
 
 def _result(

@@ -22,6 +22,7 @@ from vlbc.runtime.evaluation.episode import (
 from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.robot.protocol import Robot
 from vlbc.runtime.sim.physics import PrivilegedAccessError, Simulation, SimulationUnstableError
+from vlbc.runtime.sim.tasks.pouring import PouringTask
 from vlbc.runtime.tree.context import RunOptions
 
 RUNTIME = Path(__file__).resolve().parents[2] / "runtime"
@@ -35,6 +36,19 @@ def test_vlbiman_pours_most_water_into_the_mug_at_a_new_placement(pouring_tree: 
     assert result.success, result.reason
     assert result.tree_status == "SUCCESS"
     assert result.failure is None
+
+
+def test_the_result_carries_the_predicates_metrics_of_a_cut_short_episode(
+    pouring_tree: TreeIR, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(PouringTask, "time_limit_s", 0.6)  # the tree is cut off before it pours
+    monkeypatch.setattr(PouringTask, "settle_s", 0.1)
+
+    result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=100))
+
+    assert not result.success and "time limit" in result.reason
+    assert result.metrics == {"fraction_in_mug": 0.0}
+    assert result.summary()["metrics"] == {"fraction_in_mug": 0.0}
 
 
 def test_runtime_reads_no_object_state_from_the_simulator(

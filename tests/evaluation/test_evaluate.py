@@ -124,3 +124,18 @@ def test_progress_is_one_plain_line_per_episode_when_not_on_a_terminal(
         "[1/2] pouring seed 100 ok   0.0s  fake: placed",
         "[2/2] pouring seed 101 FAIL 0.0s  fake: dropped",
     ]
+
+
+def test_each_episode_record_carries_the_predicates_metrics_in_the_report_and_the_stream(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, pouring_tree: TreeIR, fake: FakeEpisodes
+) -> None:
+    install(monkeypatch, fake)
+    stream = tmp_path / "out.episodes.jsonl"
+
+    groups = [(pouring_tree, EpisodeConfig(perception="oracle", seed=100))]
+
+    [report] = evaluate_many(groups, trials=2, progress=False, stream=stream)
+
+    streamed = [json.loads(line)["episode"]["metrics"] for line in stream.read_text().splitlines()]
+    in_json = [e["metrics"] for e in report.to_json()["episodes"]]  # type: ignore[attr-defined]
+    assert streamed == in_json == [{"fake_fraction": 0.1}, {"fake_fraction": 0.101}]
