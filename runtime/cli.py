@@ -112,12 +112,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from vlbc.runtime.debug.trace import TraceRecorder, TraceSink
     from vlbc.runtime.debug.video import VideoRecorder
     from vlbc.runtime.evaluation.episode import METHODS, PERCEPTION_MODES, EpisodeObserver, run_episode
-    from vlbc.runtime.evaluation.evaluate import check_cell
+    from vlbc.runtime.evaluation.evaluate import check_cell, run_record
     from vlbc.runtime.sim.tasks.base import SETTINGS
 
     if args.rerun:
         require_rerun()  # a missing extra is reported before anything is loaded
-    for path in (args.video, args.trace, args.rerun):
+    for path in (args.video, args.trace, args.rerun, args.json):
         if path:
             check_output_path(path)
     _choices(args.setting, SETTINGS, "--setting")
@@ -134,7 +134,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"running {tree.task} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
         flush=True,
     )
-    result = run_episode(tree, _config(args, args.seed), observers=observers)
+    config = _config(args, args.seed)
+    result = run_episode(tree, config, observers=observers)
     for event in result.interference_log:
         offset = [round(v, 3) for v in event.offset_m]
         print(f"interference at {event.time_s:.2f} s: {event.body} moved by {offset} m")
@@ -150,6 +151,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"wrote {trace.path} ({trace.n_records} records; `vlbc view {trace.path}` replays it)")
     if args.rerun:
         print(f"wrote {args.rerun} (a Rerun recording; `rerun {args.rerun}` opens it)")
+    _write(args.json, json.dumps(run_record(tree.task, config, result), indent=1))
     verdict = "SUCCESS" if result.success else "FAILURE"
     print(f"{verdict}: {result.reason} [{result.sim_time_s:.1f} s simulated, {result.wall_s:.1f} s wall]")
     return EXIT_OK if result.success else EXIT_TASK_FAILED
@@ -393,6 +395,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trace", help="write a JSON Lines trace of the episode (for `vlbc view`)")
     p.add_argument(
         "--rerun", metavar="FILE", help="write a Rerun .rrd recording (needs: pip install 'vlbc[rerun]')"
+    )
+    p.add_argument(
+        "--json",
+        metavar="FILE",
+        help="write the episode's record as JSON: its config and the record an eval JSON holds for it",
     )
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_run)

@@ -123,6 +123,30 @@ def test_run_of_a_spec_compiles_it_on_the_fly(
     assert fake_episodes.seeds_run == [100]
 
 
+def test_run_writes_the_episodes_record_with_its_config_as_eval_records_it(
+    in_tmp: Path, pouring_spec_path: Path, fake_episodes: FakeEpisodes, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = ["--seed", "101", "--setting", "ood", "--grasp-retries", "2"]
+    assert main(["run", str(pouring_spec_path), *config, "--json", "out/run.json"]) == 1
+    assert "wrote out/run.json" in capsys.readouterr().out
+    assert main(["eval", str(pouring_spec_path), *config, "--trials", "1", "--json", "eval.json"]) == 0
+
+    record = json.loads((in_tmp / "out" / "run.json").read_text())
+    [cell] = json.loads((in_tmp / "eval.json").read_text())["cells"]
+
+    assert (record["task"], record["setting"], record["method"], record["perception"]) == (
+        "pouring",
+        "ood",
+        "vlbiman",
+        "realistic",
+    )
+    assert (record["seed"], record["options"]["grasp_retries"], record["interference"]) == (101, 2, 0)
+    assert (record["success"], record["metrics"]) == (False, {"fake_fraction": 0.101})
+    assert {k: record[k] for k in cell["episodes"][0]} == cell["episodes"][0]
+    assert all(record[k] == cell[k] for k in ("options", "environment"))
+    assert sorted(p.name for p in (in_tmp / "out").iterdir()) == ["run.json"]  # no partial file left
+
+
 def test_show_of_a_spec_compiles_it_on_the_fly(
     pouring_spec_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -148,6 +172,7 @@ def test_grasp_retries_reach_the_run_options(pouring_spec_path: Path) -> None:
         ["eval", "{spec}", "--trials", "1", "--seed", "100", "--markdown", "afile/tables.md"],
         ["run", "{spec}", "--seed", "100", "--video", "afile/run.mp4"],
         ["run", "{spec}", "--seed", "100", "--trace", "afile/run.jsonl"],
+        ["run", "{spec}", "--seed", "100", "--json", "afile/run.json"],
     ],
 )
 def test_an_unwritable_output_path_exits_2_before_any_work(

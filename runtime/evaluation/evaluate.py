@@ -177,6 +177,22 @@ def cell_of(task: str, config: EpisodeConfig) -> dict[str, Any]:
     }
 
 
+def run_record(task: str, config: EpisodeConfig, result: EpisodeResult) -> dict[str, object]:
+    """The JSON record of ``vlbc run --json``: one episode's eval record with its config.
+
+    Args:
+        task: the tree's task.
+        config: the episode's config.
+        result: the judged episode.
+
+    Returns:
+        :func:`cell_of`'s keys (task, setting, method, interference, perception, options),
+        then the episode's record as an eval JSON holds it (:meth:`EpisodeResult.summary`,
+        seed first), then ``environment``.
+    """
+    return {**cell_of(task, config), **EpisodeRecord.of(result).summary(), "environment": environment()}
+
+
 def _cell_key(cell: Mapping[str, Any]) -> str:
     return json.dumps(cell, sort_keys=True)
 
