@@ -1,6 +1,7 @@
 """The ``vlbc`` command line: compile, run, eval, table, show, fmt, check, view, schema, demo.
 
-Exit codes: 0 the task succeeded (eval: it ran), 1 the task failed, 2 bad input.
+Exit codes: 0 the task succeeded (eval: it ran; demo record: the teacher's run succeeded),
+1 the task failed, 2 bad input.
 """
 
 from __future__ import annotations
@@ -289,15 +290,25 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 def _cmd_demo_record(args: argparse.Namespace) -> int:
     from vlbc.compiler.demo import save_demo
     from vlbc.robots.description import load_robot
-    from vlbc.runtime.sim.demo_recorder import record_demo
+    from vlbc.runtime.sim.demo_recorder import record_judged_demo
     from vlbc.runtime.sim.tasks.registry import make_task
 
     check_output_path(args.output)
     task = make_task(args.task)
-    demo = record_demo(task, load_robot(args.robot), task.demo_script)
+    judged = record_judged_demo(task, load_robot(args.robot), task.demo_script)
+    demo, outcome = judged.demo, judged.outcome
     save_demo(Path(args.output), demo)
+    print(f"teacher: {'SUCCESS' if outcome.success else 'FAILURE'}: {outcome.reason}")
     print(f"wrote {args.output}: {demo.n_frames} frames, {demo.duration_s:.1f} s at {demo.fps:g} FPS")
-    return EXIT_OK
+    if outcome.success:
+        return EXIT_OK
+    print(
+        f"error: the teacher's own run fails {task.name}'s success predicate; the demo was written to"
+        f" {args.output} all the same, but a tree compiled from it imitates a failure: fix the teacher's"
+        " script",
+        file=sys.stderr,
+    )
+    return EXIT_TASK_FAILED
 
 
 def _int_at_least(minimum: int) -> Any:

@@ -1,4 +1,4 @@
-"""Shared fixtures: the shipped pouring spec, its demo and its compiled tree."""
+"""Shared fixtures: the shipped pouring spec, its demo and its compiled tree; the tutorial's task."""
 
 from __future__ import annotations
 
@@ -14,9 +14,12 @@ from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.spec_loader import LoadedSpec, load_spec
 from vlbc.compiler.tree_ir import TreeIR
+from vlbc.runtime.sim.tasks import registry
+from vlbc.runtime.sim.tasks.base import Task
 
 REPO = Path(__file__).resolve().parents[1]
 POURING_SPEC = REPO / "specs" / "pouring.yaml"
+TUTORIAL_TASK = REPO / "docs" / "tutorial" / "box_lift" / "box_lift.py"
 
 
 @pytest.fixture(scope="session")
@@ -37,3 +40,13 @@ def pouring_demo(pouring_spec: LoadedSpec) -> Demo:
 @pytest.fixture(scope="session")
 def pouring_tree(pouring_spec: LoadedSpec) -> TreeIR:
     return compile_spec(pouring_spec)
+
+
+@pytest.fixture()
+def box_lift(monkeypatch: pytest.MonkeyPatch) -> Task:
+    """The tutorial's task, registered through VLBC_TASKS as the tutorial does it."""
+    monkeypatch.setattr(registry, "_FACTORIES", dict(registry._FACTORIES))
+    monkeypatch.setattr(registry, "_ORIGINS", dict(registry._ORIGINS))
+    monkeypatch.setattr(registry, "_LOADED_PLUGINS", {})
+    monkeypatch.setenv(registry.PLUGIN_ENV_VAR, str(TUTORIAL_TASK))
+    return registry.make_task("box_lift")

@@ -11,13 +11,18 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from episode_fakes import FakeEpisodes, install
 
-from vlbc.compiler.demo import Demo, save_demo
+from vlbc.compiler.demo import Demo, load_demo, save_demo
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.cli import main
+from vlbc.runtime.sim import demo_recorder
+from vlbc.runtime.sim.tasks.base import Outcome, Task
 from vlbc.runtime.sim.tasks.registry import make_task
+
+TUTORIAL_DEMO = Path(__file__).resolve().parents[1] / "docs" / "tutorial" / "box_lift" / "box_lift_demo.npz"
 
 
 @pytest.fixture()
@@ -323,6 +328,35 @@ def test_ood_on_a_task_without_novel_instances_exits_2_before_any_episode(
     assert "task 'pouring' has no novel (OOD) instance of bottle, mug" in err
     assert "valid settings for this task: id" in err
     assert fake_episodes.seeds_run == []
+
+
+def test_demo_record_prints_the_verdict_of_the_tasks_predicate_on_the_teachers_run(
+    in_tmp: Path, box_lift: Task, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["demo", "record", "box_lift", "-o", "box_lift_demo.npz"]) == 0
+
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("teacher: SUCCESS: box lifted: centre ")
+    assert out[1].startswith("wrote box_lift_demo.npz: ")
+    recorded, shipped = load_demo(in_tmp / "box_lift_demo.npz"), load_demo(TUTORIAL_DEMO)
+    assert recorded.n_frames == shipped.n_frames
+    for arm in ("left", "right"):
+        np.testing.assert_allclose(recorded.ee_pos_m[arm], shipped.ee_pos_m[arm], atol=1e-3)
+
+
+def test_a_failing_teacher_is_exit_1_with_the_verdict_and_its_demo_is_still_written(
+    in_tmp: Path, monkeypatch: pytest.MonkeyPatch, pouring_demo: Demo, capsys: pytest.CaptureFixture[str]
+) -> None:
+    verdict = Outcome(False, "fake: 3/50 particles in the mug", {"fraction_in_mug": 0.06})
+    judged = demo_recorder.JudgedDemo(pouring_demo, verdict)
+    monkeypatch.setattr(demo_recorder, "record_judged_demo", lambda *_, **__: judged)
+
+    assert main(["demo", "record", "pouring", "-o", "demo.npz"]) == 1
+
+    captured = capsys.readouterr()
+    assert captured.out.splitlines()[0] == "teacher: FAILURE: fake: 3/50 particles in the mug"
+    assert "fails pouring's success predicate; the demo was written to demo.npz" in captured.err
+    assert load_demo(in_tmp / "demo.npz").n_frames == pouring_demo.n_frames
 
 
 def test_version_prints_the_installed_version(capsys: pytest.CaptureFixture[str]) -> None:

@@ -13,20 +13,9 @@ from vlbc.compiler.geometry import make_transform, rot_x
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
-from vlbc.runtime.sim.tasks import registry
 from vlbc.runtime.sim.tasks.base import Task
 
 TUTORIAL = Path(__file__).resolve().parents[1] / "docs" / "tutorial" / "box_lift"
-
-
-@pytest.fixture()
-def box_lift(monkeypatch: pytest.MonkeyPatch) -> Task:
-    """The tutorial's task, registered through VLBC_TASKS as the tutorial does it."""
-    monkeypatch.setattr(registry, "_FACTORIES", dict(registry._FACTORIES))
-    monkeypatch.setattr(registry, "_ORIGINS", dict(registry._ORIGINS))
-    monkeypatch.setattr(registry, "_LOADED_PLUGINS", {})
-    monkeypatch.setenv(registry.PLUGIN_ENV_VAR, str(TUTORIAL / "box_lift.py"))
-    return registry.make_task("box_lift")
 
 
 @pytest.fixture(scope="module")

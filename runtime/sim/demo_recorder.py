@@ -20,7 +20,7 @@ from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.tasks.base import Task
+from vlbc.runtime.sim.tasks.base import Outcome, Task
 from vlbc.runtime.sim.tasks.demo_steps import DemoScript, DemoStep, Grip, MoveTo
 
 DEMO_FPS = 10.0
@@ -83,6 +83,20 @@ class _Recorder:
             self.tick()
 
 
+@dataclass(frozen=True)
+class JudgedDemo:
+    """A recorded demo and the task's verdict on the teacher's own run.
+
+    Attributes:
+        demo: the recorded demonstration.
+        outcome: the task's success predicate on the demo scene once the teacher finished
+            and the scene settled, as an episode is judged.
+    """
+
+    demo: Demo
+    outcome: Outcome
+
+
 def record_demo(task: Task, description: RobotDescription, script: DemoScript, camera: str = "scene") -> Demo:
     """Perform ``script`` in the task's canonical scene and record it.
 
@@ -96,6 +110,44 @@ def record_demo(task: Task, description: RobotDescription, script: DemoScript, c
         The recorded demonstration.
     """
     sim = Simulation(description, task.build_scene(task.demo_placement()))
+    try:
+        return _perform(sim, task, description, script, camera)
+    finally:
+        sim.close()
+
+
+def record_judged_demo(
+    task: Task, description: RobotDescription, script: DemoScript, camera: str = "scene"
+) -> JudgedDemo:
+    """:func:`record_demo`, then judge the teacher's run with the task's success predicate.
+
+    After the script the scene settles for the task's ``settle_s`` (its physics hook running,
+    the arms holding their last command), then ``task.evaluate`` judges the demo placement,
+    as an episode is judged. The recorded demo is the one :func:`record_demo` records.
+
+    Args:
+        task: the simulated task (its demo placement is used).
+        description: the robot.
+        script: builds the teacher's steps from the objects' true poses.
+        camera: the camera whose first frame is stored.
+
+    Returns:
+        The demonstration and the verdict on it.
+    """
+    placement = task.demo_placement()
+    sim = Simulation(description, task.build_scene(placement))
+    try:
+        demo = _perform(sim, task, description, script, camera)
+        _settle(sim, task, description.control_period_s)
+        return JudgedDemo(demo, task.evaluate(sim, placement))
+    finally:
+        sim.close()
+
+
+def _perform(
+    sim: Simulation, task: Task, description: RobotDescription, script: DemoScript, camera: str
+) -> Demo:
+    """The teacher performs ``script`` in ``sim`` (the task's demo scene, just built) and is recorded."""
     sim.step(0.5)  # let the scene settle before the demo starts
     kin = {a: ArmKinematics(description, a) for a in description.arms}
     frame0 = _first_frame(sim, task, camera)
@@ -105,8 +157,14 @@ def record_demo(task: Task, description: RobotDescription, script: DemoScript, c
     rec.q_cmd = {a: sim.arm_q(a) for a in kin}
     for step in script(poses):
         rec.run(step)
-    sim.close()
     return _to_demo(task, description, rec, frame0)
+
+
+def _settle(sim: Simulation, task: Task, period_s: float) -> None:
+    """Let the scene settle for the task's ``settle_s`` before it is judged (no frames recorded)."""
+    for _ in range(round(task.settle_s / period_s)):
+        task.physics_hook(sim)
+        sim.step(period_s)
 
 
 def _first_frame(sim: Simulation, task: Task, camera: str) -> DemoObservation:
