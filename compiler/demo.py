@@ -18,7 +18,6 @@ import zipfile
 import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -240,10 +239,11 @@ def load_demo(path: StrPath) -> Demo:
         float32 depth.
 
     Raises:
-        DemoError: the file is missing, is not an npz archive, holds pickled objects, or
-            breaks a rule of the format (missing key, unsupported version, wrong shape or
-            dtype, non-finite values, non-unit quaternions, non-increasing time, fewer
-            than 2 frames, masks not matching the depth image).
+        DemoError: the file is missing or unreadable (a directory, no read permission), is
+            not an npz archive, holds pickled objects, or breaks a rule of the format
+            (missing key, unsupported version, wrong shape or dtype, non-finite values,
+            non-unit quaternions, non-increasing time, fewer than 2 frames, masks not
+            matching the depth image).
     """
     where = str(path)
     arrays = _read_arrays(where)
@@ -253,8 +253,7 @@ def load_demo(path: StrPath) -> Demo:
 
 def _read_arrays(path: str) -> dict[str, np.ndarray]:
     """All arrays of the archive at ``path``, refusing pickled data."""
-    if not Path(path).is_file():
-        raise DemoError(path, "file not found")
+    _check_readable(path)
     if not zipfile.is_zipfile(path):
         raise DemoError(path, "not an npz (zip) archive")
     try:
@@ -262,6 +261,25 @@ def _read_arrays(path: str) -> dict[str, np.ndarray]:
             return {key: _read_member(path, npz, key) for key in npz.files}
     except (OSError, EOFError, NotImplementedError, zipfile.BadZipFile, zlib.error) as exc:
         raise DemoError(path, f"unreadable npz archive ({exc})") from exc
+
+
+def _check_readable(path: str) -> None:
+    """Raise a DemoError naming why ``path`` cannot be opened for reading (missing, a folder, no permission).
+
+    ``zipfile.is_zipfile`` answers False for a file it cannot open, which would report an
+    unreadable archive as "not an npz".
+    """
+    try:
+        with open(path, "rb"):
+            pass
+    except FileNotFoundError:
+        raise DemoError(path, "file not found") from None
+    except IsADirectoryError:
+        raise DemoError(path, "is a directory, not a demo file") from None
+    except PermissionError:
+        raise DemoError(path, "cannot read the file: permission denied") from None
+    except OSError as exc:
+        raise DemoError(path, f"cannot read the file: {exc.strerror or exc}") from None
 
 
 def _read_member(path: str, npz: Any, key: str) -> np.ndarray:

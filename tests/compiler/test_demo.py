@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -121,6 +122,30 @@ def test_ee_transform() -> None:
 def test_missing_file(tmp_path: Path) -> None:
     with pytest.raises(DemoError, match="file not found"):
         load_demo(tmp_path / "nope.npz")
+
+
+def test_a_demo_without_read_permission_says_permission_denied_not_npz(tmp_path: Path) -> None:
+    path = tmp_path / "demo.npz"
+    save_demo(path, make_demo())
+    path.chmod(0o200)  # write-only
+    try:
+        if os.access(path, os.R_OK):
+            pytest.skip("running as root: chmod does not take read permission away")
+        with pytest.raises(DemoError) as info:
+            load_demo(path)
+    finally:
+        path.chmod(0o600)
+
+    assert info.value.path == str(path)
+    assert info.value.problem == "cannot read the file: permission denied"
+    assert "not an npz" not in str(info.value)
+
+
+def test_a_directory_is_not_a_demo_file(tmp_path: Path) -> None:
+    with pytest.raises(DemoError) as info:
+        load_demo(tmp_path)
+
+    assert info.value.problem == "is a directory, not a demo file"
 
 
 def test_not_an_npz(tmp_path: Path) -> None:
