@@ -39,6 +39,7 @@ import lark
 
 from .errors import SourceLocation, SpecError
 from .spec_document import Loc, SpecDocument
+from .spec_limits import check_string_length, check_text_size
 
 DSL_SUFFIX: Final = ".vlb"
 """File suffix of specs written in the DSL."""
@@ -192,9 +193,11 @@ def parse_dsl(text: str, path: str = "<string>") -> SpecDocument:
         The document with the position of every value and field, not yet validated.
 
     Raises:
-        SpecError: a syntax error (located, with the tokens expected there) or a field
-            given twice.
+        SpecError: a syntax error (located, with the tokens expected there), a field
+            given twice, or a text or string over the limits of
+            :mod:`vlbc.compiler.spec_limits`.
     """
+    check_text_size(text, path)
     source = text if text.endswith("\n") else text + "\n"
     try:
         tree = _parser().parse(source)
@@ -422,9 +425,9 @@ class _Builder:
         """The value a NAME, REF, STRING or NUMBER token stands for."""
         if token.type == "NUMBER":
             return _number(token, self.path)
-        if token.type == "STRING":
-            return _string(token, self.path)
-        return str(token)
+        text = _string(token, self.path) if token.type == "STRING" else str(token)
+        check_string_length(text, self.at(token))
+        return text
 
 
 def _is_token(value: object) -> bool:

@@ -27,6 +27,7 @@ from typing import Any
 
 from .errors import SourceLocation, SpecError
 from .spec_document import LoadedSpec
+from .spec_limits import MAX_INCLUDE_DEPTH, include_depth_error
 
 Locate = Callable[[tuple[str | int, ...]], SourceLocation]
 _LOADING: ContextVar[tuple[Path, ...]] = ContextVar("vlbc_spec_loading", default=())
@@ -71,8 +72,11 @@ def _load(
     if not isinstance(target, str):
         raise SpecError(where, f"include '{alias}' must name a spec file", "a path relative to this spec")
     path = (spec_path.parent / target).resolve()
-    if path in _LOADING.get():
+    chain = _LOADING.get()
+    if path in chain:
         raise SpecError(where, f"include cycle: {target} includes this spec again")
+    if len(chain) >= MAX_INCLUDE_DEPTH:
+        raise include_depth_error(where, alias, [p.name for p in chain])
     return load(path)
 
 

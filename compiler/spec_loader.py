@@ -8,10 +8,12 @@ error messages.
 
 The YAML text is composed (never constructed) with PyYAML's safe loader, so no tag can
 run code: explicit tags and aliases are rejected, and only plain strings, numbers,
-booleans, nulls, lists and string-keyed mappings reach the models. Every node keeps its
-1-based line and column, so a pydantic validation error or a semantic mistake (an
-unknown object, a duplicate name) becomes a :class:`~vlbc.compiler.errors.SpecError`
-that points at the offending text::
+booleans, nulls, lists and string-keyed mappings reach the models. The size limits of
+:mod:`vlbc.compiler.spec_limits` (file size, string length, nesting depth) are checked
+before and while composing, so oversized input is refused without parsing it all. Every
+node keeps its 1-based line and column, so a pydantic validation error or a semantic
+mistake (an unknown object, a duplicate name) becomes a
+:class:`~vlbc.compiler.errors.SpecError` that points at the offending text::
 
     specs/pouring.yaml:17:37: skills[0].object: unknown object 'bottel'; did you mean 'bottle'?; ...
 """
@@ -38,6 +40,14 @@ from .dsl import DSL_SUFFIX, parse_dsl
 from .errors import SourceLocation, SpecError
 from .spec import TaskSpec
 from .spec_document import LoadedSpec, Loc, SpecDocument
+from .spec_limits import (
+    MAX_NESTING_DEPTH,
+    MAX_SPEC_BYTES,
+    check_data_size,
+    check_string_length,
+    check_text_size,
+    nesting_error,
+)
 
 SpecSyntax = Literal["yaml", "dsl"]
 """The two ways to write a spec: YAML or the ``.vlb`` DSL."""
@@ -135,17 +145,21 @@ def read_document(path: str | Path) -> SpecDocument:
         The document as written: ``use:`` entries are not expanded yet.
 
     Raises:
-        SpecError: the file cannot be read or is not valid YAML or DSL.
+        SpecError: the file cannot be read, is larger than
+            :data:`~vlbc.compiler.spec_limits.MAX_SPEC_BYTES` (it is read no further), or
+            is not valid YAML or DSL.
     """
     name = str(path)
     try:
-        data = Path(path).read_bytes()
+        with Path(path).open("rb") as file:
+            data = file.read(MAX_SPEC_BYTES + 1)
     except FileNotFoundError:
         raise SpecError(_start(name), "spec file not found", "an existing task spec file") from None
     except IsADirectoryError:
         raise SpecError(_start(name), "is a directory, not a spec file", "a task spec file") from None
     except OSError as exc:
         raise SpecError(_start(name), f"cannot read the spec file: {exc.strerror or exc}") from None
+    check_data_size(data, name)
     return parse_document(_decode(data, name), name)
 
 
@@ -244,7 +258,12 @@ class _RejectedYamlError(Exception):
 
 
 class _SpecYamlLoader(yaml.SafeLoader):
-    """Safe loader that refuses explicit tags and aliases before they become nodes."""
+    """Safe loader refusing tags, aliases, over-long strings and deep nesting before they become nodes."""
+
+    def __init__(self, text: str, path: str) -> None:
+        super().__init__(text)
+        self.spec_path = path  # for error locations
+        self.depth = 0  # lists and mappings open around the node being composed
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
@@ -261,7 +280,16 @@ class _SpecYamlLoader(yaml.SafeLoader):
                 f"explicit YAML tags ({_short_tag(tag)}) are not allowed in specs",
                 "a plain value without a '!' tag",
             )
-        return super().compose_node(parent, index)
+        if isinstance(event, yaml.ScalarEvent):
+            check_string_length(event.value, _mark_location(event.start_mark, self.spec_path))
+            return super().compose_node(parent, index)
+        self.depth += 1
+        try:
+            if self.depth > MAX_NESTING_DEPTH:
+                raise nesting_error(_mark_location(event.start_mark, self.spec_path))
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
 
 
 def _short_tag(tag: str) -> str:
@@ -275,7 +303,7 @@ def _mark_location(mark: Any, path: str) -> SourceLocation:
 def _compose(text: str, path: str) -> yaml.Node | None:
     """Compose ``text`` into a node tree (no Python objects are constructed)."""
     try:
-        loader = _SpecYamlLoader(text)
+        loader = _SpecYamlLoader(text, path)
         try:
             return loader.get_single_node()
         finally:
@@ -297,16 +325,12 @@ def _compose(text: str, path: str) -> yaml.Node | None:
 
 
 def _parse_yaml(text: str, path: str) -> SpecDocument:
-    try:
-        root = _compose(text, path)
-        if root is None:
-            raise SpecError(
-                _start(path), "the spec file is empty", "a YAML mapping with the task spec fields"
-            )
-        builder = _Document(path)
-        value = builder.convert(root, ())
-    except RecursionError:
-        raise SpecError(_start(path), "the spec is nested too deeply") from None
+    check_text_size(text, path)
+    root = _compose(text, path)
+    if root is None:
+        raise SpecError(_start(path), "the spec file is empty", "a YAML mapping with the task spec fields")
+    builder = _Document(path)
+    value = builder.convert(root, ())
     return SpecDocument(path, value, builder.starts, builder.keys, builder.ends)
 
 

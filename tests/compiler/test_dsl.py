@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import time
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,7 @@ from vlbc.compiler.dsl import format_dsl, number_text, parse_dsl, quote
 from vlbc.compiler.errors import SpecError
 from vlbc.compiler.fmt import canonical_document, format_spec, format_yaml
 from vlbc.compiler.spec import Arm, SegmentOverride, SkillType
+from vlbc.compiler.spec_limits import MAX_SPEC_BYTES, MAX_STRING_CHARS
 from vlbc.compiler.spec_loader import (
     load_spec,
     parse_document,
@@ -279,6 +281,35 @@ def test_a_field_given_twice_is_located_at_the_second(
 
     assert located_at(error, text, needle, occurrence)
     assert "given twice" in error.problem
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ('"the water bottle"', '"' + "w" * (MAX_STRING_CHARS + 1) + '"'),  # a prompt
+        ("object mug", "object " + "m" * (MAX_STRING_CHARS + 1)),  # a bare name
+    ],
+)
+def test_a_string_longer_than_the_limit_is_located_at_its_token(old: str, new: str) -> None:
+    text = POURING.replace(old, new, 1)
+
+    error = dsl_error(text)
+
+    assert located_at(error, text, new.removeprefix("object "))
+    assert f"a string of {MAX_STRING_CHARS + 1:,} characters, longer than the limit" in error.problem
+
+
+def test_a_huge_dsl_text_is_refused_before_parsing_naming_the_limit() -> None:
+    text = POURING + "# " + "x" * 100_000_000 + "\n"
+
+    started_s = time.perf_counter()
+    error = dsl_error(text)
+    elapsed_s = time.perf_counter() - started_s
+
+    assert elapsed_s < 0.5
+    line = POURING.count("\n") + 1
+    assert (error.location.line, error.location.column) == (line, MAX_SPEC_BYTES - len(POURING) + 1)
+    assert f"larger than {MAX_SPEC_BYTES:,} bytes (1 MB)" in error.problem
 
 
 def test_an_invalid_escape_is_located_at_the_backslash() -> None:

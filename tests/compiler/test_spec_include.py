@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from vlbc.compiler.errors import SpecError
+from vlbc.compiler.errors import SourceLocation, SpecError
 from vlbc.compiler.spec import SkillType
+from vlbc.compiler.spec_limits import MAX_INCLUDE_DEPTH
 from vlbc.compiler.spec_loader import load_spec
 
 LONG = """version: 1
@@ -63,3 +64,22 @@ def test_include_cycles_are_rejected(tmp_path: Path) -> None:
     (tmp_path / "b.yaml").write_text(LONG.replace("pouring.yaml", "a.yaml"))
     with pytest.raises(SpecError, match="include cycle"):
         load_spec(tmp_path / "a.yaml")
+
+
+def test_an_include_chain_past_the_limit_is_located_at_the_include_that_passes_it(
+    folder: Path,
+) -> None:
+    n_specs = 200  # deep enough to exhaust Python's recursion limit without the include limit
+    for i in range(n_specs):
+        target = f"s{i + 1}.yaml" if i + 1 < n_specs else "pouring.yaml"
+        (folder / f"s{i}.yaml").write_text(LONG.replace("pouring.yaml", target))
+
+    with pytest.raises(SpecError) as err:
+        load_spec(folder / "s0.yaml")
+
+    last = MAX_INCLUDE_DEPTH - 1  # s0 is level 1: s15 is the last that may include
+    text = (folder / f"s{last}.yaml").read_text()
+    line = text.count("\n", 0, text.index(f"s{last + 1}.yaml")) + 1
+    assert err.value.location == SourceLocation(str(folder / f"s{last}.yaml"), line, 12)
+    assert f"the limit is {MAX_INCLUDE_DEPTH} levels" in err.value.problem
+    assert f"level {MAX_INCLUDE_DEPTH + 1} of includes (s0.yaml -> ... -> s{last}.yaml)" in err.value.problem

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import pytest
 
 from vlbc.compiler.errors import SourceLocation, SpecError
 from vlbc.compiler.spec import AnchorType, Arm, ObjectKind, SegmentOverride, SkillType
+from vlbc.compiler.spec_limits import MAX_NESTING_DEPTH, MAX_SPEC_BYTES, MAX_STRING_CHARS
 from vlbc.compiler.spec_loader import (
     LoadedSpec,
     load_spec,
@@ -69,7 +71,10 @@ def write_spec(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
 
 
 def spec_error(tmp_path: Path, text: str) -> SpecError:
-    path = write_spec(tmp_path, text)
+    return load_error(write_spec(tmp_path, text))
+
+
+def load_error(path: Path) -> SpecError:
     with pytest.raises(SpecError) as info:
         load_spec(path)
     return info.value
@@ -505,6 +510,97 @@ def test_non_utf8_file_is_a_located_spec_error(tmp_path: Path) -> None:
 def test_deeply_nested_yaml_is_a_spec_error() -> None:
     with pytest.raises(SpecError, match="nested too deeply"):
         parse_spec_text("task: " + "[" * 5000 + "]" * 5000)
+
+
+def test_a_deeply_nested_flow_list_is_located_where_it_passes_the_nesting_limit() -> None:
+    text = "task: " + "[" * 500 + "]" * 500
+
+    with pytest.raises(SpecError) as info:
+        parse_spec_text(text, "deep.yaml")
+
+    # the root mapping is level 1, the first '[' (column 7) level 2: level 33 opens at column 38
+    column = 7 + MAX_NESTING_DEPTH - 1
+    assert (info.value.location.line, info.value.location.column) == (1, column)
+    assert f"the limit is {MAX_NESTING_DEPTH} levels" in info.value.problem
+    assert str(info.value).startswith(f"deep.yaml:1:{column}: the spec is nested too deeply")
+
+
+def test_a_deeply_nested_block_mapping_is_located_at_the_first_key_past_the_limit(tmp_path: Path) -> None:
+    text = "".join("  " * level + "a:\n" for level in range(300)) + "  " * 300 + "b\n"
+
+    err = spec_error(tmp_path, text)
+
+    # mapping level k (root = 1) starts at the key on line k, indented 2 * (k - 1)
+    level = MAX_NESTING_DEPTH + 1
+    assert_located(err, tmp_path / "spec.yaml", level, 2 * (level - 1) + 1)
+    assert f"level {level}, the limit is {MAX_NESTING_DEPTH} levels" in err.problem
+
+
+def test_nesting_up_to_the_limit_reaches_validation() -> None:
+    inner = "[" * (MAX_NESTING_DEPTH - 1) + "]" * (MAX_NESTING_DEPTH - 1)
+
+    with pytest.raises(SpecError) as info:
+        parse_spec_text("task: " + inner)
+
+    assert "nested" not in info.value.problem and "task" in info.value.problem
+
+
+def test_a_huge_spec_text_is_refused_before_parsing_naming_the_limit() -> None:
+    text = "task: " + "x" * 100_000_000  # 100 MB
+
+    started_s = time.perf_counter()
+    with pytest.raises(SpecError) as info:
+        parse_spec_text(text, "huge.yaml")
+    elapsed_s = time.perf_counter() - started_s
+
+    assert elapsed_s < 0.5
+    assert (info.value.location.line, info.value.location.column) == (1, MAX_SPEC_BYTES + 1)
+    assert f"larger than {MAX_SPEC_BYTES:,} bytes (1 MB)" in str(info.value)
+
+
+def test_a_huge_spec_file_is_refused_at_the_line_where_it_passes_the_size_limit(tmp_path: Path) -> None:
+    path = tmp_path / "huge.yaml"
+    line = "# " + "y" * 97 + "\n"  # 100 bytes
+    with path.open("wb") as file:
+        file.write(MINIMAL.encode() + line.encode() * 20_000)  # past the limit after ~10 000 lines
+        file.truncate(100_000_000)  # a sparse 100 MB file: the reader must stop at the limit
+
+    started_s = time.perf_counter()
+    err = load_error(path)
+    elapsed_s = time.perf_counter() - started_s
+
+    past = MAX_SPEC_BYTES - len(MINIMAL.encode())
+    assert elapsed_s < 0.5
+    assert_located(err, path, MINIMAL.count("\n") + past // len(line) + 1, past % len(line) + 1)
+    assert f"at most {MAX_SPEC_BYTES:,} bytes" in str(err)
+
+
+def test_a_multibyte_character_split_by_the_size_limit_is_located_at_its_start() -> None:
+    text = "task: " + "x" * (MAX_SPEC_BYTES - 7) + "é"  # é's two bytes straddle the limit
+
+    with pytest.raises(SpecError) as info:
+        parse_spec_text(text)
+
+    assert (info.value.location.line, info.value.location.column) == (1, MAX_SPEC_BYTES)
+
+
+def test_a_string_longer_than_the_limit_is_refused_at_the_string(tmp_path: Path) -> None:
+    text = MINIMAL.replace("the yellow sponge", "s" * (MAX_STRING_CHARS + 1))
+
+    started_s = time.perf_counter()
+    err = spec_error(tmp_path, text)
+    elapsed_s = time.perf_counter() - started_s
+
+    assert elapsed_s < 0.5
+    assert_located(err, tmp_path / "spec.yaml", *position_of(text, "sss"))
+    assert f"a string of {MAX_STRING_CHARS + 1:,} characters" in err.problem
+    assert f"at most {MAX_STRING_CHARS:,} characters" in str(err)
+
+
+def test_a_string_at_the_limit_is_accepted() -> None:
+    text = MINIMAL.replace("the yellow sponge", "s" * MAX_STRING_CHARS)
+
+    assert parse_spec_text(text).spec.objects[0].prompt == "s" * MAX_STRING_CHARS
 
 
 def test_an_integer_beyond_pythons_digit_limit_is_a_located_spec_error(tmp_path: Path) -> None:
