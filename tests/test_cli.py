@@ -15,7 +15,7 @@ import pytest
 from episode_fakes import FakeEpisodes, install
 
 from vlbc.compiler.demo import Demo, save_demo
-from vlbc.compiler.tree_ir import TreeIR
+from vlbc.compiler.tree_ir import TREE_VERSION, TreeIR
 from vlbc.runtime.cli import main
 from vlbc.runtime.sim.tasks.registry import make_task
 
@@ -112,6 +112,21 @@ def test_run_of_a_tree_that_cannot_run_exits_2_before_any_episode(
 ) -> None:
     assert main(["run", str(_broken_tree(in_tmp, pouring_tree)), "--seed", "100"]) == 2
     assert "a gripper leaf acts on exactly one arm" in capsys.readouterr().err
+    assert fake_episodes.seeds_run == []
+
+
+def test_run_of_a_tree_of_another_ir_version_says_recompile_before_any_episode(
+    in_tmp: Path, pouring_tree: TreeIR, fake_episodes: FakeEpisodes, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = json.loads(pouring_tree.model_dump_json())
+    data["version"] = TREE_VERSION + 1
+    old = in_tmp / "old.tree.json"
+    old.write_text(json.dumps(data))
+
+    assert main(["run", str(old), "--seed", "100"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {old}: bad tree file: tree version {TREE_VERSION + 1}")
+    assert f"recompile with this vlbc (`vlbc compile {pouring_tree.spec_path}`)" in err
     assert fake_episodes.seeds_run == []
 
 
