@@ -7,11 +7,15 @@
 * :func:`to_svg` renders that DOT with Graphviz's ``dot`` program when it is installed.
 * :func:`to_btcpp_xml` writes the tree in the BehaviorTree.CPP v4 XML format
   (``<root BTCPP_format="4">``, one ``<BehaviorTree>`` and a ``<TreeNodesModel>``
-  declaring every custom node with its input ports), so Groot2 can open it. Sequences
+  declaring every custom node with its ports), so Groot2 can open it. Sequences
   map to ``Sequence`` (py_trees ``memory=True`` has its semantics), parallels to
   ``Parallel`` with the success and failure counts of py_trees' ``SuccessOnAll``, the
   re-observation decorator to the custom decorator ``ReObserve`` and leaves to custom
-  actions whose parameters are ports.
+  actions. A leaf's parameters are literal input ports; the blackboard entries it hands
+  on (anchor -> goal -> waypoints -> trajectory, :data:`~vlbc.compiler.tree_ir.LEAF_READS`
+  and :data:`~vlbc.compiler.tree_ir.LEAF_WRITES`) are input, output or inout ports
+  remapped to the skill's entry, ``goal="{approach_mug.goal}"``, so Groot2 shows which
+  node hands what to which.
 
 Node ids are the stable ids of :func:`~vlbc.compiler.tree_ir.node_ids`.
 """
@@ -21,11 +25,12 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Literal
 
 import graphviz
 
 from vlbc.compiler.errors import MissingToolError
-from vlbc.compiler.tree_ir import NodeIR, TreeIR
+from vlbc.compiler.tree_ir import LEAF_READS, LEAF_WRITES, NodeIR, TreeIR, leaf_reads
 
 BTCPP_FORMAT = "4"
 
@@ -153,19 +158,31 @@ def to_svg(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
 # --------------------------------------------------------------------------- BehaviorTree.CPP v4
 
 
+PortDirection = Literal["input", "output", "inout"]
+"""Which way a port carries data: into the node, out of it, or both (BehaviorTree.CPP's
+``input_port``, ``output_port``, ``inout_port``)."""
+
+
 @dataclass(frozen=True)
 class Port:
-    """An input port of a custom BehaviorTree.CPP node type.
+    """A port of a custom BehaviorTree.CPP node type.
 
     Attributes:
         name: port name (an XML attribute of the node).
         type: C++ type name shown by Groot2.
         description: what the port carries.
+        direction: input, output or inout.
     """
 
     name: str
     type: str
     description: str
+    direction: PortDirection = "input"
+
+    @property
+    def tag(self) -> str:
+        """Its declaration's tag in ``TreeNodesModel`` (``input_port``, ...)."""
+        return f"{self.direction}_port"
 
 
 @dataclass(frozen=True)
@@ -175,17 +192,50 @@ class NodeType:
     Attributes:
         id: the XML tag and ``ID``.
         category: ``Action`` or ``Decorator``.
-        ports: its input ports, in attribute order.
+        ports: its parameters, literal input ports, in attribute order.
+        entries: the blackboard entries of its skill it reads or writes, ports remapped to
+            ``{skill.entry}`` (see :func:`bt_blackboard_ref`), after the parameters.
     """
 
     id: str
     category: str
     ports: tuple[Port, ...]
+    entries: tuple[Port, ...] = ()
 
 
 _SKILL = Port("skill", "std::string", "the skill this node belongs to")
 _ARMS = Port("arms", "std::string", "the arms it commands, ';'-separated")
 _OBJECT = Port("object", "std::string", "the skill's reference object")
+
+BLACKBOARD_ENTRIES: dict[str, tuple[str, str]] = {
+    "anchor": ("vlbc::ObjectAnchor", "the skill object's anchor grounded in the camera image, world frame"),
+    "change": (
+        "vlbc::StateChange",
+        "the object's state change from the demo (Eq. 7): shift, yaw, height ratio",
+    ),
+    "goal": ("vlbc::PoseByArm", "each arm's goal TCP pose T_world_tcp (Eq. 7, Eq. 9 clearance)"),
+    "waypoints": ("vlbc::JointPathByArm", "each arm's joint waypoints, radians (Eq. 8 or demo replay)"),
+    "trajectory": ("vlbc::TimedTrajectory", "the TOPP-RA timed joint trajectory of the skill's arms"),
+}
+"""C++ type name and description of each blackboard entry a leaf hands on, by entry name."""
+
+
+def _entry_ports(kind: str) -> tuple[Port, ...]:
+    """The blackboard ports of leaf ``kind``: what it reads and writes, in that order."""
+    reads, writes = LEAF_READS.get(kind, ()), LEAF_WRITES.get(kind, ())
+    ports = []
+    for key in dict.fromkeys((*reads, *writes)):
+        direction: PortDirection = (
+            "inout" if key in reads and key in writes else "input" if key in reads else "output"
+        )
+        ports.append(Port(key, *BLACKBOARD_ENTRIES[key], direction))
+    return tuple(ports)
+
+
+def _action(kind: str, node_id: str, *parameters: Port) -> NodeType:
+    """The custom action of leaf ``kind``: skill, arms, object, ``parameters``, then its blackboard ports."""
+    return NodeType(node_id, "Action", (_SKILL, _ARMS, _OBJECT, *parameters), _entry_ports(kind))
+
 
 NODE_TYPES: dict[str, NodeType] = {
     "reobserve": NodeType(
@@ -198,57 +248,41 @@ NODE_TYPES: dict[str, NodeType] = {
             Port("epsilon_m", "double", "anchor deviation that rebuilds the child (Eq. 10), metres"),
         ),
     ),
-    "ground": NodeType(
-        "Ground",
-        "Action",
-        (_SKILL, _ARMS, _OBJECT, Port("prompt", "std::string", "language prompt given to the grounder")),
+    "ground": _action(
+        "ground", "Ground", Port("prompt", "std::string", "language prompt given to the grounder")
     ),
-    "adapt": NodeType(
-        "Adapt",
-        "Action",
-        (
-            _SKILL,
-            _ARMS,
-            _OBJECT,
-            Port("as_grasped", "bool", "reuse the state change measured before the grasp"),
-        ),
+    "adapt": _action(
+        "adapt", "Adapt", Port("as_grasped", "bool", "reuse the state change measured before the grasp")
     ),
-    "compensate": NodeType(
+    "compensate": _action(
+        "compensate",
         "Compensate",
-        "Action",
-        (
-            _SKILL,
-            _ARMS,
-            _OBJECT,
-            Port("base_m", "double", "pre-grasp clearance (Eq. 9), metres"),
-            Port("z_m", "double", "vertical pre-grasp clearance (Eq. 9), metres"),
-        ),
+        Port("base_m", "double", "pre-grasp clearance (Eq. 9), metres"),
+        Port("z_m", "double", "vertical pre-grasp clearance (Eq. 9), metres"),
     ),
-    "plan_approach": NodeType(
-        "PlanApproach",
-        "Action",
-        (_SKILL, _ARMS, _OBJECT, Port("n", "int", "progressive IK waypoints (Eq. 8)")),
+    "plan_approach": _action(
+        "plan_approach", "PlanApproach", Port("n", "int", "progressive IK waypoints (Eq. 8)")
     ),
-    "plan_replay": NodeType(
+    "plan_replay": _action(
+        "plan_replay",
         "PlanReplay",
-        "Action",
-        (
-            _SKILL,
-            _ARMS,
-            _OBJECT,
-            Port("bridge_n", "int", "waypoints of the bridge to the demo segment"),
-            Port("demo_start_s", "double", "segment start in demo time, seconds"),
-            Port("demo_end_s", "double", "segment end in demo time, seconds"),
-        ),
+        Port("bridge_n", "int", "waypoints of the bridge to the demo segment"),
+        Port("demo_start_s", "double", "segment start in demo time, seconds"),
+        Port("demo_end_s", "double", "segment end in demo time, seconds"),
     ),
-    "time": NodeType("TimeTrajectory", "Action", (_SKILL, _ARMS, _OBJECT)),
-    "follow": NodeType("Follow", "Action", (_SKILL, _ARMS, _OBJECT)),
-    "gripper": NodeType(
-        "Gripper",
-        "Action",
-        (_SKILL, _ARMS, _OBJECT, Port("event", "std::string", "close or open")),
-    ),
+    "time": _action("time", "TimeTrajectory"),
+    "follow": _action("follow", "Follow"),
+    "gripper": _action("gripper", "Gripper", Port("event", "std::string", "close or open")),
 }
+
+
+def bt_blackboard_ref(skill: str, entry: str) -> str:
+    """A port value that remaps to ``entry`` of ``skill``'s blackboard: ``{approach_mug.goal}``.
+
+    The skill's name scopes the entry, as the runtime's per-skill blackboard namespaces
+    (``/approach_mug/goal``) do, so the skills of one tree do not share entries.
+    """
+    return f"{{{skill}.{entry}}}"
 
 
 def _port_values(tree: TreeIR, node: NodeIR) -> dict[str, str]:
@@ -269,9 +303,14 @@ def _port_values(tree: TreeIR, node: NodeIR) -> dict[str, str]:
         "demo_end_s": lambda: f"{skill.end_s:g}",
         "event": lambda: skill.gripper_events.get(node.arms[0], "") if node.arms else "",
     }
-    for port in NODE_TYPES[node.kind].ports:
+    node_type = NODE_TYPES[node.kind]
+    for port in node_type.ports:
         if port.name not in values:
             values[port.name] = extra[port.name]()
+    used = {*leaf_reads(node.kind, skill.holds_object), *LEAF_WRITES.get(node.kind, ())}
+    for port in node_type.entries:
+        if port.name in used:  # an adapt as grasped reads no anchor: its port stays unconnected
+            values[port.name] = bt_blackboard_ref(skill.name, port.name)
     return values
 
 
@@ -302,8 +341,8 @@ def _nodes_model(kinds: list[str]) -> ET.Element:
     for kind in kinds:
         node_type = NODE_TYPES[kind]
         decl = ET.SubElement(model, node_type.category, {"ID": node_type.id, "editable": "true"})
-        for port in node_type.ports:
-            ET.SubElement(decl, "input_port", {"name": port.name, "type": port.type}).text = port.description
+        for port in (*node_type.ports, *node_type.entries):
+            ET.SubElement(decl, port.tag, {"name": port.name, "type": port.type}).text = port.description
     return model
 
 
@@ -317,8 +356,10 @@ def to_btcpp_xml(tree: TreeIR) -> str:
 
     Returns:
         ``<root BTCPP_format="4" main_tree_to_execute=TASK>`` holding one
-        ``<BehaviorTree ID=TASK>`` (one element per IR node, in child order) and a
-        ``<TreeNodesModel>`` declaring every custom node type used, with its input ports.
+        ``<BehaviorTree ID=TASK>`` (one element per IR node, in child order; parameters as
+        literal ports, blackboard entries as ``{skill.entry}`` remappings) and a
+        ``<TreeNodesModel>`` declaring every custom node type used, with its input, output
+        and inout ports.
     """
     root = ET.Element("root", {"BTCPP_format": BTCPP_FORMAT, "main_tree_to_execute": bt_tree_id(tree)})
     origin = f" {tree.task}: compiled by vlbc from {tree.spec_path} (hash {tree.source_hash[:12]}) "

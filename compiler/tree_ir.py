@@ -41,13 +41,15 @@ LEAF_KINDS = ("ground", "adapt", "compensate", "plan_approach", "plan_replay", "
 
 LEAF_WRITES: dict[str, tuple[str, ...]] = {
     "ground": ("anchor",),
-    "adapt": ("goal",),
+    "adapt": ("goal", "change"),
     "compensate": ("goal",),
     "plan_approach": ("waypoints",),
     "plan_replay": ("waypoints",),
     "time": ("trajectory",),
 }
-"""The skill's blackboard entries each leaf kind writes (anchor -> goal -> plan -> trajectory)."""
+"""The skill's blackboard entries each leaf kind writes (anchor -> goal -> plan -> trajectory; ``change``
+is the object's state change of Eq. 7, for traces). The runtime's leaf classes declare the same
+(``reads``/``writes`` of :mod:`vlbc.runtime.tree.leaves`)."""
 
 LEAF_READS: dict[str, tuple[str, ...]] = {
     "adapt": ("anchor",),
@@ -57,10 +59,27 @@ LEAF_READS: dict[str, tuple[str, ...]] = {
     "follow": ("trajectory",),
 }
 """The skill's blackboard entries each leaf kind reads; an ``adapt`` of a skill that holds its object
-reuses the change measured before the grasp instead of an anchor."""
+reuses the change measured before the grasp instead of an anchor (see :func:`leaf_reads`)."""
 
 _CONSUMED_BY = {"goal": "plan_approach", "waypoints": "time", "trajectory": "follow"}
 QUAT_NORM_TOL = 1e-3
+
+
+def leaf_reads(kind: str, holds_object: bool) -> tuple[str, ...]:
+    """The blackboard entries of its skill that a leaf of ``kind`` reads.
+
+    Args:
+        kind: the leaf's node kind.
+        holds_object: whether the leaf's skill holds its object (:attr:`SkillIR.holds_object`).
+
+    Returns:
+        :data:`LEAF_READS` of the kind, less the ``anchor`` of an ``adapt`` whose skill holds its
+        object: that one reuses the change measured before the grasp.
+    """
+    reads = LEAF_READS.get(kind, ())
+    if kind == "adapt" and holds_object:
+        return tuple(key for key in reads if key != "anchor")
+    return reads
 
 
 class _Model(BaseModel):
@@ -477,9 +496,7 @@ def _data_flow_problems(sequence: NodeIR, skills: dict[str, SkillIR]) -> Iterato
         if child.kind not in LEAF_KINDS or child.skill not in skills:
             continue
         mine = written.setdefault(child.skill, {})
-        for key in LEAF_READS.get(child.kind, ()):
-            if key == "anchor" and skills[child.skill].holds_object:
-                continue
+        for key in leaf_reads(child.kind, skills[child.skill].holds_object):
             if key not in mine:
                 yield (
                     f"{child.kind} leaf {child.name!r} reads the {key} of skill {child.skill!r},"

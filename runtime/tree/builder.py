@@ -34,6 +34,20 @@ def _tag(behaviour: Behaviour, node_id: str) -> Behaviour:
     return behaviour
 
 
+LEAF_CLASSES: dict[str, type[leaves.SkillLeaf]] = {
+    "ground": leaves.Ground,
+    "adapt": leaves.Adapt,
+    "compensate": leaves.Compensate,
+    "plan_approach": leaves.PlanApproach,
+    "plan_replay": leaves.PlanReplay,
+    "time": leaves.TimeTrajectory,
+    "follow": leaves.Follow,
+    "gripper": leaves.Gripper,
+}
+"""The leaf class of each IR leaf kind; their ``reads``/``writes`` are the tree IR's
+:data:`~vlbc.compiler.tree_ir.LEAF_READS`/:data:`~vlbc.compiler.tree_ir.LEAF_WRITES`."""
+
+
 def _skill_leaf(cls: type[leaves.SkillLeaf]) -> LeafFactory:
     def make(node: NodeIR, ctx: RuntimeContext) -> Behaviour:
         assert node.skill is not None
@@ -50,14 +64,7 @@ def _gripper(node: NodeIR, ctx: RuntimeContext) -> Behaviour:
 
 
 LEAF_FACTORIES: dict[str, LeafFactory] = {
-    "ground": _skill_leaf(leaves.Ground),
-    "adapt": _skill_leaf(leaves.Adapt),
-    "compensate": _skill_leaf(leaves.Compensate),
-    "plan_approach": _skill_leaf(leaves.PlanApproach),
-    "plan_replay": _skill_leaf(leaves.PlanReplay),
-    "time": _skill_leaf(leaves.TimeTrajectory),
-    "follow": _skill_leaf(leaves.Follow),
-    "gripper": _gripper,
+    kind: _gripper if cls is leaves.Gripper else _skill_leaf(cls) for kind, cls in LEAF_CLASSES.items()
 }
 
 

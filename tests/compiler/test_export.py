@@ -109,7 +109,7 @@ def test_xml_declares_every_custom_node_with_the_ports_it_uses(pouring_tree: Tre
     root = _xml(pouring_tree)
     model = root.find("TreeNodesModel")
     assert model is not None
-    declared = {d.get("ID"): (d.tag, [p.get("name") for p in d.findall("input_port")]) for d in model}
+    declared = {d.get("ID"): (d.tag, [p.get("name") for p in d]) for d in model}  # every port kind
     builtin = {"Sequence", "Parallel"}
     tree_elem = root.find("BehaviorTree")
     assert tree_elem is not None
@@ -117,7 +117,8 @@ def test_xml_declares_every_custom_node_with_the_ports_it_uses(pouring_tree: Tre
     assert used and {e.tag for e in used} == set(declared)
     for elem in used:
         category, ports = declared[elem.tag]
-        assert sorted(elem.keys()) == sorted(["name", *ports])
+        unconnected = ["anchor"] if elem.get("as_grasped") == "true" else []  # it reuses the change
+        assert sorted(elem.keys()) == sorted(["name", *(p for p in ports if p not in unconnected)])
         assert category == ("Decorator" if elem.tag == "ReObserve" else "Action")
     assert {t.id for t in NODE_TYPES.values()} >= set(declared)
 
@@ -138,3 +139,83 @@ def test_xml_ports_carry_the_skill_parameters(pouring_tree: TreeIR) -> None:
     replay = next(e for e in root.iter("PlanReplay") if e.get("skill") == "pour")
     assert replay.get("arms") == "left;right"
     assert float(replay.get("demo_end_s", "nan")) == pytest.approx(pouring_tree.skill("pour").end_s, abs=1e-3)
+
+
+def _blackboard_ports(elem: ET.Element, model: ET.Element) -> dict[str, tuple[str, str]]:
+    """Port name -> (direction, ``{key}`` value) of the blackboard ports of one node."""
+    decl = next(d for d in model if d.get("ID") == elem.tag)
+    directions = {p.get("name"): p.tag.removesuffix("_port") for p in decl}
+    return {
+        name: (directions[name], value)
+        for name, value in elem.items()
+        if value.startswith("{") and value.endswith("}")
+    }
+
+
+def test_xml_hands_each_blackboard_entry_from_its_writer_to_its_readers(pouring_tree: TreeIR) -> None:
+    root = _xml(pouring_tree)
+    model = root.find("TreeNodesModel")
+    tree_elem = root.find("BehaviorTree")
+    assert model is not None and tree_elem is not None
+    written: dict[str, str] = {}  # {key} -> the tag of the node that last wrote it
+    handoffs: list[tuple[str, str, str]] = []
+    for elem in tree_elem.iter():  # document order = tick order within each skill
+        ports = _blackboard_ports(elem, model) if elem.tag in {t.id for t in NODE_TYPES.values()} else {}
+        for direction, key in ports.values():
+            if direction in ("input", "inout"):
+                assert key in written, (
+                    f"{elem.tag} {elem.get('name')!r} reads {key}, which no node before writes"
+                )
+                handoffs.append((written[key], elem.tag, key))
+        for direction, key in ports.values():
+            if direction in ("output", "inout"):
+                written[key] = elem.tag
+
+    approach = [(w, r) for w, r, key in handoffs if key.startswith("{approach_mug.")]
+    assert approach == [
+        ("Ground", "Adapt"),  # anchor
+        ("Adapt", "Compensate"),  # goal
+        ("Compensate", "PlanApproach"),  # goal, after the clearance
+        ("PlanApproach", "TimeTrajectory"),  # waypoints
+        ("TimeTrajectory", "Follow"),  # trajectory
+    ]
+    pour = [(w, r, key) for w, r, key in handoffs if key.startswith("{pour.")]
+    assert pour == [
+        ("PlanReplay", "TimeTrajectory", "{pour.waypoints}"),
+        ("TimeTrajectory", "Follow", "{pour.trajectory}"),
+    ]
+
+
+def test_xml_blackboard_keys_are_scoped_by_skill(pouring_tree: TreeIR) -> None:
+    root = _xml(pouring_tree)
+    model = root.find("TreeNodesModel")
+    assert model is not None
+    leaves = {"Ground", "Adapt", "Compensate", "PlanApproach", "PlanReplay", "TimeTrajectory", "Follow"}
+    for elem in (e for e in root.iter() if e.tag in leaves):
+        ports = _blackboard_ports(elem, model)
+        assert ports, f"{elem.tag} {elem.get('name')!r} has no blackboard port"
+        assert all(key == f"{{{elem.get('skill')}.{name}}}" for name, (_, key) in ports.items())
+    goals = {e.get("goal") for e in root.iter("PlanApproach")}
+    assert len(goals) == sum(1 for s in pouring_tree.skills if s.type == "SC")  # one goal per SC skill
+
+
+def test_xml_declares_the_blackboard_ports_with_their_direction(pouring_tree: TreeIR) -> None:
+    model = _xml(pouring_tree).find("TreeNodesModel")
+    assert model is not None
+    ports = {(d.get("ID"), p.get("name")): p.tag for d in model for p in d}
+    assert ports[("Ground", "anchor")] == "output_port"
+    assert ports[("Adapt", "anchor")] == "input_port" and ports[("Adapt", "goal")] == "output_port"
+    assert ports[("Compensate", "goal")] == "inout_port"
+    assert ports[("PlanApproach", "goal")] == "input_port"
+    assert ports[("PlanApproach", "waypoints")] == ports[("PlanReplay", "waypoints")] == "output_port"
+    assert ports[("TimeTrajectory", "waypoints")] == "input_port"
+    assert ports[("TimeTrajectory", "trajectory")] == "output_port"
+    assert ports[("Follow", "trajectory")] == "input_port"
+    assert ports[("Ground", "prompt")] == ports[("PlanApproach", "n")] == "input_port"  # literals stay
+
+
+def test_xml_an_adapt_as_grasped_reads_no_anchor(pouring_tree: TreeIR) -> None:
+    root = _xml(pouring_tree)
+    lift = next(e for e in root.iter("Adapt") if e.get("skill") == "lift_mug")
+    assert lift.get("as_grasped") == "true"
+    assert lift.get("anchor") is None and lift.get("goal") == "{lift_mug.goal}"
