@@ -22,6 +22,7 @@ Node ids are the stable ids of :func:`~vlbc.compiler.tree_ir.node_ids`.
 
 from __future__ import annotations
 
+import itertools
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -66,6 +67,8 @@ def to_dot(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
     Returns:
         DOT text: one node statement per IR node (named by its node id), one edge per
         parent-child link in child order, skill subtrees in ``cluster_<skill>`` clusters.
+        The graph sets ``ordering=out`` and chains each node's children with invisible
+        same-rank edges, so children are laid out left to right in execution order.
     """
     return _digraph(tree, statuses or {}).source
 
@@ -80,6 +83,7 @@ def _digraph(tree: TreeIR, statuses: Mapping[str, str]) -> graphviz.Digraph:
             "fontsize": "12",
             "labelloc": "t",
             "label": _dot_text(title),
+            "ordering": "out",
         },
         node_attr={"fontname": "Helvetica", "fontsize": "10", "color": "#555555"},
         edge_attr={"color": "#777777", "arrowsize": "0.6"},
@@ -87,6 +91,10 @@ def _digraph(tree: TreeIR, statuses: Mapping[str, str]) -> graphviz.Digraph:
     _dot_node(graph, tree, tree.root, "0", statuses, None)
     for parent_id, child_id in _dot_links(tree.root, "0"):
         graph.edge(parent_id, child_id)
+    for siblings in _dot_sibling_rows(tree.root, "0"):
+        with graph.subgraph(graph_attr={"rank": "same"}) as row:
+            for left_id, right_id in itertools.pairwise(siblings):
+                row.edge(left_id, right_id, style="invis")
     return graph
 
 
@@ -135,6 +143,22 @@ def _dot_links(node: NodeIR, node_id: str) -> list[tuple[str, str]]:
         child_id = f"{node_id}.{i}"
         out += [(node_id, child_id), *_dot_links(child, child_id)]
     return out
+
+
+def _dot_sibling_rows(node: NodeIR, node_id: str) -> list[list[str]]:
+    """The node ids of every node's children (two or more), in execution order, depth first.
+
+    ``ordering=out`` alone does not hold across skill clusters (Graphviz places a
+    cluster as a block), so each row is also chained left to right by invisible
+    same-rank edges.
+    """
+    rows = []
+    child_ids = [f"{node_id}.{i}" for i in range(len(node.children))]
+    if len(child_ids) > 1:
+        rows.append(child_ids)
+    for child, child_id in zip(node.children, child_ids, strict=True):
+        rows += _dot_sibling_rows(child, child_id)
+    return rows
 
 
 def to_svg(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import itertools
+import json
 import os
 import re
 import shutil
+import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -41,7 +44,8 @@ def test_dot_parses_with_pydot_when_available(pouring_tree: TreeIR) -> None:
     pydot = pytest.importorskip("pydot")
     graphs = pydot.graph_from_dot_data(to_dot(pouring_tree))
     assert graphs is not None and len(graphs) == 1
-    assert len(graphs[0].get_subgraphs()) == len(pouring_tree.skills)
+    clusters = [g for g in graphs[0].get_subgraphs() if g.get_name().strip('"').startswith("cluster_")]
+    assert len(clusters) == len(pouring_tree.skills)
 
 
 def test_dot_fills_nodes_with_their_status_colour(pouring_tree: TreeIR) -> None:
@@ -81,6 +85,37 @@ def test_svg_pipes_the_dot_text_through_graphviz(
 def test_svg_renders_with_graphviz(pouring_tree: TreeIR) -> None:
     svg = to_svg(pouring_tree)
     assert "<svg" in svg and "approach_bottle" in svg
+
+
+INVISIBLE_EDGE = re.compile(r'^\s*"?([0-9.]+)"? -> "?([0-9.]+)"? \[style=invis\]$', re.MULTILINE)
+
+
+def _children(tree: TreeIR) -> dict[str, list[str]]:
+    """Each node id's child ids in execution order, from the IR."""
+    ids = node_ids(tree.root)
+    return {i: [c for c in ids if c.rsplit(".", 1)[0] == i and c != "0"] for i in ids}
+
+
+def test_dot_lays_children_out_in_execution_order(pouring_tree: TreeIR) -> None:
+    dot = to_dot(pouring_tree)
+    graph_attrs = re.search(r"^\s*graph \[(.*)\]$", dot, re.MULTILINE)
+    assert graph_attrs is not None and " ordering=out " in f" {graph_attrs.group(1)} "
+    edges = [(m.group(1), m.group(2)) for m in EDGE_STATEMENT.finditer(dot)]
+    root_children = [child for parent, child in edges if parent == "0"]
+    assert root_children == ["0.0", "0.1", "0.2"]  # parallel, bring_together, pour
+    chained = {(m.group(1), m.group(2)) for m in INVISIBLE_EDGE.finditer(dot)}
+    for kids in _children(pouring_tree).values():
+        assert set(itertools.pairwise(kids)) <= chained
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz is not installed")
+def test_graphviz_places_every_nodes_children_left_to_right(pouring_tree: TreeIR) -> None:
+    dot = to_dot(pouring_tree)
+    layout = json.loads(subprocess.run(["dot", "-Tjson"], input=dot, capture_output=True, text=True).stdout)
+    x_pt = {o["name"]: float(o["pos"].split(",")[0]) for o in layout["objects"] if "pos" in o}
+    for kids in _children(pouring_tree).values():
+        assert [x_pt[k] for k in kids] == sorted(x_pt[k] for k in kids), kids
+        assert len({x_pt[k] for k in kids}) == len(kids)
 
 
 def _xml(tree: TreeIR) -> ET.Element:
