@@ -16,6 +16,26 @@ MARKS = {"sequence": "→", "parallel": "⇉", "reobserve": "◎"}
 STATUS_MARKS = {"SUCCESS": "✔", "FAILURE": "✘", "RUNNING": "▶", "INVALID": "○"}
 STATUS_ANSI = {"SUCCESS": "\033[32m", "FAILURE": "\033[31m", "RUNNING": "\033[33m", "INVALID": "\033[90m"}
 ANSI_RESET = "\033[0m"
+KIND_WORDS = {"sequence": "sequence", "parallel": "parallel", "reobserve": "re-observe (closed loop)"}
+SKILL_TYPE_WORDS = {"SC": "state-conditioned", "SI": "state-invariant"}
+
+
+def legend(*, statuses: bool = False) -> str:
+    """A one-line key to the marks of :func:`render_unicode`.
+
+    Args:
+        statuses: also explain the status marks (for a drawing with a run's statuses).
+
+    Returns:
+        ``legend: → sequence · ⇉ parallel · ... · (SC) state-conditioned · ...``, built
+        from :data:`MARKS` and :data:`STATUS_MARKS` so it names every mark drawn.
+    """
+    keys = [f"{mark} {KIND_WORDS[kind]}" for kind, mark in MARKS.items()]
+    keys.append("• leaf ‹kind›")
+    keys += [f"({code}) {word} skill" for code, word in SKILL_TYPE_WORDS.items()]
+    if statuses:
+        keys += [f"{mark} {status}" for status, mark in STATUS_MARKS.items()]
+    return "legend: " + " · ".join(keys)
 
 
 def render_unicode(tree: TreeIR, statuses: Mapping[str, str] | None = None, *, color: bool = False) -> str:

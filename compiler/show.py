@@ -5,6 +5,7 @@ Formats: ``unicode`` (box characters, the default), ``dot`` (Graphviz source),
 (BehaviorTree.CPP v4, for Groot2). With ``--trace run.jsonl`` the tree is the one
 recorded in the trace's header and each node shows its final status of that run
 (unicode marks and colours, DOT fill colours; the XML export carries no statuses).
+A unicode drawing ends with a one-line legend of its marks (``--no-legend`` leaves it out).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
-from vlbc.compiler.display import render_unicode
+from vlbc.compiler.display import legend, render_unicode
 from vlbc.compiler.errors import OutputFileError, TraceFileError
 from vlbc.compiler.export import to_btcpp_xml, to_dot, to_svg
 from vlbc.compiler.trace_format import read_trace
@@ -32,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", help="write to this file instead of the terminal")
     parser.add_argument(
         "--trace", help="a run trace (vlbc run --trace): draw its tree with each node's final status"
+    )
+    parser.add_argument(
+        "--no-legend", action="store_true", help="unicode format: no key to the marks under the tree"
     )
 
 
@@ -85,8 +89,18 @@ def _tree_or_compiled_spec(path: Path) -> TreeIR:
         return compile_spec(load_spec(path))
 
 
-def render(tree: TreeIR, fmt: str, statuses: Mapping[str, str], *, color: bool = False) -> str:
+def render(
+    tree: TreeIR, fmt: str, statuses: Mapping[str, str], *, color: bool = False, with_legend: bool = True
+) -> str:
     """The tree in format ``fmt`` (one of :data:`FORMATS`).
+
+    Args:
+        tree: the compiled tree.
+        fmt: one of :data:`FORMATS`.
+        statuses: each node's final status by node id (may be empty).
+        color: colour unicode statuses with ANSI escape codes.
+        with_legend: end a unicode drawing with the one-line :func:`~vlbc.compiler.display.legend`
+            of its marks (status marks only when there are statuses).
 
     Raises:
         MissingToolError: ``svg`` without Graphviz installed.
@@ -97,16 +111,18 @@ def render(tree: TreeIR, fmt: str, statuses: Mapping[str, str], *, color: bool =
         return to_svg(tree, statuses)
     if fmt == "xml":
         return to_btcpp_xml(tree)
-    return render_unicode(tree, statuses, color=color) + "\n"
+    text = render_unicode(tree, statuses, color=color) + "\n"
+    return (text + legend(statuses=bool(statuses)) + "\n") if with_legend else text
 
 
 def run_command(args: argparse.Namespace) -> int:
     """Draw the tree to the terminal or ``--output``; exit code 0."""
     tree, statuses = tree_and_statuses(args.tree, args.trace)
     if args.output is None:
-        sys.stdout.write(render(tree, args.format, statuses, color=sys.stdout.isatty()))
+        color = sys.stdout.isatty()
+        sys.stdout.write(render(tree, args.format, statuses, color=color, with_legend=not args.no_legend))
         return 0
-    text = render(tree, args.format, statuses)
+    text = render(tree, args.format, statuses, with_legend=not args.no_legend)
     try:
         Path(args.output).write_text(text, encoding="utf-8")
     except OSError as exc:

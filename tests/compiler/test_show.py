@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from vlbc.compiler.display import STATUS_MARKS, render_unicode
+from vlbc.compiler.display import MARKS, STATUS_MARKS, legend, render_unicode
 from vlbc.compiler.tree_ir import TreeIR, node_ids, save_tree
 from vlbc.runtime.cli import main
 
@@ -103,6 +103,44 @@ def test_show_draws_a_tree_file_in_unicode(tree_file: Path, capsys: pytest.Captu
     assert "◎ re-observe bottle" in out and "pour (SI)" in out
 
 
+def test_legend_names_every_kind_and_skill_type_mark_and_statuses_only_when_asked() -> None:
+    plain, with_statuses = legend(), legend(statuses=True)
+    assert "\n" not in plain and plain.startswith("legend: ")
+    for mark in (*MARKS.values(), "•", "(SC)", "(SI)"):
+        assert mark in plain
+    assert "state-conditioned" in plain and "state-invariant" in plain
+    assert not any(mark in plain for mark in STATUS_MARKS.values())
+    assert all(f"{mark} {status}" in with_statuses for status, mark in STATUS_MARKS.items())
+
+
+def test_show_ends_the_unicode_tree_with_a_one_line_legend(
+    tree_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", str(tree_file)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == legend()
+    assert sum(line.startswith("legend: ") for line in lines) == 1
+
+
+def test_show_with_a_trace_explains_the_status_marks_in_its_legend(
+    trace_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", "--trace", str(trace_file)]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == legend(statuses=True)
+
+
+def test_show_no_legend_draws_only_the_tree(
+    tree_file: Path, pouring_tree: TreeIR, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", str(tree_file), "--no-legend"]) == 0
+    assert capsys.readouterr().out == render_unicode(pouring_tree) + "\n"
+
+
+def test_show_dot_has_no_legend_line(tree_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", str(tree_file), "--format", "dot"]) == 0
+    assert "legend: " not in capsys.readouterr().out
+
+
 def test_show_with_a_trace_takes_the_tree_from_it_and_marks_final_statuses(
     trace_file: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -110,7 +148,8 @@ def test_show_with_a_trace_takes_the_tree_from_it_and_marks_final_statuses(
     lines = capsys.readouterr().out.splitlines()
     assert lines[1].startswith("→ perform pouring") and lines[1].endswith("⟨✘ FAILURE⟩")
     assert lines[2].endswith("⟨✔ SUCCESS⟩")
-    assert sum("FAILURE" in line for line in lines) == 2
+    assert lines[-1].startswith("legend: ")
+    assert sum("FAILURE" in line for line in lines[:-1]) == 2
 
 
 def test_show_dot_with_a_trace_fills_status_colours(
