@@ -9,17 +9,32 @@ with ``TASK = MyTask`` and name the file in the environment variable
 
     export VLBC_TASKS=/path/to/box_lift.py:/path/to/other_task.py
 
-Naming the files is the user's explicit action; a spec only names the task
-(``task: box_lift``), it never names or runs code. The files are loaded the first
-time a task is looked up (:func:`make_task`, :func:`task_names`), in every process
-that looks one up: ``vlbc eval --workers W`` starts its workers with the same
-environment, so they load the same plugins.
+An installed Python package can register tasks instead, as entry points of the group
+:data:`ENTRY_POINT_GROUP` in its ``pyproject.toml``; an entry point names a module that
+ends with ``TASK = MyTask`` (like a ``VLBC_TASKS`` file), a :class:`Task` subclass, or a
+factory that takes no arguments and returns a task::
+
+    [project.entry-points."vlbc.tasks"]
+    box_lift = "my_tasks.box_lift"                 # a module with TASK
+    box_turn = "my_tasks.turn:BoxTurnTask"         # a Task subclass
+    box_tilt = "my_tasks.tilt:make_tilt_task"      # a factory
+
+The task's own ``name`` is the name a spec selects; the entry point's name only
+identifies it in errors.
+
+Naming the files, or installing the package, is the user's explicit action; a spec
+only names the task (``task: box_lift``), it never names or runs code. Files and entry
+points are loaded the first time a task is looked up (:func:`make_task`,
+:func:`task_names`), in every process that looks one up: ``vlbc eval --workers W``
+starts its workers with the same environment and packages, so they load the same
+plugins.
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib
+import importlib.metadata
 import importlib.util
 import inspect
 import os
@@ -52,6 +67,11 @@ _FACTORIES: dict[str, Callable[[], Task]] = {}
 _ORIGINS: dict[str, str] = {}
 _LOADED_PLUGINS: dict[Path, str] = {}
 
+ENTRY_POINT_GROUP = "vlbc.tasks"
+"""Entry point group of installed packages' task plugins."""
+
+_LOADED_ENTRY_POINTS: dict[tuple[str, str], str] = {}
+
 
 class UnknownTaskError(VlbcError):
     """No simulated task is registered under this name."""
@@ -61,22 +81,27 @@ class UnknownTaskError(VlbcError):
         self.choices = tuple(choices)
         super().__init__(
             f"no simulated task named '{name}'; valid choices: {', '.join(self.choices)}"
-            " (a task of your own: set VLBC_TASKS=path/to/task.py, see docs/tutorial.md)"
+            " (a task of your own: set VLBC_TASKS=path/to/task.py or install a package with a"
+            f" '{ENTRY_POINT_GROUP}' entry point, see docs/tutorial.md)"
         )
 
 
 class TaskPluginError(VlbcError):
-    """A task plugin named by ``VLBC_TASKS`` cannot be loaded.
+    """A task plugin named by ``VLBC_TASKS`` or a ``vlbc.tasks`` entry point cannot be loaded.
 
     Args:
-        path: the plugin file as named in the environment variable.
+        path: the plugin file as named in the environment variable, or the entry point
+            as ``name = value``.
         problem: what is wrong, in a few words (for an import failure: the exception's text).
+        named_by: what named the plugin: :data:`PLUGIN_ENV_VAR`, or the entry point's group
+            and package.
     """
 
-    def __init__(self, path: str, problem: str) -> None:
+    def __init__(self, path: str, problem: str, named_by: str = PLUGIN_ENV_VAR) -> None:
         self.path = path
         self.problem = problem
-        super().__init__(f"task plugin {path} (named by {PLUGIN_ENV_VAR}): {problem}")
+        self.named_by = named_by
+        super().__init__(f"task plugin {path} (named by {named_by}): {problem}")
 
 
 def register_task(name: str, factory: Callable[[], Task], origin: str = "") -> None:
@@ -93,7 +118,7 @@ def register_task(name: str, factory: Callable[[], Task], origin: str = "") -> N
 
 def task_names() -> tuple[str, ...]:
     """The registered task names (built-in and plugins)."""
-    load_task_plugins()
+    _load_all_plugins()
     return tuple(sorted(_FACTORIES))
 
 
@@ -102,12 +127,19 @@ def make_task(name: str) -> Task:
 
     Raises:
         UnknownTaskError: no task has this name (the error lists the registered names).
-        TaskPluginError: a file named by ``VLBC_TASKS`` cannot be loaded.
+        TaskPluginError: a file named by ``VLBC_TASKS`` or a ``vlbc.tasks`` entry point
+            cannot be loaded.
     """
-    load_task_plugins()
+    _load_all_plugins()
     if name not in _FACTORIES:
         raise UnknownTaskError(name, task_names())
     return _FACTORIES[name]()
+
+
+def _load_all_plugins() -> None:
+    """Load the files named by ``VLBC_TASKS``, then the installed ``vlbc.tasks`` entry points."""
+    load_task_plugins()
+    load_task_entry_points()
 
 
 def plugin_paths(value: str | None = None) -> tuple[str, ...]:
@@ -147,14 +179,90 @@ def load_task_plugin(path: str) -> str:
         raise TaskPluginError(path, f"not a Python file (expected a .py file, got '{resolved.suffix}')")
     module = _import_file(path, resolved)
     task_cls = _task_class(path, module)
-    name = str(task_cls.name)
-    if name in _FACTORIES:
-        raise TaskPluginError(
-            path, f"its task name '{name}' is already taken by {_ORIGINS[name]}; give the task another name"
-        )
-    register_task(name, task_cls, origin=str(resolved))
+    name = _register_plugin(path, PLUGIN_ENV_VAR, str(task_cls.name), task_cls, str(resolved))
     _LOADED_PLUGINS[resolved] = name
     return name
+
+
+def _register_plugin(path: str, named_by: str, name: str, factory: Callable[[], Task], origin: str) -> str:
+    """Register a plugin's task under ``name`` unless another task has it; returns ``name``."""
+    if name in _FACTORIES:
+        raise TaskPluginError(
+            path,
+            f"its task name '{name}' is already taken by {_ORIGINS[name]}; give the task another name",
+            named_by,
+        )
+    register_task(name, factory, origin=origin)
+    return name
+
+
+def task_entry_points() -> tuple[importlib.metadata.EntryPoint, ...]:
+    """The installed entry points of :data:`ENTRY_POINT_GROUP`, sorted by name."""
+    return tuple(sorted(importlib.metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda ep: ep.name))
+
+
+def load_task_entry_points() -> tuple[str, ...]:
+    """Load and register the tasks of the installed ``vlbc.tasks`` entry points.
+
+    An entry point already loaded is not loaded again.
+
+    Returns:
+        The names of the tasks the entry points define, in entry point name order.
+
+    Raises:
+        TaskPluginError: an entry point fails to load, names a module without ``TASK``,
+            names something that is not a module, a usable :class:`Task` subclass or a
+            factory returning a :class:`Task`, or its task takes a name that is already
+            registered. The error names the entry point.
+    """
+    return tuple(load_task_entry_point(ep) for ep in task_entry_points())
+
+
+def load_task_entry_point(entry_point: importlib.metadata.EntryPoint) -> str:
+    """Load one ``vlbc.tasks`` entry point and register its task; returns the task's name.
+
+    Raises:
+        TaskPluginError: see :func:`load_task_entry_points`.
+    """
+    key = (entry_point.name, entry_point.value)
+    if key in _LOADED_ENTRY_POINTS:
+        return _LOADED_ENTRY_POINTS[key]
+    path = f"{entry_point.name} = {entry_point.value}"
+    dist = getattr(entry_point, "dist", None)
+    package = f", package {dist.name}" if dist is not None and getattr(dist, "name", None) else ""
+    named_by = f"entry point group {ENTRY_POINT_GROUP}{package}"
+    try:
+        target = entry_point.load()
+    except Exception as exc:  # the user's code: report its failure as data, not a traceback
+        raise TaskPluginError(path, f"loading it failed: {_describe(exc)}", named_by) from None
+    name, factory = _entry_point_task(path, named_by, target)
+    _register_plugin(path, named_by, name, factory, f"the entry point {path} ({named_by})")
+    _LOADED_ENTRY_POINTS[key] = name
+    return name
+
+
+def _entry_point_task(path: str, named_by: str, target: object) -> tuple[str, Callable[[], Task]]:
+    """The task name and factory of what an entry point loaded: a module, a Task subclass or a factory."""
+    if isinstance(target, ModuleType):
+        task_cls = _task_class(path, target, named_by)
+        return str(task_cls.name), task_cls
+    if inspect.isclass(target):
+        task_cls = _checked_task_class(path, target, "the class it names", named_by)
+        return str(task_cls.name), task_cls
+    if not callable(target):
+        raise TaskPluginError(
+            path, f"it names {target!r}: expected a module with TASK, a Task subclass or a factory", named_by
+        )
+    factory = target  # called once here to learn the task's name, then once per make_task
+    try:
+        task = factory()
+    except Exception as exc:  # the user's code: report its failure as data, not a traceback
+        raise TaskPluginError(path, f"calling its factory failed: {_describe(exc)}", named_by) from None
+    if not isinstance(task, Task):
+        raise TaskPluginError(
+            path, f"its factory returned {task!r}, not a vlbc.runtime.sim.tasks.base.Task", named_by
+        )
+    return str(task.name), factory
 
 
 def _import_file(path: str, resolved: Path) -> ModuleType:
@@ -186,24 +294,32 @@ def _where(exc: Exception, resolved: Path) -> str:
     return f" at line {lines[-1]}" if lines else ""
 
 
-def _task_class(path: str, module: ModuleType) -> type[Task]:
+def _task_class(path: str, module: ModuleType, named_by: str = PLUGIN_ENV_VAR) -> type[Task]:
     task_cls = getattr(module, "TASK", None)
     if task_cls is None:
         raise TaskPluginError(
             path,
             "it defines no TASK; end the file with `TASK = MyTask`"
             " (a vlbc.runtime.sim.tasks.base.Task subclass)",
+            named_by,
         )
+    return _checked_task_class(path, task_cls, "its TASK", named_by)
+
+
+def _checked_task_class(path: str, task_cls: object, what: str, named_by: str) -> type[Task]:
+    """``task_cls`` if it is a concrete :class:`Task` subclass with its class attributes set."""
     if not (inspect.isclass(task_cls) and issubclass(task_cls, Task)):
         raise TaskPluginError(
-            path, f"its TASK is {task_cls!r}, not a subclass of vlbc.runtime.sim.tasks.base.Task"
+            path, f"{what} is {task_cls!r}, not a subclass of vlbc.runtime.sim.tasks.base.Task", named_by
         )
     if inspect.isabstract(task_cls):
         missing = ", ".join(sorted(getattr(task_cls, "__abstractmethods__", ())))
-        raise TaskPluginError(path, f"its TASK {task_cls.__name__} does not implement: {missing}")
+        raise TaskPluginError(path, f"{what} {task_cls.__name__} does not implement: {missing}", named_by)
     missing_attrs = [a for a in ("name", "time_limit_s", "settle_s") if not hasattr(task_cls, a)]
     if missing_attrs:
-        raise TaskPluginError(path, f"its TASK {task_cls.__name__} does not set: {', '.join(missing_attrs)}")
+        raise TaskPluginError(
+            path, f"{what} {task_cls.__name__} does not set: {', '.join(missing_attrs)}", named_by
+        )
     return task_cls
 
 

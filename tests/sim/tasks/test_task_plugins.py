@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 import os
 import pickle
 import textwrap
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
@@ -18,6 +21,7 @@ from vlbc.runtime.evaluation.evaluate import evaluate
 from vlbc.runtime.sim.tasks import registry
 from vlbc.runtime.sim.tasks.handover import HandoverTask
 from vlbc.runtime.sim.tasks.registry import (
+    ENTRY_POINT_GROUP,
     PLUGIN_ENV_VAR,
     TaskPluginError,
     UnknownTaskError,
@@ -50,6 +54,7 @@ def isolated_registry(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(registry, "_FACTORIES", factories)
     monkeypatch.setattr(registry, "_ORIGINS", {n: registry._ORIGINS[n] for n in factories})
     monkeypatch.setattr(registry, "_LOADED_PLUGINS", {})
+    monkeypatch.setattr(registry, "_LOADED_ENTRY_POINTS", {})
 
 
 def _write(path: Path, text: str) -> Path:
@@ -182,3 +187,170 @@ def test_eval_workers_load_the_plugin_from_the_environment(monkeypatch: pytest.M
     report = evaluate(tree, EpisodeConfig(perception="oracle", seed=100), trials=2, workers=2, progress=False)
     assert [e.seed for e in report.episodes] == [100, 101]
     assert report.successes == 2
+
+
+# --------------------------------------------------------------------------- entry points
+
+
+class EntryPointHandover(HandoverTask):
+    name = "ep_handover"
+
+
+@dataclass
+class FakeEntryPoint:
+    """An installed entry point as importlib.metadata gives it: name, value, load()."""
+
+    name: str
+    value: str
+    loads: Callable[[], object]
+    calls: list[int] = field(default_factory=list)
+    dist: object = None
+
+    def load(self) -> object:
+        self.calls.append(1)
+        return self.loads()
+
+
+def _install(monkeypatch: pytest.MonkeyPatch, *installed: object) -> list[str]:
+    """Make importlib.metadata.entry_points report ``installed``; returns the groups asked for."""
+    groups: list[str] = []
+
+    def fake_entry_points(*, group: str) -> tuple[object, ...]:
+        groups.append(group)
+        return installed if group == ENTRY_POINT_GROUP else ()
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", fake_entry_points)
+    return groups
+
+
+def _raise(exc: Exception) -> Callable[[], object]:
+    def load() -> object:
+        raise exc
+
+    return load
+
+
+def test_an_entry_point_naming_a_task_class_registers_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    groups = _install(
+        monkeypatch, FakeEntryPoint("ep", "my_pkg.tasks:EntryPointHandover", lambda: EntryPointHandover)
+    )
+    task = make_task("ep_handover")
+    assert isinstance(task, EntryPointHandover)
+    assert "ep_handover" in task_names() and "pouring" in task_names()
+    assert set(groups) == {"vlbc.tasks"}
+
+
+def test_an_entry_point_naming_a_module_registers_its_task(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _task_file(tmp_path, "module_handover", "ModuleHandover")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    real = importlib.metadata.EntryPoint(name="mine", value="module_handover", group=ENTRY_POINT_GROUP)
+    _install(monkeypatch, real)
+    task = make_task("module_handover")
+    assert isinstance(task, HandoverTask) and type(task).__name__ == "ModuleHandover"
+
+
+def test_an_entry_point_naming_a_factory_registers_what_it_builds(monkeypatch: pytest.MonkeyPatch) -> None:
+    built: list[EntryPointHandover] = []
+
+    def make() -> EntryPointHandover:
+        built.append(EntryPointHandover())
+        return built[-1]
+
+    _install(monkeypatch, FakeEntryPoint("factory", "my_pkg:make", lambda: make))
+    task = make_task("ep_handover")
+    assert task is built[-1] and len(built) == 2  # once to learn the name, once for this lookup
+
+
+def test_an_entry_point_is_loaded_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    entry_point = FakeEntryPoint("ep", "my_pkg:EntryPointHandover", lambda: EntryPointHandover)
+    _install(monkeypatch, entry_point)
+    make_task("ep_handover")
+    make_task("ep_handover")
+    assert task_names().count("ep_handover") == 1
+    assert len(entry_point.calls) == 1
+
+
+def test_a_broken_entry_point_is_a_plugin_error_naming_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    broken = FakeEntryPoint(
+        "box_lift", "no_such_pkg.box_lift", _raise(ModuleNotFoundError("No module named 'no_such_pkg'"))
+    )
+    _install(monkeypatch, broken)
+    with pytest.raises(TaskPluginError) as err:
+        make_task("pouring")  # a broken plugin is reported on any lookup, as a VLBC_TASKS file is
+    assert isinstance(err.value, VlbcError)
+    assert err.value.path == "box_lift = no_such_pkg.box_lift"
+    assert str(err.value) == (
+        "task plugin box_lift = no_such_pkg.box_lift (named by entry point group vlbc.tasks): "
+        "loading it failed: ModuleNotFoundError: No module named 'no_such_pkg'"
+    )
+    assert err.value.__cause__ is None
+
+
+def test_a_broken_entry_point_names_its_package(monkeypatch: pytest.MonkeyPatch) -> None:
+    @dataclass(frozen=True)
+    class Dist:
+        name: str
+
+    broken = FakeEntryPoint("bad", "pkg:x", _raise(ValueError("oops")), dist=Dist("my-vlbc-tasks"))
+    _install(monkeypatch, broken)
+    with pytest.raises(
+        TaskPluginError, match=r"\(named by entry point group vlbc.tasks, package my-vlbc-tasks\)"
+    ):
+        task_names()
+
+
+@pytest.mark.parametrize(
+    ("target", "problem"),
+    [
+        (42, r"it names 42: expected a module with TASK, a Task subclass or a factory"),
+        (dict, r"the class it names is <class 'dict'>, not a subclass of vlbc.runtime.sim.tasks.base.Task"),
+        (lambda: 42, r"its factory returned 42, not a vlbc.runtime.sim.tasks.base.Task"),
+        (_raise(RuntimeError("no scene")), r"calling its factory failed: RuntimeError: no scene"),
+    ],
+)
+def test_an_entry_point_that_names_no_task_is_refused(
+    monkeypatch: pytest.MonkeyPatch, target: object, problem: str
+) -> None:
+    _install(monkeypatch, FakeEntryPoint("odd", "pkg:odd", lambda: target))
+    with pytest.raises(
+        TaskPluginError,
+        match=r"^task plugin odd = pkg:odd \(named by entry point group vlbc.tasks\): " + problem,
+    ):
+        task_names()
+
+
+def test_an_entry_point_module_without_task_says_how_to_define_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    _install(monkeypatch, FakeEntryPoint("empty", "pkg.empty", lambda: textwrap))
+    with pytest.raises(TaskPluginError, match=r"empty = pkg.empty .*defines no TASK"):
+        task_names()
+
+
+def test_an_entry_point_cannot_take_a_built_in_name(monkeypatch: pytest.MonkeyPatch) -> None:
+    class Pouring(HandoverTask):
+        name = "pouring"
+
+    _install(monkeypatch, FakeEntryPoint("p", "pkg:Pouring", lambda: Pouring))
+    with pytest.raises(TaskPluginError, match=r"'pouring' is already taken by the built-in module"):
+        task_names()
+
+
+def test_an_entry_point_and_a_file_cannot_share_a_task_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(PLUGIN_ENV_VAR, str(_task_file(tmp_path, "ep_handover")))
+    _install(monkeypatch, FakeEntryPoint("ep", "pkg:EntryPointHandover", lambda: EntryPointHandover))
+    with pytest.raises(TaskPluginError, match=r"'ep_handover' is already taken by .*ep_handover.py"):
+        task_names()
+
+
+def test_an_entry_point_plugin_error_survives_pickling() -> None:
+    err = TaskPluginError("bad = pkg:x", "loading it failed: ValueError", "entry point group vlbc.tasks")
+    back = pickle.loads(pickle.dumps(err))
+    assert (back.path, back.problem, back.named_by, str(back)) == (
+        err.path,
+        err.problem,
+        err.named_by,
+        str(err),
+    )
