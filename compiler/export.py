@@ -22,7 +22,6 @@ Node ids are the stable ids of :func:`~vlbc.compiler.tree_ir.node_ids`.
 
 from __future__ import annotations
 
-import itertools
 import xml.etree.ElementTree as ET
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -48,6 +47,8 @@ _DOT_SHAPES = {
 _DOT_LEAF_SHAPE = {"shape": "ellipse", "style": "filled"}
 _DOT_FILL = {"reobserve": "#fde6c8"}
 _DOT_DEFAULT_FILL = "#ffffff"
+_LAYOUT_BLOCK = {"label": "", "peripheries": "0"}
+"""Attributes of the borderless clusters that keep composites outside skills in execution order."""
 _DOT_MARKS = {"sequence": "→ ", "parallel": "⇉ ", "reobserve": "◎ "}
 
 
@@ -67,8 +68,9 @@ def to_dot(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:
     Returns:
         DOT text: one node statement per IR node (named by its node id), one edge per
         parent-child link in child order, skill subtrees in ``cluster_<skill>`` clusters.
-        The graph sets ``ordering=out`` and chains each node's children with invisible
-        same-rank edges, so children are laid out left to right in execution order.
+        The graph sets ``ordering=out``, and every composite outside a skill (the arms'
+        parallel, each arm's sequence) is drawn in a borderless ``cluster_layout_<id>``
+        cluster, so each node's children are laid out left to right in execution order.
     """
     return _digraph(tree, statuses or {}).source
 
@@ -91,10 +93,6 @@ def _digraph(tree: TreeIR, statuses: Mapping[str, str]) -> graphviz.Digraph:
     _dot_node(graph, tree, tree.root, "0", statuses, None)
     for parent_id, child_id in _dot_links(tree.root, "0"):
         graph.edge(parent_id, child_id)
-    for siblings in _dot_sibling_rows(tree.root, "0"):
-        with graph.subgraph(graph_attr={"rank": "same"}) as row:
-            for left_id, right_id in itertools.pairwise(siblings):
-                row.edge(left_id, right_id, style="invis")
     return graph
 
 
@@ -110,8 +108,15 @@ def _dot_node(
     node_id: str,
     statuses: Mapping[str, str],
     in_skill: str | None,
+    *,
+    layout_block: bool = False,
 ) -> None:
-    """Add ``node`` and its subtree to ``graph`` (in a cluster of its own when it starts a skill)."""
+    """Add ``node`` and its subtree to ``graph``.
+
+    A node that starts a skill goes in the skill's cluster; a composite outside any skill
+    (not the root) in a borderless layout cluster of its own (``layout_block`` is set
+    once it is in it).
+    """
     if _skill_root(node, in_skill):
         assert node.skill is not None
         skill = tree.skill(node.skill)
@@ -120,10 +125,20 @@ def _dot_node(
             "style": "rounded,filled",
             "fillcolor": SKILL_FILL[skill.type],
             "color": SKILL_PEN[skill.type],
+            "peripheries": "1",  # not the borderless layout cluster's 0 it may sit in
         }
         with graph.subgraph(name=f"cluster_{skill.name}", graph_attr=cluster_attr) as cluster:
             cluster.attr(label=_dot_text(label))
             _dot_node(cluster, tree, node, node_id, statuses, skill.name)
+        return
+    if in_skill is None and node_id != "0" and not layout_block:
+        # Graphviz places a cluster as one block and ignores ``ordering=out`` between a
+        # cluster and a plain node: a composite beside skill clusters could stand right of
+        # a later sibling. As a (borderless) cluster of its own it keeps its place.
+        with graph.subgraph(
+            name=f"cluster_layout_{node_id.replace('.', '_')}", graph_attr=_LAYOUT_BLOCK
+        ) as block:
+            _dot_node(block, tree, node, node_id, statuses, in_skill, layout_block=True)
         return
     label = _DOT_MARKS.get(node.kind, "") + node.name
     fill = _DOT_FILL.get(node.kind, _DOT_DEFAULT_FILL)
@@ -143,22 +158,6 @@ def _dot_links(node: NodeIR, node_id: str) -> list[tuple[str, str]]:
         child_id = f"{node_id}.{i}"
         out += [(node_id, child_id), *_dot_links(child, child_id)]
     return out
-
-
-def _dot_sibling_rows(node: NodeIR, node_id: str) -> list[list[str]]:
-    """The node ids of every node's children (two or more), in execution order, depth first.
-
-    ``ordering=out`` alone does not hold across skill clusters (Graphviz places a
-    cluster as a block), so each row is also chained left to right by invisible
-    same-rank edges.
-    """
-    rows = []
-    child_ids = [f"{node_id}.{i}" for i in range(len(node.children))]
-    if len(child_ids) > 1:
-        rows.append(child_ids)
-    for child, child_id in zip(node.children, child_ids, strict=True):
-        rows += _dot_sibling_rows(child, child_id)
-    return rows
 
 
 def to_svg(tree: TreeIR, statuses: Mapping[str, str] | None = None) -> str:

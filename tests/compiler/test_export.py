@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import json
 import os
 import re
@@ -44,8 +43,13 @@ def test_dot_parses_with_pydot_when_available(pouring_tree: TreeIR) -> None:
     pydot = pytest.importorskip("pydot")
     graphs = pydot.graph_from_dot_data(to_dot(pouring_tree))
     assert graphs is not None and len(graphs) == 1
-    clusters = [g for g in graphs[0].get_subgraphs() if g.get_name().strip('"').startswith("cluster_")]
-    assert len(clusters) == len(pouring_tree.skills)
+
+    def cluster_names(graph: object) -> list[str]:
+        subgraphs = graph.get_subgraphs()  # type: ignore[attr-defined]
+        return [n for g in subgraphs for n in (g.get_name().strip('"'), *cluster_names(g))]
+
+    skill_clusters = [n for n in cluster_names(graphs[0]) if not n.startswith("cluster_layout_")]
+    assert sorted(skill_clusters) == sorted(f"cluster_{skill.name}" for skill in pouring_tree.skills)
 
 
 def test_dot_fills_nodes_with_their_status_colour(pouring_tree: TreeIR) -> None:
@@ -87,13 +91,10 @@ def test_svg_renders_with_graphviz(pouring_tree: TreeIR) -> None:
     assert "<svg" in svg and "approach_bottle" in svg
 
 
-INVISIBLE_EDGE = re.compile(r'^\s*"?([0-9.]+)"? -> "?([0-9.]+)"? \[style=invis\]$', re.MULTILINE)
-
-
 def _children(tree: TreeIR) -> dict[str, list[str]]:
     """Each node id's child ids in execution order, from the IR."""
     ids = node_ids(tree.root)
-    return {i: [c for c in ids if c.rsplit(".", 1)[0] == i and c != "0"] for i in ids}
+    return {i: [c for c in ids if c != "0" and c.rsplit(".", 1)[0] == i] for i in ids}
 
 
 def test_dot_lays_children_out_in_execution_order(pouring_tree: TreeIR) -> None:
@@ -101,21 +102,35 @@ def test_dot_lays_children_out_in_execution_order(pouring_tree: TreeIR) -> None:
     graph_attrs = re.search(r"^\s*graph \[(.*)\]$", dot, re.MULTILINE)
     assert graph_attrs is not None and " ordering=out " in f" {graph_attrs.group(1)} "
     edges = [(m.group(1), m.group(2)) for m in EDGE_STATEMENT.finditer(dot)]
-    root_children = [child for parent, child in edges if parent == "0"]
-    assert root_children == ["0.0", "0.1", "0.2"]  # parallel, bring_together, pour
-    chained = {(m.group(1), m.group(2)) for m in INVISIBLE_EDGE.finditer(dot)}
-    for kids in _children(pouring_tree).values():
-        assert set(itertools.pairwise(kids)) <= chained
+    for parent, kids in _children(pouring_tree).items():
+        assert [child for p, child in edges if p == parent] == kids
+    assert [child for p, child in edges if p == "0"] == [
+        "0.0",
+        "0.1",
+        "0.2",
+    ]  # parallel, bring_together, pour
+    # the arms' parallel and each arm's sequence sit in borderless clusters beside the skill clusters
+    for node_id in ("0.0", "0.0.0", "0.0.1"):
+        block = dot.split(f"subgraph cluster_layout_{node_id.replace('.', '_')} {{", 1)[1]
+        assert 'graph [label="" peripheries=0]' in block.split("\n", 2)[1]
+        assert re.search(rf'^\s*"?{re.escape(node_id)}"? \[', block, re.MULTILINE)
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz is not installed")
-def test_graphviz_places_every_nodes_children_left_to_right(pouring_tree: TreeIR) -> None:
+def test_graphviz_places_every_nodes_children_left_to_right_inside_their_clusters(
+    pouring_tree: TreeIR,
+) -> None:
     dot = to_dot(pouring_tree)
     layout = json.loads(subprocess.run(["dot", "-Tjson"], input=dot, capture_output=True, text=True).stdout)
     x_pt = {o["name"]: float(o["pos"].split(",")[0]) for o in layout["objects"] if "pos" in o}
     for kids in _children(pouring_tree).values():
         assert [x_pt[k] for k in kids] == sorted(x_pt[k] for k in kids), kids
         assert len({x_pt[k] for k in kids}) == len(kids)
+    names = [o["name"] for o in layout["objects"]]
+    members = {o["name"]: {names[i] for i in o.get("nodes", ())} for o in layout["objects"]}
+    for skill in pouring_tree.skills:
+        skill_nodes = {i for i, n in node_ids(pouring_tree.root).items() if n.skill == skill.name}
+        assert skill_nodes <= members[f"cluster_{skill.name}"], skill.name
 
 
 def _xml(tree: TreeIR) -> ET.Element:
