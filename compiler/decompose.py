@@ -569,11 +569,40 @@ def _segment(
 # --------------------------------------------------------------------------- warnings
 
 
-def _segment_warnings(seg: SkillSegment, events: Mapping[str, list[tuple[int, str]]]) -> list[str]:
-    """Where a segment's declared state dependence contradicts what its arms hold."""
+def _withdraws_after_release(
+    index: int,
+    spans: Sequence[_Span],
+    events: Sequence[Mapping[str, list[tuple[int, str]]]],
+    bind: Mapping[str, list[str | None]],
+    arm: str,
+) -> bool:
+    """Whether span ``index`` is a withdrawal of ``arm``: it moves away from what it just let go.
+
+    True when the last gripper transition of ``arm`` owned by its previous skill or by this
+    skill is an ``open`` that released an object (the arm held one the frame before), and this
+    skill does not close the gripper again (a motion ending in a grasp is an approach).
+    """
+    previous = [i for i in range(index) if arm in spans[i].arms][-1:]
+    own = events[index].get(arm, [])
+    transitions = sorted(t for i in previous for t in events[i].get(arm, [])) + sorted(own)
+    if not transitions or any(event == "close" for _, event in own):
+        return False
+    frame, event = transitions[-1]
+    return event == "open" and frame > 0 and bind[arm][frame - 1] is not None
+
+
+def _segment_warnings(
+    seg: SkillSegment, events: Mapping[str, list[tuple[int, str]]], withdrawal: bool = False
+) -> list[str]:
+    """Where a segment's declared state dependence contradicts what its arms hold.
+
+    ``withdrawal``: every arm of the segment moves away from what it has just released (see
+    :func:`_withdraws_after_release`); an SI skill that holds nothing is then expected.
+    """
     where = f"skill '{seg.skill}' ({seg.start_s:.1f}-{seg.end_s:.1f} s)"
     out = []
-    if seg.skill_type is SkillType.STATE_INVARIANT and all(o is None for o in seg.bound_objects.values()):
+    holds_nothing = all(o is None for o in seg.bound_objects.values())
+    if seg.skill_type is SkillType.STATE_INVARIANT and holds_nothing and not withdrawal:
         out.append(
             f"{where} is declared state_invariant but arm {'/'.join(seg.arms)} holds nothing during it; "
             f"an approach before a grasp usually depends on the state of '{seg.object}' (state_conditioned)"
@@ -643,8 +672,9 @@ def decompose(
     events, warnings = _assign_events(demo, spans, {a: _gripper_transitions(demo, a) for a in ARMS})
     bind = {a: _bind_timeline(demo.n_frames, spans, events, a) for a in ARMS}
     segments = tuple(_segment(demo, sp, ev, bind) for sp, ev in zip(spans, events, strict=True))
-    for seg, ev in zip(segments, events, strict=True):
-        warnings += _segment_warnings(seg, ev)
+    for i, (seg, ev) in enumerate(zip(segments, events, strict=True)):
+        withdrawal = all(_withdraws_after_release(i, spans, events, bind, a) for a in seg.arms)
+        warnings += _segment_warnings(seg, ev, withdrawal)
     return Decomposition(
         segments=segments,
         keyposes=MappingProxyType({a: m.keyposes for a, m in motion.items()}),

@@ -79,11 +79,22 @@ def test_check_json_is_machine_readable(pouring_spec_path: Path, capsys: pytest.
     assert data == json.loads(json.dumps(report_json(check_spec(str(pouring_spec_path)))))
 
 
-def test_check_reports_decomposition_warnings(capsys: pytest.CaptureFixture[str]) -> None:
+def test_check_reports_decomposition_warnings(
+    tmp_path: Path, pouring_spec: LoadedSpec, capsys: pytest.CaptureFixture[str]
+) -> None:
+    old = "{name: approach_bottle, arm: right, type: state_conditioned"
+    path = _spec_copy(tmp_path, pouring_spec, old, old.replace("state_conditioned", "state_invariant"))
+    assert main(["check", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "warnings (1)" in out and "approach_bottle" in out.split("warnings (1)")[1]
+
+
+def test_check_handover_withdrawals_after_the_releases_do_not_warn(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     handover = Path(__file__).resolve().parents[2] / "specs" / "handover.yaml"
     assert main(["check", str(handover)]) == 0
-    out = capsys.readouterr().out
-    assert "warnings (2)" in out and "retreat_right" in out.split("warnings (2)")[1]
+    assert "warnings: none" in capsys.readouterr().out
 
 
 def test_check_an_invalid_spec_exits_2_with_a_located_error(

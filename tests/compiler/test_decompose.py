@@ -402,6 +402,30 @@ def test_state_invariant_before_grasp_warns() -> None:
     )
 
 
+def withdrawal_demo(regrasp: bool = False) -> Demo:
+    """The pouring demo with one more right-arm move: away after it opens on the bottle.
+
+    ``regrasp``: the right gripper closes again after that move (the move is then an approach).
+    """
+    scripts = pouring_scripts()
+    scripts["right"].moves.append(Move(12.0, 13.5, (0.3, -0.3, 0.3)))
+    scripts["right"].gripper_s += [14.0] if regrasp else []
+    return make_demo(scripts, duration_s=14.5)
+
+
+@pytest.mark.parametrize("reference", ["bottle", "mug"])
+def test_state_invariant_withdrawal_after_a_release_does_not_warn(reference: str) -> None:
+    skills = [*pouring_skills(), skill("right_withdraw", "right", SI, reference)]
+    assert decompose(make_spec(skills), withdrawal_demo()).warnings == ()
+
+
+def test_state_invariant_move_after_a_release_that_ends_in_a_grasp_warns() -> None:
+    skills = [*pouring_skills(), skill("right_withdraw", "right", SI, "mug")]
+    warnings = decompose(make_spec(skills), withdrawal_demo(regrasp=True)).warnings
+    assert len(warnings) == 1
+    assert "right_withdraw" in warnings[0] and "holds nothing" in warnings[0]
+
+
 def test_state_conditioned_on_another_object_warns() -> None:
     skills = pouring_skills()
     skills[2] = skill("right_lift", "right", SC, "mug")
