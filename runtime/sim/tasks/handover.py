@@ -17,13 +17,14 @@ Success (judged from the final sim state): the spoon
   :data:`TARGET_XY_M`, its head-to-handle axis within :data:`MAX_YAW_ERROR_DEG` of the
   demonstrated one (handle towards the right arm, world -y);
 - is released: no geom of either arm (fingers, pads, links) touches it.
+
+The rest and release checks are :mod:`~vlbc.runtime.sim.tasks.predicates`' shared ones.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import mujoco
 import numpy as np
 
 from vlbc.compiler.geometry import Array, make_transform, tilt_rad
@@ -33,6 +34,7 @@ from vlbc.runtime.sim.tasks import demo_steps as steps
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.sim.tasks.predicates import arms_touching, resting_flat
 
 SPOON = Prop(
     "spoon",
@@ -49,7 +51,6 @@ TARGET_RADIUS_M = 0.02
 MAX_YAW_ERROR_DEG = 20.0
 REST_HEIGHT_M = 0.01
 MAX_TILT_DEG = 10.0
-ARM_PREFIXES = ("left/", "right/")
 
 
 def spoon_placed(T: Array, shape: SpoonShape, touching: tuple[str, ...]) -> Outcome:
@@ -60,12 +61,12 @@ def spoon_placed(T: Array, shape: SpoonShape, touching: tuple[str, ...]) -> Outc
     yaw_error = float(np.rad2deg(abs(np.angle(np.exp(1j * (yaw - TARGET_AXIS_YAW_RAD))))))
     tilt = float(np.degrees(tilt_rad(T)))
     height = float(T[2, 3])
+    rests = resting_flat(T, REST_HEIGHT_M, MAX_TILT_DEG)
     checks = {
         f"centre {distance * 100:.1f} cm from the target (max {TARGET_RADIUS_M * 100:.0f} cm)": distance
         <= TARGET_RADIUS_M,
         f"axis {yaw_error:.0f} deg off (max {MAX_YAW_ERROR_DEG:.0f})": yaw_error <= MAX_YAW_ERROR_DEG,
-        f"resting at {height * 100:.1f} cm, tilt {tilt:.0f} deg": height <= REST_HEIGHT_M
-        and tilt <= MAX_TILT_DEG,
+        f"resting at {height * 100:.1f} cm, tilt {tilt:.0f} deg": rests,
         "released" if not touching else f"still touched by {', '.join(touching)}": not touching,
     }
     ok = all(checks.values())
@@ -78,25 +79,6 @@ def spoon_placed(T: Array, shape: SpoonShape, touching: tuple[str, ...]) -> Outc
         "touching_arms": float(len(touching)),
     }
     return Outcome(ok, ("spoon placed: " if ok else "spoon not placed: ") + reason, metrics)
-
-
-def arms_touching(sim: Simulation, body: str) -> tuple[str, ...]:
-    """Which arms (``left``/``right``) have a geom in contact with ``body``.
-
-    Reads the simulator's contacts: call it only inside ``sim.privileged("evaluator")``.
-    """
-    model, data = sim.model, sim.data
-    target = model.body(body).id
-    arms: set[str] = set()
-    for i in range(data.ncon):
-        contact = data.contact[i]
-        b1, b2 = model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]
-        if target not in (b1, b2):
-            continue
-        other = b2 if b1 == target else b1
-        root = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.body_rootid[other]) or ""
-        arms.update(p.rstrip("/") for p in ARM_PREFIXES if root.startswith(p))
-    return tuple(sorted(arms))
 
 
 # --------------------------------------------------------------------------- the teacher
