@@ -25,9 +25,11 @@ from vlbc.robots.description import (
     load_robot_file,
 )
 from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.scene import SceneSpec
+from vlbc.runtime.sim.tasks.handover import HandoverTask
 
 FIXTURES = Path(__file__).parent / "fixtures"
 
@@ -126,6 +128,37 @@ def test_p1_has_one_third_person_stereo_pair_on_world_mounts() -> None:
         T_left[:3, :3].T @ (T_right[:3, 3] - T_left[:3, 3]), [0.12, 0.0, 0.0], atol=1e-12
     )
     assert p1.stereo_partner("scene_right") is None
+
+
+def project_px(T_world_cam: np.ndarray, K: np.ndarray, p_world_m: tuple[float, float, float]) -> np.ndarray:
+    """Pixel (u right, v down) of a world point in a pinhole camera."""
+    p_cam = np.linalg.inv(T_world_cam) @ np.array([*p_world_m, 1.0])
+    uvw = K @ p_cam[:3]
+    return uvw[:2] / uvw[2]
+
+
+def test_p1_scene_camera_sees_world_plus_y_to_the_right_and_plus_x_downwards() -> None:
+    cam = load_robot("p1").camera("scene")
+    K, T = cam.intrinsics, cam.T_world_cam
+    centre_px = project_px(T, K, (0.02, 0.0, 0.0))  # the rig's look_at point
+    np.testing.assert_allclose(centre_px, [cam.width / 2, cam.height / 2], atol=1e-6)
+    towards_left_arm = project_px(T, K, (0.02, 0.10, 0.0)) - centre_px  # world +y
+    towards_camera = project_px(T, K, (0.12, 0.0, 0.0)) - centre_px  # world +x
+    assert towards_left_arm[0] > 30 and abs(towards_left_arm[1]) < 1e-6  # image right
+    assert towards_camera[1] > 20 and abs(towards_camera[0]) < 1e-6  # image down
+    np.testing.assert_allclose(T[:3, 0], [0.0, 1.0, 0.0], atol=1e-12)  # image x = world +y
+
+
+def test_p1_rendered_scene_shows_an_object_on_the_right_arm_side_left_of_centre() -> None:
+    task = HandoverTask()  # the spoon lies at world y = -0.15, in front of the right arm
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    try:
+        sim.step(0.1)
+        mask = SimGrounder(sim, task.labels, "scene").ground("the spoon", sim.observe("scene"))
+    finally:
+        sim.close()
+    columns = np.nonzero(mask)[1]
+    assert columns.size > 200 and columns.mean() < 320 - 30
 
 
 def test_a_stereo_pair_that_is_not_rectified_is_refused() -> None:
