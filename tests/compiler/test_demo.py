@@ -265,10 +265,37 @@ BAD_FILES = {
 }
 
 
+def make_stereo_demo() -> Demo:
+    """:func:`make_demo` whose first frame carries its stereo partner's image."""
+    demo = make_demo()
+    right = np.roll(demo.frame0.rgb, -2, axis=1)
+    return dataclasses.replace(
+        demo, frame0=dataclasses.replace(demo.frame0, right_rgb=right, stereo_baseline_m=0.12)
+    )
+
+
+BAD_STEREO = {
+    "baseline without image": (
+        _drop("frame0_right_rgb"),
+        ["'frame0_stereo_baseline_m'", "'frame0_right_rgb'"],
+    ),
+    "image without baseline": (_drop("frame0_stereo_baseline_m"), ["'frame0_right_rgb'", "too"]),
+    "right image shape": (
+        _set("frame0_right_rgb", lambda a: np.zeros((H - 1, W, 3), np.uint8)),
+        ["'frame0_right_rgb'", "(H=24, W=32, 3)"],
+    ),
+    "non-positive baseline": (
+        _set("frame0_stereo_baseline_m", lambda a: np.array(0.0)),
+        ["'frame0_stereo_baseline_m'", "positive"],
+    ),
+}
+BAD_FILES.update(BAD_STEREO)
+
+
 @pytest.mark.parametrize("case", list(BAD_FILES))
 def test_bad_file_gives_demo_error_naming_the_problem(tmp_path: Path, case: str) -> None:
     mutate, fragments = BAD_FILES[case]
-    arrays = demo_to_arrays(make_demo())
+    arrays = demo_to_arrays(make_stereo_demo())  # a valid demo with every optional key
     mutate(arrays)
     path = write_arrays(tmp_path / "demo.npz", arrays)
     with pytest.raises(DemoError) as info:
@@ -297,15 +324,6 @@ def test_demo_mappings_are_read_only() -> None:
         demo.ee_pos_m["left"] = np.zeros((61, 3))
 
 
-def make_stereo_demo() -> Demo:
-    """:func:`make_demo` whose first frame carries its stereo partner's image."""
-    demo = make_demo()
-    right = np.roll(demo.frame0.rgb, -2, axis=1)
-    return dataclasses.replace(
-        demo, frame0=dataclasses.replace(demo.frame0, right_rgb=right, stereo_baseline_m=0.12)
-    )
-
-
 def test_stereo_pair_round_trips(tmp_path: Path) -> None:
     demo = make_stereo_demo()
     save_demo(tmp_path / "demo.npz", demo)
@@ -321,32 +339,3 @@ def test_a_demo_without_stereo_keys_loads_without_a_pair(tmp_path: Path) -> None
         assert not set(STEREO_KEYS) & set(npz.files)
     frame0 = load_demo(tmp_path / "demo.npz").frame0
     assert frame0.right_rgb is None and frame0.stereo_baseline_m is None
-
-
-BAD_STEREO = {
-    "baseline without image": (
-        _drop("frame0_right_rgb"),
-        ["'frame0_stereo_baseline_m'", "'frame0_right_rgb'"],
-    ),
-    "image without baseline": (_drop("frame0_stereo_baseline_m"), ["'frame0_right_rgb'", "too"]),
-    "right image shape": (
-        _set("frame0_right_rgb", lambda a: np.zeros((H - 1, W, 3), np.uint8)),
-        ["'frame0_right_rgb'", "(H=24, W=32, 3)"],
-    ),
-    "non-positive baseline": (
-        _set("frame0_stereo_baseline_m", lambda a: np.array(0.0)),
-        ["'frame0_stereo_baseline_m'", "positive"],
-    ),
-}
-
-
-@pytest.mark.parametrize("case", list(BAD_STEREO))
-def test_bad_stereo_keys_give_demo_error_naming_them(tmp_path: Path, case: str) -> None:
-    mutate, fragments = BAD_STEREO[case]
-    arrays = demo_to_arrays(make_stereo_demo())
-    mutate(arrays)
-    path = write_arrays(tmp_path / "demo.npz", arrays)
-    with pytest.raises(DemoError) as info:
-        load_demo(path)
-    for fragment in fragments:
-        assert fragment in str(info.value)
