@@ -9,7 +9,8 @@ in ``vlbc run`` or ``vlbc eval`` calls it.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -109,11 +110,8 @@ def record_demo(task: Task, description: RobotDescription, script: DemoScript, c
     Returns:
         The recorded demonstration.
     """
-    sim = Simulation(description, task.build_scene(task.demo_placement()))
-    try:
+    with _demo_scene(task, description) as sim:
         return _perform(sim, task, description, script, camera)
-    finally:
-        sim.close()
 
 
 def record_judged_demo(
@@ -134,12 +132,18 @@ def record_judged_demo(
     Returns:
         The demonstration and the verdict on it.
     """
-    placement = task.demo_placement()
-    sim = Simulation(description, task.build_scene(placement))
-    try:
+    with _demo_scene(task, description) as sim:
         demo = _perform(sim, task, description, script, camera)
         _settle(sim, task, description.control_period_s)
-        return JudgedDemo(demo, task.evaluate(sim, placement))
+        return JudgedDemo(demo, task.evaluate(sim, task.demo_placement()))
+
+
+@contextmanager
+def _demo_scene(task: Task, description: RobotDescription) -> Iterator[Simulation]:
+    """The task's canonical demo scene, closed on leaving."""
+    sim = Simulation(description, task.build_scene(task.demo_placement()))
+    try:
+        yield sim
     finally:
         sim.close()
 
