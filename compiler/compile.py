@@ -20,6 +20,8 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Mapping, Sequence
 
+import numpy as np
+
 from vlbc.compiler.decompose import Decomposition, SkillSegment, decompose
 from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.errors import SourceLocation, SpecError
@@ -119,6 +121,32 @@ def _poses(demo: Demo, arm: str, segment: SkillSegment) -> list[PoseSample]:
     ]
 
 
+GRASP_SETTLE_S = 0.8
+"""How long after a demo's close command its fingers count as settled on the object."""
+
+
+def grasp_openings(demo: Demo, segment: SkillSegment) -> dict[str, float]:
+    """Per arm that closes its gripper in ``segment``: the demo's finger opening once settled.
+
+    A close belongs to the segment of its arm that starts at or before it, so the segment's
+    close is the first close command at or after its first frame. The opening is read
+    ``GRASP_SETTLE_S`` later (or at the last frame before the gripper opens again, if sooner).
+    Empty when the demo did not record openings.
+    """
+    if demo.gripper_opening_m is None:
+        return {}
+    out = {}
+    for arm in (a for a, event in segment.gripper_events.items() if event == "close"):
+        closed = demo.gripper_closed[arm]  # (T,)
+        closes = np.flatnonzero(closed[1:] & ~closed[:-1]) + 1  # frames where a close is commanded
+        close_index = int(closes[closes >= segment.start_index][0])
+        later_open = np.flatnonzero(~closed[close_index:])
+        last_closed = close_index + int(later_open[0]) - 1 if later_open.size else demo.n_frames - 1
+        settled = int(np.searchsorted(demo.t_s, demo.t_s[close_index] + GRASP_SETTLE_S))
+        out[arm] = float(demo.gripper_opening_m[arm][min(settled, last_closed)])
+    return out
+
+
 def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> list[SkillIR]:
     segments = decomposition.segments
     out = []
@@ -135,6 +163,7 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
                 end_s=seg.end_s,
                 poses={a: _poses(demo, a, seg) for a in seg.arms},
                 gripper_events=dict(seg.gripper_events),
+                grasp_opening_m=grasp_openings(demo, seg),
                 bound_objects={a: seg.bound_objects.get(a) for a in seg.arms},
                 pregrasp=sc and not seg.gripper_events and _next_grasps(segments, i),
                 monitored=sc and holds_nothing,

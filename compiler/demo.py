@@ -61,6 +61,12 @@ _STEREO_SCHEMA: dict[str, tuple[str, tuple[int | str, ...]]] = {
     "frame0_stereo_baseline_m": ("float", ()),
 }
 STEREO_KEYS: tuple[str, ...] = tuple(_STEREO_SCHEMA)
+# Optional, together: each gripper's measured opening (the robot's own finger state), so that a
+# run can tell a grasp that closed on the object from one that closed on its edge.
+_OPENING_SCHEMA: dict[str, tuple[str, tuple[int | str, ...]]] = {
+    f"{arm}_gripper_opening_m": ("float", ("T",)) for arm in ARMS
+}
+OPENING_KEYS: tuple[str, ...] = tuple(_OPENING_SCHEMA)
 _MASK_SCHEMA: tuple[str, tuple[int | str, ...]] = ("bool", ("H", "W"))
 _DTYPE_KINDS = {"int": "iu", "str": "U", "float": "f", "bool": "b", "uint8": "u"}
 
@@ -109,6 +115,8 @@ class Demo:
         ee_quat_wxyz: per arm, (T, 4) unit end-effector orientations in the world frame.
         gripper_closed: per arm, (T,) True where the gripper is commanded closed.
         frame0: the camera frame at ``t_s[0]``.
+        gripper_opening_m: per arm, (T,) measured distance the fingers stand apart (0 =
+            closed on nothing), or None when the demo did not record it.
     """
 
     task: str
@@ -119,10 +127,12 @@ class Demo:
     ee_quat_wxyz: Mapping[str, NDArray[np.float64]]
     gripper_closed: Mapping[str, NDArray[np.bool_]]
     frame0: DemoObservation
+    gripper_opening_m: Mapping[str, NDArray[np.float64]] | None = None
 
     def __post_init__(self) -> None:
-        for name in ("ee_pos_m", "ee_quat_wxyz", "gripper_closed"):
-            object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
+        for name in ("ee_pos_m", "ee_quat_wxyz", "gripper_closed", "gripper_opening_m"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, MappingProxyType(dict(getattr(self, name))))
 
     def __eq__(self, other: object) -> bool:
         return _dataclasses_equal(self, other)
@@ -195,6 +205,10 @@ def demo_to_arrays(demo: Demo) -> dict[str, np.ndarray]:
     for arm in ARMS:
         arrays.update(_arm_arrays(demo, arm))
     arrays.update(_observation_arrays(demo.frame0))
+    if demo.gripper_opening_m is not None:
+        arrays.update(
+            {f"{a}_gripper_opening_m": np.asarray(demo.gripper_opening_m[a], dtype=np.float64) for a in ARMS}
+        )
     return arrays
 
 
@@ -303,7 +317,15 @@ def demo_from_arrays(arrays: Mapping[str, np.ndarray]) -> Demo:
         ee_quat_wxyz={arm: np.asarray(arrays[f"{arm}_ee_quat_wxyz"], dtype=np.float64) for arm in ARMS},
         gripper_closed={arm: np.asarray(arrays[f"{arm}_gripper_closed"], dtype=np.bool_) for arm in ARMS},
         frame0=_observation_from_arrays(arrays),
+        gripper_opening_m=_openings_from_arrays(arrays),
     )
+
+
+def _openings_from_arrays(arrays: Mapping[str, np.ndarray]) -> dict[str, NDArray[np.float64]] | None:
+    """The grippers' recorded openings, or None when the demo has none."""
+    if OPENING_KEYS[0] not in arrays:
+        return None
+    return {arm: np.asarray(arrays[f"{arm}_gripper_opening_m"], dtype=np.float64) for arm in ARMS}
 
 
 def _observation_from_arrays(arrays: Mapping[str, np.ndarray]) -> DemoObservation:
@@ -333,6 +355,7 @@ def _validate(path: str, arrays: Mapping[str, np.ndarray]) -> None:
     dims = _check_schema(path, arrays)
     _check_masks(path, arrays, dims)
     _check_stereo(path, arrays, dims)
+    _check_openings(path, arrays, dims)
     _check_values(path, arrays)
 
 
@@ -427,6 +450,21 @@ def _check_stereo(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, i
         raise DemoError(
             path, f"key 'frame0_stereo_baseline_m' must be a positive length, got {float(baseline)}"
         )
+
+
+def _check_openings(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, int]) -> None:
+    """Check the optional gripper openings: both arms or neither, (T,) floats, finite and >= 0."""
+    present = [k for k in OPENING_KEYS if k in arrays]
+    if not present:
+        return
+    if len(present) != len(OPENING_KEYS):
+        missing = [k for k in OPENING_KEYS if k not in arrays]
+        raise DemoError(path, f"key '{present[0]}' needs {', '.join(repr(k) for k in missing)} too")
+    for key, (dtype, pattern) in _OPENING_SCHEMA.items():
+        _check_array(path, key, arrays[key], dtype, pattern, dims)
+        if not np.all(np.isfinite(arrays[key])):
+            raise DemoError(path, f"key '{key}' holds non-finite value(s) (NaN or inf)")
+        _check_positive(path, key, arrays[key], strict=False)
 
 
 def _check_values(path: str, arrays: Mapping[str, np.ndarray]) -> None:

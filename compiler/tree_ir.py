@@ -126,6 +126,8 @@ class SkillIR(_Model):
         end_s: segment end in demo time.
         poses: per arm, the demo TCP poses of the segment (10 FPS).
         gripper_events: per arm, ``close``/``open`` at the end of the skill.
+        grasp_opening_m: per arm that closes, how far apart the demo's fingers stood once they
+            settled on the object (empty when the demo did not record it).
         bound_objects: per arm, the object held throughout the skill (bind = 1).
         pregrasp: whether collision compensation (Eq. 9) applies to its goal.
         monitored: whether the closed loop re-observes its object (Eq. 10).
@@ -141,6 +143,7 @@ class SkillIR(_Model):
     end_s: float
     poses: dict[str, list[PoseSample]]
     gripper_events: dict[str, Literal["close", "open"]] = Field(default_factory=dict)
+    grasp_opening_m: dict[str, float] = Field(default_factory=dict)
     bound_objects: dict[str, str | None] = Field(default_factory=dict)
     pregrasp: bool = False
     monitored: bool = False

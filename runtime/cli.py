@@ -156,9 +156,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for event in result.strikes_skipped:
         print(f"interference at {event.time_s:.2f} s on {event.body} skipped: {event.skipped}")
     for rep in result.repair_log:
-        print(
-            f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt, anchor moved {rep.deviation_m * 1000:.0f} mm"
-        )
+        moved = f"anchor moved {rep.deviation_m * 1000:.0f} mm"
+        print(f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt ({rep.cause}), {moved}")
     if video is not None:
         print(f"wrote {video.path} ({video.write()} frames)")
     if trace is not None and trace.path is not None:

@@ -54,6 +54,11 @@ from vlbc.runtime.tree.context import Repair
 
 Mask = NDArray[np.bool_]
 ROUND = 4  # decimals kept for metres and radians
+_GRASP_MISSES = {  # a grasp retry's cause -> what happened, for the trace
+    "empty grasp": "the gripper closed on nothing",
+    "edge grasp": "the gripper closed on the object's edge (far narrower than the demo's grasp)",
+    "no grasp path": "no path to the grasp",
+}
 _TIMED_ATTR = "_vlbc_trace_timed"
 _WRITES = (  # the stream calls a key's first write INITIALISED
     py_trees.blackboard.ActivityType.WRITE.value,
@@ -302,8 +307,8 @@ class TraceRecorder(EpisodeObserver):
 
     def _repair_cause(self, rep: Repair) -> str:
         obj = self._object_of_skill.get(rep.skill, "the object")
-        if rep.cause in ("empty grasp", "no grasp path"):
-            why = "the gripper closed on nothing" if rep.cause == "empty grasp" else "no path to the grasp"
+        if rep.cause in _GRASP_MISSES:
+            why = _GRASP_MISSES[rep.cause]
             return f"{why}: {obj} grounded again, approached and grasped again"
         where = f"planned {_rounded(rep.planned_m, 3)}, observed {_rounded(rep.observed_m, 3)}"
         if rep.cause == "moved before the grasp":

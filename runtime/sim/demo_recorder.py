@@ -3,7 +3,7 @@
 It stands in for the human demonstrator, so it may read object poses (the
 ``demo_recorder`` privilege) to script its motions. What it records is what a
 real rig records: both TCP poses from the robot's own joint state, both gripper
-states at 10 FPS, and the first camera frame with the grounder's masks. Nothing
+states and finger openings at 10 FPS, and the first camera frame with the grounder's masks. Nothing
 in ``vlbc run`` or ``vlbc eval`` calls it.
 """
 
@@ -44,7 +44,9 @@ class _Recorder:
     task: Task
     kinematics: Mapping[str, ArmKinematics]
     period_s: float
-    frames: list[tuple[float, dict[str, Array], dict[str, bool]]] = field(default_factory=list)
+    frames: list[tuple[float, dict[str, Array], dict[str, bool], dict[str, float]]] = field(
+        default_factory=list
+    )
     closed: dict[str, bool] = field(default_factory=lambda: {"left": False, "right": False})
     q_cmd: dict[str, Array] = field(default_factory=dict)
     next_frame_s: float = 0.0
@@ -54,8 +56,13 @@ class _Recorder:
         self.sim.step(self.period_s)
         if self.sim.time_s + 1e-9 >= self.next_frame_s:
             poses = {a: k.fk(self.sim.arm_q(a)) for a, k in self.kinematics.items()}
-            self.frames.append((self.sim.time_s, poses, dict(self.closed)))
+            openings = {a: self._opening_m(a) for a in self.kinematics}
+            self.frames.append((self.sim.time_s, poses, dict(self.closed), openings))
             self.next_frame_s += 1.0 / DEMO_FPS
+
+    def _opening_m(self, arm: str) -> float:
+        """How far apart the fingers stand (the sum of both strokes; never below 0)."""
+        return max(0.0, float(np.sum(self.sim.finger_positions_m(arm))))
 
     def run(self, step: DemoStep) -> None:
         if isinstance(step, MoveTo):
@@ -201,4 +208,5 @@ def _to_demo(task: Task, description: RobotDescription, rec: _Recorder, frame0: 
         ee_quat_wxyz={a: np.array([matrix_to_quat(f[1][a][:3, :3]) for f in rec.frames]) for a in arms},
         gripper_closed={a: np.array([f[2][a] for f in rec.frames]) for a in arms},
         frame0=frame0,
+        gripper_opening_m={a: np.array([f[3][a] for f in rec.frames]) for a in arms},
     )

@@ -30,6 +30,8 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
+EDGE_GRASP_FRACTION = 0.5  # fingers closed to less than this share of the demo's opening...
+EDGE_GRASP_MARGIN_M = 0.015  # ...and this much narrower: they closed on an edge of the object
 TABLE_Z_M = 0.0
 RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
 
@@ -337,8 +339,23 @@ class Follow(SkillLeaf):
         return Status.RUNNING
 
 
+def edge_grasp_below_m(demo_opening_m: float) -> float:
+    """The finger opening below which a close counts as a grasp of the object's edge.
+
+    Narrower than half the demo's opening and at least ``EDGE_GRASP_MARGIN_M`` narrower: a
+    novel instance up to about half as wide as the demo's still passes, and a thin object
+    (a pen, a handle, a wall) is never judged by it (its empty close is).
+    """
+    return min(EDGE_GRASP_FRACTION * demo_opening_m, demo_opening_m - EDGE_GRASP_MARGIN_M)
+
+
 class Gripper(SkillLeaf):
-    """Open or close one gripper and wait for the fingers; an empty close is a failed grasp."""
+    """Open or close one gripper and wait for the fingers.
+
+    A close fails as a grasp when the fingers met nothing (``EMPTY_GRASP_M``) or when they
+    stand far narrower than the demo's did on the same skill (see :func:`edge_grasp_below_m`):
+    they closed on the object's edge, e.g. when it was pushed while the hand hid it.
+    """
 
     failure_class = "execution/grasp"
 
@@ -359,5 +376,9 @@ class Gripper(SkillLeaf):
         opening = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
         if self.closed and opening < EMPTY_GRASP_M:
             return self.fail(self.failure_class, f"the {self.arm} gripper closed on nothing")
+        demo_m = self.skill.grasp_opening_m.get(self.arm) if self.closed else None
+        if demo_m is not None and opening < edge_grasp_below_m(demo_m):
+            message = f"the {self.arm} gripper closed on an edge: fingers {opening * 1000:.0f} mm apart"
+            return self.fail(self.failure_class, f"{message}, the demo's {demo_m * 1000:.0f} mm")
         self.feedback_message = f"fingers {opening * 1000:.0f} mm apart"
         return Status.SUCCESS

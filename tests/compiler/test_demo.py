@@ -12,6 +12,7 @@ import pytest
 
 from vlbc.compiler.demo import (
     DEMO_FORMAT_VERSION,
+    OPENING_KEYS,
     REQUIRED_KEYS,
     STEREO_KEYS,
     Demo,
@@ -266,11 +267,14 @@ BAD_FILES = {
 
 
 def make_stereo_demo() -> Demo:
-    """:func:`make_demo` whose first frame carries its stereo partner's image."""
+    """:func:`make_demo` whose first frame carries its stereo partner's image, with gripper openings."""
     demo = make_demo()
     right = np.roll(demo.frame0.rgb, -2, axis=1)
+    openings = {a: np.where(demo.gripper_closed[a], 0.06, 0.11) for a in ("left", "right")}
     return dataclasses.replace(
-        demo, frame0=dataclasses.replace(demo.frame0, right_rgb=right, stereo_baseline_m=0.12)
+        demo,
+        frame0=dataclasses.replace(demo.frame0, right_rgb=right, stereo_baseline_m=0.12),
+        gripper_opening_m=openings,
     )
 
 
@@ -290,6 +294,19 @@ BAD_STEREO = {
     ),
 }
 BAD_FILES.update(BAD_STEREO)
+BAD_FILES.update(
+    {
+        "one arm's opening": (_drop("right_gripper_opening_m"), ["'left_gripper_opening_m'", "too"]),
+        "opening per frame": (
+            _set("left_gripper_opening_m", lambda a: a["left_gripper_opening_m"][:-1]),
+            ["'left_gripper_opening_m'", "(T=61,)"],
+        ),
+        "negative opening": (
+            _set("right_gripper_opening_m", lambda a: a["right_gripper_opening_m"] - 1.0),
+            ["'right_gripper_opening_m'", "non-negative"],
+        ),
+    }
+)
 
 
 @pytest.mark.parametrize("case", list(BAD_FILES))
@@ -331,6 +348,16 @@ def test_stereo_pair_round_trips(tmp_path: Path) -> None:
     assert loaded == demo
     assert loaded.frame0.right_rgb is not None and loaded.frame0.right_rgb.dtype == np.uint8
     assert loaded.frame0.stereo_baseline_m == pytest.approx(0.12)
+
+
+def test_gripper_openings_round_trip_and_are_optional(tmp_path: Path) -> None:
+    demo = make_stereo_demo()
+    save_demo(tmp_path / "with.npz", demo)
+    assert load_demo(tmp_path / "with.npz") == demo
+    save_demo(tmp_path / "without.npz", make_demo())
+    with np.load(tmp_path / "without.npz", allow_pickle=False) as npz:
+        assert not set(OPENING_KEYS) & set(npz.files)
+    assert load_demo(tmp_path / "without.npz").gripper_opening_m is None
 
 
 def test_a_demo_without_stereo_keys_loads_without_a_pair(tmp_path: Path) -> None:

@@ -21,7 +21,7 @@ from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree import leaves
-from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors
+from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors, skill_pose
 
 
 @pytest.fixture()
@@ -116,6 +116,54 @@ def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulat
         sim.step(0.02)
     assert status == Status.FAILURE
     assert "closed on nothing" in grip.feedback_message
+
+
+def _close_at(ctx: RuntimeContext, sim: Simulation, T_world_tcp: np.ndarray) -> leaves.Gripper:
+    """Drive the right TCP to ``T_world_tcp``, from 10 cm back along its approach, and close there."""
+    kin = ctx.kinematics["right"]
+    T_back = T_world_tcp.copy()
+    T_back[:3, 3] -= 0.10 * T_world_tcp[:3, 2]
+    q_rad = sim.arm_q("right")
+    for T_goal in (T_back, T_world_tcp):
+        q_rad = kin.ik(T_goal, q_rad).q_rad
+        sim.command_arm("right", q_rad)
+        sim.step(1.5)
+    grip = leaves.Gripper("close right gripper", ctx, ctx.tree.skill("grasp_bottle"), "right", closed=True)
+    status = Status.RUNNING
+    while status == Status.RUNNING:
+        status = _tick(grip)
+        sim.step(0.02)
+    return grip
+
+
+def test_the_demo_grasp_records_how_far_apart_its_fingers_stood(pouring_tree: TreeIR) -> None:
+    opening_m = pouring_tree.skill("grasp_bottle").grasp_opening_m["right"]
+    assert opening_m == pytest.approx(0.066, abs=0.004)  # the 60 mm bottle between the pads
+    assert pouring_tree.skill("approach_bottle").grasp_opening_m == {}
+
+
+def test_closing_at_the_demo_grasp_holds_the_bottle(ctx: RuntimeContext, sim: Simulation) -> None:
+    grip = _close_at(ctx, sim, skill_pose(ctx.tree.skill("grasp_bottle"), "right", -1))
+    assert grip.status == Status.SUCCESS, grip.feedback_message
+    assert not ctx.failures
+
+
+def test_closing_on_the_bottles_edge_is_a_grasp_failure_naming_both_openings(
+    ctx: RuntimeContext, sim: Simulation
+) -> None:
+    T_world_tcp = skill_pose(ctx.tree.skill("grasp_bottle"), "right", -1)
+    # the bottle pushed 53 mm away along the approach and 20 mm across: the pads meet its near edge
+    T_world_tcp[:3, 3] -= 0.053 * T_world_tcp[:3, 2] + 0.020 * T_world_tcp[:3, 1]
+    grip = _close_at(ctx, sim, T_world_tcp)
+    assert grip.status == Status.FAILURE
+    assert "closed on an edge" in grip.feedback_message and "the demo's 66 mm" in grip.feedback_message
+    assert ctx.failures[-1].failure_class == "execution/grasp"
+
+
+def test_an_edge_grasp_is_judged_only_for_grasps_wider_than_the_margin() -> None:
+    assert leaves.edge_grasp_below_m(0.066) == pytest.approx(0.033)  # half the demo's opening
+    assert leaves.edge_grasp_below_m(0.025) == pytest.approx(0.010)  # 15 mm narrower
+    assert leaves.edge_grasp_below_m(0.016) < leaves.EMPTY_GRASP_M  # a pen: only the empty close
 
 
 def test_retreat_lifts_the_tcp_straight_up_then_returns_to_the_ready_posture(ctx: RuntimeContext) -> None:
