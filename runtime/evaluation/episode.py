@@ -280,9 +280,7 @@ def _injector(task: Task, config: EpisodeConfig, rng: np.random.Generator) -> In
         capable = [name for name in task_names() if make_task(name).interference]
         raise NoInterferenceError(task.name, capable)
     centres = task.trial_centres()
-    workspaces = {
-        s.body: Workspace.around(centres[s.body], task.jitter_m, s.max_offset_m) for s in task.interference
-    }
+    workspaces = {s.body: Workspace.around(centres[s.body], task.jitter_m) for s in task.interference}
     return Injector(
         task.interference, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces
     )

@@ -11,8 +11,9 @@ not bunched at the start; two strikes on one object are at least
 A strike moves the object (and what it carries, e.g. the water in a bottle) 4–8 cm in a
 seeded random direction, on the table top, only while the object rests (slower than
 :data:`REST_SPEED_M_S`) and has not been touched by a gripper, and only to a spot that stays
-on the table, inside the task's workspace (the region trial placements are drawn from,
-widened by the largest offset), clear of the other objects and of the grippers. A strike
+on the table, inside the region the task's trial placements of that object are drawn from
+(where the task declares its robot able to work, so a strike never pushes an object out of
+the arm's reach), clear of the other objects and of the grippers. A strike
 that finds no such spot, or whose object was taken first, is recorded as skipped.
 
 It is part of the evaluator, not of the runtime: it reads true poses (the
@@ -72,17 +73,21 @@ class InterferenceEvent:
 
 @dataclass(frozen=True)
 class Workspace:
-    """Where a displaced object may land: a box in x and y (the trial region + the largest offset)."""
+    """Where a displaced object may land: a box in x and y (the object's trial region)."""
 
     lo_xy_m: tuple[float, float]
     hi_xy_m: tuple[float, float]
 
     @staticmethod
-    def around(start: ObjectPlacement, jitter_m: float, max_offset_m: float) -> Workspace:
-        """The trial region of an object placed at ``start`` with ``±jitter_m``, widened by the offset."""
-        reach = jitter_m + max_offset_m
+    def around(start: ObjectPlacement, jitter_m: float) -> Workspace:
+        """The trial region of an object placed at ``start`` with ``±jitter_m``.
+
+        It used to be widened by the largest strike offset (8 cm): unscrew's bottle was then
+        pushed to y = -0.23..-0.25 m, past the left arm's reach (3 of 5 realistic K = 5 failures
+        at stop 18 were that arm's planning/IK failure there).
+        """
         x, y = start.xy_m
-        return Workspace((x - reach, y - reach), (x + reach, y + reach))
+        return Workspace((x - jitter_m, y - jitter_m), (x + jitter_m, y + jitter_m))
 
     def contains(self, xy_m: Array, radius_m: float) -> bool:
         """Whether a footprint of ``radius_m`` at ``xy_m`` is inside the workspace and on the table."""

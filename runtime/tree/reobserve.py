@@ -53,7 +53,7 @@ class GraspRetry:
     clearance_m: float
 
 
-def _missed_grasp_cause(failure: LeafFailure) -> str | None:
+def missed_grasp_cause(failure: LeafFailure) -> str | None:
     """The repair cause of a gripper that missed its object ("empty grasp", "edge grasp"), else None."""
     if EMPTY_GRASP in failure.message:
         return "empty grasp"
@@ -139,7 +139,7 @@ class ReObserve(py_trees.decorators.Decorator):
         if last is None or last.skill != self.skill.name:
             return None
         no_path = last.failure_class == "planning/IK" and self.retry is not None and self.retry.approach_skill
-        return last if _missed_grasp_cause(last) is not None or no_path else None
+        return last if missed_grasp_cause(last) is not None or no_path else None
 
     def _retry_after_failure(self) -> None:
         failure = self._retryable_failure()
@@ -147,7 +147,7 @@ class ReObserve(py_trees.decorators.Decorator):
         self.ctx.failures.remove(failure)  # answered by the retry; it counts if the retry fails
         anchor: ObjectAnchor | None = self.bb.anchor if self.bb.exists("anchor") else None
         at = _xyz(anchor.position_m if anchor is not None else np.full(3, np.nan))
-        cause = _missed_grasp_cause(failure) or "no grasp path"
+        cause = missed_grasp_cause(failure) or "no grasp path"
         self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, 0.0, at, at, cause))
 
     def _moved_since_approach(self) -> bool:

@@ -24,11 +24,11 @@ def test_every_task_declares_how_each_of_its_objects_may_be_disturbed(name: str)
     assert labelled <= disturbed | carried, f"never disturbed: {labelled - disturbed - carried}"
 
 
-def test_the_workspace_keeps_a_footprint_on_the_table_and_near_its_trial_region() -> None:
-    space = Workspace.around(ObjectPlacement((0.06, 0.3), 0.0), jitter_m=0.08, max_offset_m=0.08)
+def test_the_workspace_keeps_a_footprint_on_the_table_and_inside_its_trial_region() -> None:
+    space = Workspace.around(ObjectPlacement((0.06, 0.3), 0.0), jitter_m=0.08)
     assert space.contains(np.array([0.1, 0.3]), radius_m=0.04)
     assert not space.contains(np.array([0.1, 0.42]), radius_m=0.04)  # over the table's edge
-    assert not space.contains(np.array([-0.2, 0.3]), radius_m=0.04)  # outside the trial region
+    assert not space.contains(np.array([-0.03, 0.3]), radius_m=0.04)  # 9 cm from the start: outside
 
 
 def test_asking_interference_of_a_task_without_disturbances_is_a_named_error(
