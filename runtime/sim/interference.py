@@ -41,7 +41,7 @@ REST_SPEED_M_S = 0.02
 EDGE_MARGIN_M = 0.02
 CLEARANCE_M = 0.01
 GRIPPER_CLEARANCE_M = 0.04
-OFFSET_TRIES = 30
+OFFSET_TRIES = 200  # random offsets tried before a strike is skipped (30 skipped 61 of 250 at K = 5)
 
 
 class NoInterferenceError(VlbcError):
