@@ -10,6 +10,7 @@ from py_trees.behaviour import Behaviour
 from vlbc.compiler.tree_ir import NodeIR, SkillIR, node_ids
 from vlbc.runtime.tree import leaves, sync
 from vlbc.runtime.tree.context import RuntimeContext
+from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, demo_rise_m
 from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
 LeafFactory = Callable[[NodeIR, RuntimeContext], Behaviour]
@@ -17,6 +18,7 @@ LeafFactory = Callable[[NodeIR, RuntimeContext], Behaviour]
 NODE_ID_ATTR = "vlbc_node_id"
 PLAN_SUFFIX = ".plan"
 RETRY_SUFFIX = ".retry"
+HELD_SUFFIX = ".held"
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -84,6 +86,13 @@ def build_behaviour(node: NodeIR, ctx: RuntimeContext, node_id: str = "0") -> Be
         ctx: the episode context.
         node_id: the node's stable id; each behaviour carries it (see :func:`node_id_of`).
     """
+    if node.kind == "sequence" and _grasp_before(node, ctx) is not None:
+        return _hold_check(node, ctx, node_id)
+    return _build_plain(node, ctx, node_id)
+
+
+def _build_plain(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
+    """:func:`build_behaviour` without the lift's hold check."""
     if node.kind in ("sequence", "parallel"):
         children = [build_behaviour(c, ctx, f"{node_id}.{i}") for i, c in enumerate(node.children)]
         if node.kind == "sequence":
@@ -138,6 +147,57 @@ def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str
 
     clearance_m = ctx.tree.settings.compensation_base_m
     return GraspRetry(build, approach.name if approach is not None else None, clearance_m)
+
+
+def _grasp_before(node: NodeIR, ctx: RuntimeContext) -> SkillIR | None:
+    """The grasp whose postcondition a skill's subtree checks: it is the first skill after that
+    grasp on the same single arm, holds the grasped object and lifts it (its demo TCP rises
+    at least ``MIN_LIFT_M``); None for every other subtree."""
+    if node.skill is None:
+        return None
+    skill = ctx.tree.skill(node.skill)
+    if len(skill.arms) != 1 or skill.bound_objects.get(skill.arms[0]) != skill.object:
+        return None
+    arm = skill.arms[0]
+    skills = ctx.tree.skills
+    index = next(i for i, s in enumerate(skills) if s.name == skill.name)
+    earlier = next((s for s in reversed(skills[:index]) if arm in s.arms), None)
+    if earlier is None or earlier.gripper_events.get(arm) != "close" or earlier.object != skill.object:
+        return None
+    return earlier if demo_rise_m(skill, arm) >= MIN_LIFT_M else None
+
+
+def _hold_check(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
+    """A lift wrapped in its grasp's postcondition (see :mod:`~vlbc.runtime.tree.holdcheck`)."""
+    assert node.skill is not None
+    skill, grasp = ctx.tree.skill(node.skill), _grasp_before(node, ctx)
+    assert grasp is not None
+    arm, check_id = skill.arms[0], node_id + HELD_SUFFIX
+    subtrees = _skill_subtrees(ctx.tree.root)
+    approach = _approach_of(grasp, ctx)
+
+    def regrasp(attempt: int) -> list[Behaviour]:
+        for key in ("anchor", "trajectory"):  # the grasp plans afresh
+            py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
+        steps: list[Behaviour] = [
+            leaves.Gripper(f"open {arm} gripper", ctx, grasp, arm, closed=False),
+            leaves.PlanRetreat(f"plan lift ({ctx.options.retreat_m * 1000:.0f} mm) and back", ctx, skill),
+            leaves.TimeTrajectory("time with TOPP-RA", ctx, skill),
+            leaves.Follow("follow trajectory", ctx, skill),
+        ]
+        for taken in (approach, grasp):
+            if taken is not None:
+                taken_node, taken_id = subtrees[taken.name]
+                steps.append(build_behaviour(taken_node, ctx, taken_id))
+        return steps
+
+    def rebuild() -> Behaviour:
+        return _build_plain(node, ctx, node_id)
+
+    holder = py_trees.composites.Sequence(f"lift of {skill.name}", memory=True, children=[rebuild()])
+    _tag(holder, check_id + PLAN_SUFFIX)
+    check = HoldCheck(f"check that {skill.object} came up", holder, ctx, skill, regrasp, rebuild)
+    return _tag(check, check_id)
 
 
 def _approach_of(skill: SkillIR, ctx: RuntimeContext) -> SkillIR | None:

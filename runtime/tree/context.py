@@ -54,7 +54,7 @@ class RunOptions:
     retreat_m: float = 0.06
 
 
-REPAIR_CAUSES = ("moved", "empty grasp", "edge grasp", "no grasp path", "moved before the grasp")
+REPAIR_CAUSES = ("moved", "empty grasp", "edge grasp", "no grasp path", "moved before the grasp", "slipped")
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
 closed on nothing; no grasp path from where the approach left the gripper; the object moved past
 the pre-grasp clearance before the grasp."""

@@ -30,8 +30,8 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
-EDGE_GRASP_FRACTION = 0.5  # fingers closed to less than this share of the demo's opening...
-EDGE_GRASP_MARGIN_M = 0.015  # ...and this much narrower: they closed on an edge of the object
+EDGE_GRASP_FRACTION = 0.8  # fingers closed to less than this share of the expected opening...
+EDGE_GRASP_MIN_WIDTH_M = 0.04  # ...on a grasp the demo's fingers held at least this wide: an edge
 TABLE_Z_M = 0.0
 RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
 
@@ -339,14 +339,30 @@ class Follow(SkillLeaf):
         return Status.RUNNING
 
 
-def edge_grasp_below_m(demo_opening_m: float) -> float:
+def edge_grasp_below_m(demo_opening_m: float, size_ratio: float = 1.0) -> float | None:
     """The finger opening below which a close counts as a grasp of the object's edge.
 
-    Narrower than half the demo's opening and at least ``EDGE_GRASP_MARGIN_M`` narrower: a
-    novel instance up to about half as wide as the demo's still passes, and a thin object
-    (a pen, a handle, a wall) is never judged by it (its empty close is).
+    A grasp is judged only when the demo's fingers stood at least ``EDGE_GRASP_MIN_WIDTH_M``
+    apart (a bottle, a mug, a cap; not a pen, a handle or a wall, whose empty close is judged).
+    It then expects the demo's opening scaled by how much narrower the object looks than the
+    demo's (``size_ratio``, never above 1: a larger-looking object does not raise the bar)
+    and flags an opening under ``EDGE_GRASP_FRACTION`` of that: the pads met a chord well off
+    the object's middle (on a 60 mm bottle, more than ~15 mm off), which friction may not hold.
+
+    Returns:
+        The threshold in metres, or None when the grasp is too narrow to judge.
     """
-    return min(EDGE_GRASP_FRACTION * demo_opening_m, demo_opening_m - EDGE_GRASP_MARGIN_M)
+    if demo_opening_m < EDGE_GRASP_MIN_WIDTH_M:
+        return None
+    return EDGE_GRASP_FRACTION * demo_opening_m * min(1.0, size_ratio)
+
+
+def horizontal_size_ratio(demo: ObjectAnchor, now: ObjectAnchor) -> float:
+    """How wide an object looks now against the demo: the ratio of the geometric means of
+    their horizontal extents (1 when either is degenerate)."""
+    demo_m = float(np.sqrt(demo.extent_m[0] * demo.extent_m[1]))
+    now_m = float(np.sqrt(now.extent_m[0] * now.extent_m[1]))
+    return now_m / demo_m if demo_m > 0.0 and now_m > 0.0 else 1.0
 
 
 class Gripper(SkillLeaf):
@@ -354,7 +370,9 @@ class Gripper(SkillLeaf):
 
     A close fails as a grasp when the fingers met nothing (``EMPTY_GRASP_M``) or when they
     stand far narrower than the demo's did on the same skill (see :func:`edge_grasp_below_m`):
-    they closed on the object's edge, e.g. when it was pushed while the hand hid it.
+    they closed on the object's edge, e.g. when it was pushed while the hand hid it. The
+    skill's ``anchor``, when its Ground wrote one, tells how wide the object looks; it is an
+    optional read (not in the IR's reads: a gripper of an SI skill has none).
     """
 
     failure_class = "execution/grasp"
@@ -363,6 +381,7 @@ class Gripper(SkillLeaf):
         super().__init__(name, ctx, skill)
         self.arm = arm
         self.closed = closed
+        self.bb.register_key(key="anchor", access=Access.READ)
 
     def initialise(self) -> None:
         self._t0 = self.ctx.io.time_s
@@ -376,9 +395,20 @@ class Gripper(SkillLeaf):
         opening = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
         if self.closed and opening < EMPTY_GRASP_M:
             return self.fail(self.failure_class, f"the {self.arm} gripper closed on nothing")
-        demo_m = self.skill.grasp_opening_m.get(self.arm) if self.closed else None
-        if demo_m is not None and opening < edge_grasp_below_m(demo_m):
+        below_m = self._edge_below_m()
+        if below_m is not None and opening < below_m:
             message = f"the {self.arm} gripper closed on an edge: fingers {opening * 1000:.0f} mm apart"
-            return self.fail(self.failure_class, f"{message}, the demo's {demo_m * 1000:.0f} mm")
+            return self.fail(self.failure_class, f"{message}, expected {below_m * 1000:.0f} mm or more")
         self.feedback_message = f"fingers {opening * 1000:.0f} mm apart"
         return Status.SUCCESS
+
+    def _edge_below_m(self) -> float | None:
+        """The edge-grasp threshold of this close (None: an open, or a grasp not judged)."""
+        demo_m = self.skill.grasp_opening_m.get(self.arm) if self.closed else None
+        if demo_m is None:
+            return None
+        demo_anchor = self.ctx.demo_anchors.get(self.skill.name)
+        ratio = 1.0
+        if demo_anchor is not None and self.bb.exists("anchor"):
+            ratio = horizontal_size_ratio(demo_anchor, self.bb.anchor)
+        return edge_grasp_below_m(demo_m, ratio)

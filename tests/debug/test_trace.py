@@ -82,9 +82,15 @@ def test_status_records_use_the_stable_ids_and_the_plan_holder_ids(
     trace, _, _ = traced
     ids = node_ids(pouring_tree.root)
     holders = {f"{nid}.plan" for nid, node in ids.items() if node.kind == "reobserve"}
+    lifts = [
+        nid
+        for nid, node in ids.items()
+        if node.kind == "sequence" and node.skill in ("lift_bottle", "lift_mug")
+    ]
+    checks = {f"{nid}.held{suffix}" for nid in lifts for suffix in ("", ".plan")}  # the grasps' hold checks
     seen = {rec.node for rec in trace.statuses}
-    assert seen <= set(ids) | holders
-    assert holders <= seen
+    assert seen <= set(ids) | holders | checks
+    assert holders <= seen and checks <= seen
     for rec in trace.statuses:
         if rec.node in ids:
             assert rec.name == ids[rec.node].name

@@ -156,14 +156,15 @@ def test_closing_on_the_bottles_edge_is_a_grasp_failure_naming_both_openings(
     T_world_tcp[:3, 3] -= 0.053 * T_world_tcp[:3, 2] + 0.020 * T_world_tcp[:3, 1]
     grip = _close_at(ctx, sim, T_world_tcp)
     assert grip.status == Status.FAILURE
-    assert "closed on an edge" in grip.feedback_message and "the demo's 66 mm" in grip.feedback_message
+    assert "closed on an edge" in grip.feedback_message and "expected 53 mm or more" in grip.feedback_message
     assert ctx.failures[-1].failure_class == "execution/grasp"
 
 
-def test_an_edge_grasp_is_judged_only_for_grasps_wider_than_the_margin() -> None:
-    assert leaves.edge_grasp_below_m(0.066) == pytest.approx(0.033)  # half the demo's opening
-    assert leaves.edge_grasp_below_m(0.025) == pytest.approx(0.010)  # 15 mm narrower
-    assert leaves.edge_grasp_below_m(0.016) < leaves.EMPTY_GRASP_M  # a pen: only the empty close
+def test_an_edge_grasp_is_judged_on_wide_grasps_against_how_wide_the_object_looks() -> None:
+    assert leaves.edge_grasp_below_m(0.066) == pytest.approx(0.0528)  # 80 % of the demo's opening
+    assert leaves.edge_grasp_below_m(0.066, size_ratio=0.75) == pytest.approx(0.0396)  # a slimmer bottle
+    assert leaves.edge_grasp_below_m(0.066, size_ratio=1.3) == pytest.approx(0.0528)  # never above
+    assert leaves.edge_grasp_below_m(0.016) is None  # a pen: only the empty close is judged
 
 
 def test_retreat_lifts_the_tcp_straight_up_then_returns_to_the_ready_posture(ctx: RuntimeContext) -> None:

@@ -1,0 +1,174 @@
+"""The grasp's postcondition, judged after the lift: the object came up with the gripper.
+
+A gripper can close on an object and still not hold it: struck while the hand hid it, the
+object sits off-centre between the pads, the fingers stop on a chord far from the middle, and
+the lift leaves it behind. The fingers' opening cannot tell (they did close on something), but
+the camera can once the hand has risen: a :class:`HoldCheck` decorator around the first skill
+that lifts a freshly grasped object perceives the object before and after that skill and
+compares its rise with the TCP's. When the object stayed behind it swaps in a retry (open the
+gripper, lift clear, approach again, grasp again, lift again), a bounded number of times
+(``RunOptions.grasp_retries``), each a :class:`~vlbc.runtime.tree.context.Repair` with cause
+``"slipped"``; with none left the skill fails as a named grasp failure.
+
+It reads only what the runtime may: camera observations through the grounder and the arm's
+joint state (its TCP by forward kinematics).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import py_trees
+from py_trees.common import Status
+
+from vlbc.compiler.errors import VlbcError
+from vlbc.compiler.geometry import Array
+from vlbc.compiler.tree_ir import SkillIR
+from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext
+
+log = logging.getLogger(__name__)
+
+MIN_LIFT_M = 0.03
+"""A skill whose demo raises the TCP less than this is not a lift: nothing is judged."""
+MIN_RISE_FRACTION = 0.5
+"""The object must rise at least this share of the TCP's rise to count as held."""
+SLIPPED = "slipped"
+"""The repair cause of a grasp whose object stayed behind."""
+
+
+@dataclass(frozen=True)
+class Rise:
+    """How far the TCP and the object rose over the checked skill (metres)."""
+
+    tcp_m: float
+    object_m: float
+
+    @property
+    def held(self) -> bool:
+        """Whether the object came up with the gripper (or too little was lifted to tell)."""
+        return self.tcp_m < MIN_LIFT_M or self.object_m >= MIN_RISE_FRACTION * self.tcp_m
+
+
+def demo_rise_m(skill: SkillIR, arm: str) -> float:
+    """How far the demo's TCP rose from the skill's first frame to its last."""
+    poses = skill.poses[arm]
+    return poses[-1].pos_m[2] - poses[0].pos_m[2]
+
+
+class HoldCheck(py_trees.decorators.Decorator):
+    """Check after a lift that its object came up with the gripper; retry the grasp when not.
+
+    Args:
+        name: node name (a phrase: "check that the bottle came up").
+        holder: a one-child sequence holding the lift's subtree (the repair target).
+        ctx: the episode context.
+        skill: the lift skill (one arm, holding its object).
+        regrasp: builds the steps that take the object again (open, lift clear, approach,
+            grasp); its argument is the attempt number (1, 2, ...).
+        rebuild: builds a fresh subtree of the lift.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        holder: py_trees.composites.Sequence,
+        ctx: RuntimeContext,
+        skill: SkillIR,
+        regrasp: Callable[[int], list[py_trees.behaviour.Behaviour]],
+        rebuild: Callable[[], py_trees.behaviour.Behaviour],
+    ) -> None:
+        super().__init__(name=name, child=holder)
+        self.holder = holder
+        self.ctx = ctx
+        self.skill = skill
+        self.arm = skill.arms[0]
+        self.regrasp = regrasp
+        self.rebuild = rebuild
+        self.attempts = 0
+        self._start: tuple[float, float] | None = None  # (TCP, object) heights when the lift began
+
+    def initialise(self) -> None:
+        self.mark_start()
+
+    def mark_start(self) -> None:
+        """Measure the TCP's and the object's heights as the lift begins."""
+        self._start = self._heights()
+
+    def update(self) -> Status:
+        status = self.decorated.status
+        if status != Status.SUCCESS or self._start is None:
+            return status
+        now = self._heights()
+        if now is None:
+            self.feedback_message = f"{self.skill.object} not seen after the lift: not judged"
+            return Status.SUCCESS
+        rise = Rise(now[0] - self._start[0], now[1] - self._start[1])
+        if rise.held:
+            self.feedback_message = f"{self.skill.object} rose {rise.object_m * 1000:.0f} mm with the gripper"
+            return Status.SUCCESS
+        return self._slipped(rise)
+
+    def _heights(self) -> tuple[float, float] | None:
+        """The TCP's height and the object's perceived height now (None: the object is not seen)."""
+        try:
+            anchor = self.ctx.perceive(self.skill.object)
+        except VlbcError:
+            return None
+        return float(self._tcp_m()[2]), float(anchor.position_m[2])
+
+    def _tcp_m(self) -> Array:
+        return self.ctx.kinematics[self.arm].fk(self.ctx.io.arm_q(self.arm))[:3, 3]
+
+    def _slipped(self, rise: Rise) -> Status:
+        message = (
+            f"{self.skill.object} did not come up with the {self.arm} gripper: it rose "
+            f"{rise.object_m * 1000:.0f} mm while the gripper rose {rise.tcp_m * 1000:.0f} mm"
+        )
+        if not self._can_retry():
+            self.feedback_message = f"execution/grasp: {message}"
+            failure = LeafFailure(self.skill.name, self.name, "execution/grasp", message, self.skill.arms)
+            self.ctx.failures.append(failure)
+            return Status.FAILURE
+        self.attempts += 1
+        p_tcp = _xyz(self._tcp_m())
+        self.ctx.repairs.append(
+            Repair(self.skill.name, self.ctx.io.time_s, rise.tcp_m, p_tcp, p_tcp, SLIPPED)
+        )
+        log.info("retry the grasp before %s (%d): %s", self.skill.name, self.attempts, message)
+        self._swap_in_retry()
+        self.feedback_message = f"{message}; trying the grasp again (attempt {self.attempts + 1})"
+        return Status.RUNNING
+
+    def _swap_in_retry(self) -> None:
+        """Open, lift clear, approach and grasp again, then measure the start again and lift again."""
+        steps = [
+            *self.regrasp(self.attempts),
+            _MarkLiftStart("note where the lift begins", self),
+            self.rebuild(),
+        ]
+        name = f"take {self.skill.object} again and lift (attempt {self.attempts + 1})"
+        self.holder.replace_child(self.holder.children[0], py_trees.composites.Sequence(name, True, steps))
+        self.holder.stop(Status.INVALID)
+        self._start = None
+
+    def _can_retry(self) -> bool:
+        options = self.ctx.options
+        return options.closed_loop and options.repair and self.attempts < options.grasp_retries
+
+
+class _MarkLiftStart(py_trees.behaviour.Behaviour):
+    """In a retry, right before the lift again: the check measures its start heights."""
+
+    def __init__(self, name: str, check: HoldCheck) -> None:
+        super().__init__(name)
+        self.check = check
+
+    def update(self) -> Status:
+        self.check.mark_start()
+        return Status.SUCCESS
+
+
+def _xyz(v: Array) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))

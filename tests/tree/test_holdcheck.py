@@ -1,0 +1,127 @@
+"""The grasp's postcondition after the lift: an object left behind is a named failure or a retry."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from vlbc.compiler.demo import load_demo
+from vlbc.compiler.tree_ir import TreeIR, node_ids
+from vlbc.robots.description import load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.robot.io import RobotIO
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot
+from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.tree import leaves
+from vlbc.runtime.tree.builder import build_behaviour
+from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors, skill_pose
+from vlbc.runtime.tree.holdcheck import HoldCheck, Rise
+
+
+@pytest.fixture()
+def sim() -> Iterator[Simulation]:
+    task = make_task("pouring")
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    yield sim
+    sim.close()
+
+
+def _context(tree: TreeIR, sim: Simulation, retries: int) -> RuntimeContext:
+    desc = sim.description
+    py_trees.blackboard.Blackboard.clear()
+    return RuntimeContext(
+        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, make_task("pouring").labels, "scene"), "scene"),
+        tree=tree,
+        description=desc,
+        kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
+        demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
+        options=RunOptions(grasp_retries=retries),
+    )
+
+
+def _lift(ctx: RuntimeContext) -> py_trees.behaviour.Behaviour:
+    node_id, node = next((i, n) for i, n in node_ids(ctx.tree.root).items() if n.skill == "lift_bottle")
+    return build_behaviour(node, ctx, node_id)
+
+
+def _open_hand_at_the_bottle(ctx: RuntimeContext, sim: Simulation) -> None:
+    """The grasp measured (its state change on the blackboard), the open hand around the bottle."""
+    grasp = ctx.tree.skill("grasp_bottle")
+    for leaf in (leaves.Ground("ground", ctx, grasp), leaves.Adapt("adapt", ctx, grasp)):
+        leaf.tick_once()
+        assert leaf.status == Status.SUCCESS
+    kin, q_rad = ctx.kinematics["right"], sim.arm_q("right")
+    T_grasp = skill_pose(grasp, "right", -1)
+    T_back = T_grasp.copy()
+    T_back[:3, 3] -= 0.10 * T_grasp[:3, 2]
+    for T_goal in (T_back, T_grasp):
+        q_rad = kin.ik(T_goal, q_rad).q_rad
+        sim.command_arm("right", q_rad)
+        sim.step(1.5)
+
+
+def _run(node: py_trees.behaviour.Behaviour, sim: Simulation, until_s: float) -> Status:
+    t_end_s = sim.time_s + until_s
+    node.tick_once()
+    while node.status == Status.RUNNING and sim.time_s < t_end_s:
+        sim.step(0.02)
+        node.tick_once()
+    return node.status
+
+
+def test_the_first_lift_after_a_grasp_checks_its_object_and_other_skills_do_not(pouring_tree: TreeIR) -> None:
+    sim = Simulation(
+        load_robot("p1"), make_task("pouring").build_scene(make_task("pouring").demo_placement())
+    )
+    try:
+        ctx = _context(pouring_tree, sim, retries=0)
+        subtrees = {}  # each skill's whole subtree: the first of its nodes, depth first
+        for node_id, node in node_ids(ctx.tree.root).items():
+            if node.skill is not None and node.skill not in subtrees:
+                subtrees[node.skill] = (node_id, node)
+        built = {skill: build_behaviour(node, ctx, i) for skill, (i, node) in subtrees.items()}
+    finally:
+        sim.close()
+    assert isinstance(built["lift_bottle"], HoldCheck) and isinstance(built["lift_mug"], HoldCheck)
+    assert built["lift_bottle"].name == "check that bottle came up"
+    assert not isinstance(built["approach_bottle"], HoldCheck)
+    assert not isinstance(built["pour"], HoldCheck)  # both arms, and nothing freshly grasped
+
+
+def test_a_lift_that_leaves_the_bottle_behind_is_a_named_grasp_failure(
+    pouring_tree: TreeIR, sim: Simulation
+) -> None:
+    ctx = _context(pouring_tree, sim, retries=0)
+    _open_hand_at_the_bottle(ctx, sim)  # the fingers never close: the lift rises without it
+    lift = _lift(ctx)
+    assert _run(lift, sim, until_s=10.0) == Status.FAILURE
+    failure = ctx.failures[-1]
+    assert failure.failure_class == "execution/grasp" and failure.skill == "lift_bottle"
+    assert "bottle did not come up with the right gripper" in failure.message
+
+
+def test_with_retries_a_bottle_left_behind_is_grasped_again_and_lifted(
+    pouring_tree: TreeIR, sim: Simulation
+) -> None:
+    ctx = _context(pouring_tree, sim, retries=1)
+    _open_hand_at_the_bottle(ctx, sim)
+    lift = _lift(ctx)
+    assert isinstance(lift, HoldCheck)
+    assert _run(lift, sim, until_s=40.0) == Status.SUCCESS, lift.feedback_message
+    assert [r.cause for r in ctx.repairs] == ["slipped"]
+    assert lift.holder.children[0].name == "take bottle again and lift (attempt 2)"
+    assert lift.feedback_message.startswith("bottle rose") and not ctx.failures
+    with sim.privileged("evaluator"):
+        assert sim.object_pose("bottle")[2, 3] > 0.1  # held up, off the table
+
+
+def test_an_object_is_held_when_it_rose_with_the_gripper_or_too_little_was_lifted_to_tell() -> None:
+    assert Rise(tcp_m=0.12, object_m=0.11).held
+    assert not Rise(tcp_m=0.12, object_m=0.004).held
+    assert Rise(tcp_m=0.01, object_m=0.0).held
