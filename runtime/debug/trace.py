@@ -270,11 +270,12 @@ class TraceRecorder(EpisodeObserver):
         self._record_interference(tick.interference)
         self._record_blackboard(t_s)
         self._record_repairs(tick.repairs, t_s)
-        for node_id, behaviour in nodes:
+        for node_id, behaviour in _one_per_id(nodes).items():
             state = (behaviour.status.name, behaviour.feedback_message or "")
             if self._last.get(node_id, ("INVALID", "")) != state:
                 self._last[node_id] = state
                 self._write(StatusRecord(round(t_s, 4), self._tick, node_id, behaviour.name, *state))
+        for node_id, behaviour in nodes:
             self._instrument(node_id, behaviour)  # subtrees a repair swapped in
         self._tick += 1
 
@@ -452,6 +453,17 @@ def _next_due(due_s: float, now_s: float, period_s: float) -> float:
     while due_s <= now_s + 1e-9:
         due_s += period_s
     return due_s
+
+
+def _one_per_id(nodes: Sequence[tuple[str, Behaviour]]) -> dict[str, Behaviour]:
+    """One behaviour per id: a retry rebuilds a skill's subtree with its ids while the finished
+    original stays in its lane; the later copy counts once it has started (its status is not
+    INVALID), so the two do not alternate in the records."""
+    chosen: dict[str, Behaviour] = {}
+    for node_id, behaviour in nodes:
+        if node_id not in chosen or behaviour.status != py_trees.common.Status.INVALID:
+            chosen[node_id] = behaviour
+    return chosen
 
 
 def _walk(behaviour: Behaviour, path_id: str) -> Iterator[tuple[str, Behaviour]]:

@@ -12,7 +12,13 @@ from vlbc.compiler.geometry import Array, invert_transform, pose_to_transform, w
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.kinematics import ArmKinematics
-from vlbc.runtime.perception.anchors import ObjectAnchor, compute_anchor, footprint_mode, object_point_sets
+from vlbc.runtime.perception.anchors import (
+    ObjectAnchor,
+    ObjectPoints,
+    compute_anchor,
+    footprint_mode,
+    object_point_sets,
+)
 from vlbc.runtime.perception.demo_view import demo_observation
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.robot.io import RobotIO
@@ -121,6 +127,19 @@ class RuntimeContext:
             obj.orientation,
             prompt=obj.prompt,
             footprint_from=self.footprint_from.get(obj.name),
+        )
+
+    def perceive_points(self, object_name: str) -> ObjectPoints:
+        """Observe and ground the object by its prompt; its world points (no anchor made).
+
+        Raises:
+            ObjectLostError: when the object is not seen.
+        """
+        obj = self.tree.object(object_name)
+        obs = self.io.observe()
+        mask = self.io.ground(obj.prompt, obs)
+        return object_point_sets(
+            mask, obs, prompt=obj.prompt, footprint_from=self.footprint_from.get(obj.name)
         )
 
     @property

@@ -20,6 +20,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import py_trees
 from py_trees.common import Status
 
@@ -105,18 +106,20 @@ class HoldCheck(py_trees.decorators.Decorator):
             self.feedback_message = f"{self.skill.object} not seen after the lift: not judged"
             return Status.SUCCESS
         rise = Rise(now[0] - self._start[0], now[1] - self._start[1])
+        log.debug("hold check %s: start %s, now %s", self.skill.name, self._start, now)
         if rise.held:
             self.feedback_message = f"{self.skill.object} rose {rise.object_m * 1000:.0f} mm with the gripper"
             return Status.SUCCESS
         return self._slipped(rise)
 
     def _heights(self) -> tuple[float, float] | None:
-        """The TCP's height and the object's perceived height now (None: the object is not seen)."""
+        """The TCP's height and the median height of the object's trusted points now (None: the
+        object is not seen). Points, not the anchor: a contact-point anchor stays on the table."""
         try:
-            anchor = self.ctx.perceive(self.skill.object)
+            points = self.ctx.perceive_points(self.skill.object)
         except VlbcError:
             return None
-        return float(self._tcp_m()[2]), float(anchor.position_m[2])
+        return float(self._tcp_m()[2]), float(np.median(points.heights[:, 2]))
 
     def _tcp_m(self) -> Array:
         return self.ctx.kinematics[self.arm].fk(self.ctx.io.arm_q(self.arm))[:3, 3]

@@ -30,8 +30,11 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
-EDGE_GRASP_FRACTION = 0.8  # fingers closed to less than this share of the expected opening...
-EDGE_GRASP_MIN_WIDTH_M = 0.04  # ...on a grasp the demo's fingers held at least this wide: an edge
+EDGE_GRASP_FRACTION = 0.8  # of the demo's opening, on the demo's object: the pads met a chord off its middle
+EDGE_GRASP_FRACTION_OTHER = 0.5  # on an object that looks different (a novel instance, another side)
+EDGE_GRASP_MARGIN_M = 0.015  # ... and at least this much narrower than the demo's opening
+EDGE_GRASP_MIN_WIDTH_M = 0.04  # grasps the demo's fingers held narrower are not judged (a pen, a handle)
+SAME_SIZE_TOL = 0.12  # extents within this share of the demo's: the object looks like the demo's
 TABLE_Z_M = 0.0
 RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
 
@@ -339,30 +342,30 @@ class Follow(SkillLeaf):
         return Status.RUNNING
 
 
-def edge_grasp_below_m(demo_opening_m: float, size_ratio: float = 1.0) -> float | None:
+def edge_grasp_below_m(demo_opening_m: float, looks_like_demo: bool = True) -> float | None:
     """The finger opening below which a close counts as a grasp of the object's edge.
 
-    A grasp is judged only when the demo's fingers stood at least ``EDGE_GRASP_MIN_WIDTH_M``
-    apart (a bottle, a mug, a cap; not a pen, a handle or a wall, whose empty close is judged).
-    It then expects the demo's opening scaled by how much narrower the object looks than the
-    demo's (``size_ratio``, never above 1: a larger-looking object does not raise the bar)
-    and flags an opening under ``EDGE_GRASP_FRACTION`` of that: the pads met a chord well off
-    the object's middle (on a 60 mm bottle, more than ~15 mm off), which friction may not hold.
+    Judged only where the demo's fingers stood at least ``EDGE_GRASP_MIN_WIDTH_M`` apart (a
+    bottle, a mug, a cap; a pen, a handle or a wall is judged by its empty close only). On an
+    object that looks like the demo's, an opening under ``EDGE_GRASP_FRACTION`` of the demo's
+    means the pads met a chord well off its middle (on a 60 mm bottle, ~15 mm or more off),
+    which friction may not hold; on one that looks different (a novel instance, or seen from
+    another side, whose width across the jaws the extents cannot tell) only an opening under
+    half the demo's and ``EDGE_GRASP_MARGIN_M`` narrower is.
 
     Returns:
         The threshold in metres, or None when the grasp is too narrow to judge.
     """
     if demo_opening_m < EDGE_GRASP_MIN_WIDTH_M:
         return None
-    return EDGE_GRASP_FRACTION * demo_opening_m * min(1.0, size_ratio)
+    if looks_like_demo:
+        return EDGE_GRASP_FRACTION * demo_opening_m
+    return min(EDGE_GRASP_FRACTION_OTHER * demo_opening_m, demo_opening_m - EDGE_GRASP_MARGIN_M)
 
 
-def horizontal_size_ratio(demo: ObjectAnchor, now: ObjectAnchor) -> float:
-    """How wide an object looks now against the demo: the ratio of the geometric means of
-    their horizontal extents (1 when either is degenerate)."""
-    demo_m = float(np.sqrt(demo.extent_m[0] * demo.extent_m[1]))
-    now_m = float(np.sqrt(now.extent_m[0] * now.extent_m[1]))
-    return now_m / demo_m if demo_m > 0.0 and now_m > 0.0 else 1.0
+def looks_like(demo: ObjectAnchor, now: ObjectAnchor, tol: float = SAME_SIZE_TOL) -> bool:
+    """Whether an object's extents along x, y and z are each within ``tol`` of the demo's."""
+    return bool(np.all(np.abs(now.extent_m - demo.extent_m) <= tol * demo.extent_m))
 
 
 class Gripper(SkillLeaf):
@@ -408,7 +411,6 @@ class Gripper(SkillLeaf):
         if demo_m is None:
             return None
         demo_anchor = self.ctx.demo_anchors.get(self.skill.name)
-        ratio = 1.0
-        if demo_anchor is not None and self.bb.exists("anchor"):
-            ratio = horizontal_size_ratio(demo_anchor, self.bb.anchor)
-        return edge_grasp_below_m(demo_m, ratio)
+        if demo_anchor is None or not self.bb.exists("anchor"):
+            return edge_grasp_below_m(demo_m, looks_like_demo=False)
+        return edge_grasp_below_m(demo_m, looks_like(demo_anchor, self.bb.anchor))

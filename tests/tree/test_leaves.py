@@ -15,6 +15,7 @@ from vlbc.compiler.geometry import make_transform
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
@@ -120,6 +121,8 @@ def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulat
 
 def _close_at(ctx: RuntimeContext, sim: Simulation, T_world_tcp: np.ndarray) -> leaves.Gripper:
     """Drive the right TCP to ``T_world_tcp``, from 10 cm back along its approach, and close there."""
+    ground = leaves.Ground("ground bottle", ctx, ctx.tree.skill("grasp_bottle"))
+    assert _tick(ground) == Status.SUCCESS  # the anchor the close compares the bottle's look with
     kin = ctx.kinematics["right"]
     T_back = T_world_tcp.copy()
     T_back[:3, 3] -= 0.10 * T_world_tcp[:3, 2]
@@ -160,11 +163,18 @@ def test_closing_on_the_bottles_edge_is_a_grasp_failure_naming_both_openings(
     assert ctx.failures[-1].failure_class == "execution/grasp"
 
 
-def test_an_edge_grasp_is_judged_on_wide_grasps_against_how_wide_the_object_looks() -> None:
+def test_an_edge_grasp_is_judged_on_wide_grasps_strictly_when_the_object_looks_like_the_demos() -> None:
     assert leaves.edge_grasp_below_m(0.066) == pytest.approx(0.0528)  # 80 % of the demo's opening
-    assert leaves.edge_grasp_below_m(0.066, size_ratio=0.75) == pytest.approx(0.0396)  # a slimmer bottle
-    assert leaves.edge_grasp_below_m(0.066, size_ratio=1.3) == pytest.approx(0.0528)  # never above
+    assert leaves.edge_grasp_below_m(0.066, looks_like_demo=False) == pytest.approx(0.033)  # half
+    assert leaves.edge_grasp_below_m(0.045, looks_like_demo=False) == pytest.approx(0.0225)
     assert leaves.edge_grasp_below_m(0.016) is None  # a pen: only the empty close is judged
+
+
+def test_an_object_looks_like_the_demos_when_each_extent_is_within_twelve_percent() -> None:
+    demo = ObjectAnchor(np.zeros(3), None, np.array([0.06, 0.06, 0.20]), 500)
+    assert leaves.looks_like(demo, ObjectAnchor(np.ones(3), None, np.array([0.064, 0.057, 0.21]), 400))
+    slim = ObjectAnchor(np.zeros(3), None, np.array([0.045, 0.045, 0.20]), 400)  # a novel, slimmer bottle
+    assert not leaves.looks_like(demo, slim)
 
 
 def test_retreat_lifts_the_tcp_straight_up_then_returns_to_the_ready_posture(ctx: RuntimeContext) -> None:
