@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
 import pytest
 
 from vlbc.compiler.compile import build_root, compile_spec
+from vlbc.compiler.demo import load_demo, save_demo
 from vlbc.compiler.errors import SpecError
 from vlbc.compiler.spec_loader import load_spec, parse_spec_text
 from vlbc.compiler.tree_ir import NodeIR, TreeIR, load_tree, save_tree, tree_problems
@@ -163,3 +165,20 @@ def test_after_a_skill_of_an_earlier_stage_adds_nothing(pouring_tree: TreeIR) ->
     # `bring_together` and `pour` (both-arm skills) already lie between lift_mug and retreat
     assert [c.name for c in root.children[-1].children] == ["retreat (SC)"]
     assert not {"wait", "signal"} & set(_kinds(root))
+
+
+def test_the_compiled_grasps_keep_the_demos_settled_finger_opening(pouring_tree: TreeIR) -> None:
+    openings = {s.name: s.grasp_opening_m for s in pouring_tree.skills if s.grasp_opening_m}
+    assert set(openings) == {"grasp_bottle", "grasp_mug"}
+    assert openings["grasp_bottle"]["right"] == pytest.approx(0.066, abs=0.003)  # the 60 mm bottle
+    assert openings["grasp_mug"]["left"] == pytest.approx(0.084, abs=0.003)
+
+
+def test_a_demo_without_gripper_openings_compiles_with_no_grasp_opening(
+    tmp_path: Path, pouring_spec_path: Path
+) -> None:
+    demo = load_demo(pouring_spec_path.parent / "pouring_demo.npz")
+    save_demo(tmp_path / "pouring_demo.npz", dataclasses.replace(demo, gripper_opening_m=None))
+    shutil.copy(pouring_spec_path, tmp_path / "pouring.yaml")
+    tree = compile_spec(load_spec(tmp_path / "pouring.yaml"))
+    assert all(skill.grasp_opening_m == {} for skill in tree.skills)

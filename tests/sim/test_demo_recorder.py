@@ -22,3 +22,11 @@ def test_recorded_pouring_demo_matches_the_shipped_one(pouring_demo: Demo) -> No
     assert demo.frame0.right_rgb is not None and pouring_demo.frame0.right_rgb is not None
     np.testing.assert_array_equal(demo.frame0.right_rgb, pouring_demo.frame0.right_rgb)
     assert demo.frame0.stereo_baseline_m == pouring_demo.frame0.stereo_baseline_m == 0.12
+    # the fingers' measured opening: fully open before each grasp, on the object after it
+    assert demo.gripper_opening_m is not None and pouring_demo.gripper_opening_m is not None
+    for arm, object_width_m in (("right", 0.060), ("left", 0.080)):  # the bottle, the mug's body
+        opening_m = demo.gripper_opening_m[arm]
+        closed = demo.gripper_closed[arm]
+        assert opening_m[0] > 0.1
+        assert np.median(opening_m[closed]) > object_width_m
+        np.testing.assert_allclose(opening_m, pouring_demo.gripper_opening_m[arm], atol=2e-3)
