@@ -435,16 +435,29 @@ def _check_masks(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, in
         _check_array(path, key, arrays[key], dtype, pattern, dims)
 
 
+def _check_group(
+    path: str,
+    arrays: Mapping[str, np.ndarray],
+    dims: dict[str, int],
+    schema: Mapping[str, tuple[str, tuple[int | str, ...]]],
+) -> bool:
+    """Check a group of optional keys that come together: all or none, each of its dtype and
+    shape. Returns whether the group is present."""
+    present = [k for k in schema if k in arrays]
+    if not present:
+        return False
+    if len(present) != len(schema):
+        missing = [k for k in schema if k not in arrays]
+        raise DemoError(path, f"key '{present[0]}' needs {', '.join(repr(k) for k in missing)} too")
+    for key, (dtype, pattern) in schema.items():
+        _check_array(path, key, arrays[key], dtype, pattern, dims)
+    return True
+
+
 def _check_stereo(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, int]) -> None:
     """Check the optional stereo keys: both or neither, an image like frame0_rgb, a positive baseline."""
-    present = [k for k in STEREO_KEYS if k in arrays]
-    if not present:
+    if not _check_group(path, arrays, dims, _STEREO_SCHEMA):
         return
-    if len(present) != len(STEREO_KEYS):
-        missing = [k for k in STEREO_KEYS if k not in arrays]
-        raise DemoError(path, f"key '{present[0]}' needs {', '.join(repr(k) for k in missing)} too")
-    for key, (dtype, pattern) in _STEREO_SCHEMA.items():
-        _check_array(path, key, arrays[key], dtype, pattern, dims)
     baseline = arrays["frame0_stereo_baseline_m"]
     if not np.isfinite(baseline) or float(baseline) <= 0.0:
         raise DemoError(
@@ -454,14 +467,9 @@ def _check_stereo(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, i
 
 def _check_openings(path: str, arrays: Mapping[str, np.ndarray], dims: dict[str, int]) -> None:
     """Check the optional gripper openings: both arms or neither, (T,) floats, finite and >= 0."""
-    present = [k for k in OPENING_KEYS if k in arrays]
-    if not present:
+    if not _check_group(path, arrays, dims, _OPENING_SCHEMA):
         return
-    if len(present) != len(OPENING_KEYS):
-        missing = [k for k in OPENING_KEYS if k not in arrays]
-        raise DemoError(path, f"key '{present[0]}' needs {', '.join(repr(k) for k in missing)} too")
-    for key, (dtype, pattern) in _OPENING_SCHEMA.items():
-        _check_array(path, key, arrays[key], dtype, pattern, dims)
+    for key in _OPENING_SCHEMA:
         if not np.all(np.isfinite(arrays[key])):
             raise DemoError(path, f"key '{key}' holds non-finite value(s) (NaN or inf)")
         _check_positive(path, key, arrays[key], strict=False)

@@ -9,7 +9,7 @@ import numpy as np
 
 from vlbc.compiler.demo import Demo
 from vlbc.compiler.geometry import Array, invert_transform, pose_to_transform, wrap_angle_rad
-from vlbc.compiler.tree_ir import SkillIR, TreeIR
+from vlbc.compiler.tree_ir import ObjectIR, SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import (
@@ -117,9 +117,7 @@ class RuntimeContext:
         Raises:
             ObjectLostError: when the object is not seen.
         """
-        obj = self.tree.object(object_name)
-        obs = self.io.observe()
-        mask = self.io.ground(obj.prompt, obs)
+        mask, obs, obj = self._ground(object_name)
         return compute_anchor(
             mask,
             obs,
@@ -135,12 +133,15 @@ class RuntimeContext:
         Raises:
             ObjectLostError: when the object is not seen.
         """
+        mask, obs, obj = self._ground(object_name)
+        footprint_from = self.footprint_from.get(obj.name)
+        return object_point_sets(mask, obs, prompt=obj.prompt, footprint_from=footprint_from)
+
+    def _ground(self, object_name: str) -> tuple[Array, CameraObservation, ObjectIR]:
+        """The current frame, the object's mask in it, and the object."""
         obj = self.tree.object(object_name)
         obs = self.io.observe()
-        mask = self.io.ground(obj.prompt, obs)
-        return object_point_sets(
-            mask, obs, prompt=obj.prompt, footprint_from=self.footprint_from.get(obj.name)
-        )
+        return self.io.ground(obj.prompt, obs), obs, obj
 
     @property
     def interpolation_n(self) -> int:

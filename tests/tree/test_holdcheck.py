@@ -2,47 +2,19 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from pathlib import Path
+from collections.abc import Callable
 
 import py_trees
-import pytest
 from py_trees.common import Status
 
-from vlbc.compiler.demo import load_demo
-from vlbc.compiler.tree_ir import TreeIR, node_ids
-from vlbc.robots.description import load_robot
-from vlbc.runtime.motion.kinematics import ArmKinematics
-from vlbc.runtime.robot.io import RobotIO
-from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.compiler.tree_ir import node_ids
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.robot import MujocoRobot
-from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree import leaves
 from vlbc.runtime.tree.builder import build_behaviour
-from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors, skill_pose
+from vlbc.runtime.tree.context import RunOptions, RuntimeContext, skill_pose
 from vlbc.runtime.tree.holdcheck import HoldCheck, Rise
 
-
-@pytest.fixture()
-def sim() -> Iterator[Simulation]:
-    task = make_task("pouring")
-    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
-    yield sim
-    sim.close()
-
-
-def _context(tree: TreeIR, sim: Simulation, retries: int) -> RuntimeContext:
-    desc = sim.description
-    py_trees.blackboard.Blackboard.clear()
-    return RuntimeContext(
-        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, make_task("pouring").labels, "scene"), "scene"),
-        tree=tree,
-        description=desc,
-        kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
-        demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
-        options=RunOptions(grasp_retries=retries),
-    )
+ContextFactory = Callable[[RunOptions], RuntimeContext]  # the make_context fixture (conftest.py)
 
 
 def _lift(ctx: RuntimeContext) -> py_trees.behaviour.Behaviour:
@@ -75,19 +47,12 @@ def _run(node: py_trees.behaviour.Behaviour, sim: Simulation, until_s: float) ->
     return node.status
 
 
-def test_the_first_lift_after_a_grasp_checks_its_object_and_other_skills_do_not(pouring_tree: TreeIR) -> None:
-    sim = Simulation(
-        load_robot("p1"), make_task("pouring").build_scene(make_task("pouring").demo_placement())
-    )
-    try:
-        ctx = _context(pouring_tree, sim, retries=0)
-        subtrees = {}  # each skill's whole subtree: the first of its nodes, depth first
-        for node_id, node in node_ids(ctx.tree.root).items():
-            if node.skill is not None and node.skill not in subtrees:
-                subtrees[node.skill] = (node_id, node)
-        built = {skill: build_behaviour(node, ctx, i) for skill, (i, node) in subtrees.items()}
-    finally:
-        sim.close()
+def test_the_first_lift_after_a_grasp_checks_its_object_and_other_skills_do_not(ctx: RuntimeContext) -> None:
+    subtrees = {}  # each skill's whole subtree: the first of its nodes, depth first
+    for node_id, node in node_ids(ctx.tree.root).items():
+        if node.skill is not None and node.skill not in subtrees:
+            subtrees[node.skill] = (node_id, node)
+    built = {skill: build_behaviour(node, ctx, i) for skill, (i, node) in subtrees.items()}
     assert isinstance(built["lift_bottle"], HoldCheck) and isinstance(built["lift_mug"], HoldCheck)
     assert built["lift_bottle"].name == "check that bottle came up"
     assert not isinstance(built["approach_bottle"], HoldCheck)
@@ -95,9 +60,9 @@ def test_the_first_lift_after_a_grasp_checks_its_object_and_other_skills_do_not(
 
 
 def test_a_lift_that_leaves_the_bottle_behind_is_a_named_grasp_failure(
-    pouring_tree: TreeIR, sim: Simulation
+    make_context: ContextFactory, sim: Simulation
 ) -> None:
-    ctx = _context(pouring_tree, sim, retries=0)
+    ctx = make_context(RunOptions(grasp_retries=0))
     _open_hand_at_the_bottle(ctx, sim)  # the fingers never close: the lift rises without it
     lift = _lift(ctx)
     assert _run(lift, sim, until_s=10.0) == Status.FAILURE
@@ -107,9 +72,9 @@ def test_a_lift_that_leaves_the_bottle_behind_is_a_named_grasp_failure(
 
 
 def test_with_retries_a_bottle_left_behind_is_grasped_again_and_lifted(
-    pouring_tree: TreeIR, sim: Simulation
+    make_context: ContextFactory, sim: Simulation
 ) -> None:
-    ctx = _context(pouring_tree, sim, retries=1)
+    ctx = make_context(RunOptions(grasp_retries=1))
     _open_hand_at_the_bottle(ctx, sim)
     lift = _lift(ctx)
     assert isinstance(lift, HoldCheck)

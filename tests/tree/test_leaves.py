@@ -2,49 +2,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from pathlib import Path
-
 import numpy as np
 import py_trees
 import pytest
 from py_trees.common import Status
 
-from vlbc.compiler.demo import load_demo
 from vlbc.compiler.geometry import make_transform
 from vlbc.compiler.tree_ir import TreeIR
-from vlbc.robots.description import load_robot
-from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import ObjectAnchor
-from vlbc.runtime.robot.io import RobotIO
-from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.robot import MujocoRobot
-from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree import leaves
-from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors, skill_pose
-
-
-@pytest.fixture()
-def sim() -> Iterator[Simulation]:
-    task = make_task("pouring")
-    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
-    yield sim
-    sim.close()
-
-
-@pytest.fixture()
-def ctx(pouring_tree: TreeIR, sim: Simulation) -> RuntimeContext:
-    desc = sim.description
-    py_trees.blackboard.Blackboard.clear()
-    return RuntimeContext(
-        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, make_task("pouring").labels, "scene"), "scene"),
-        tree=pouring_tree,
-        description=desc,
-        kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
-        demo_anchors=demo_anchors(pouring_tree, load_demo(Path(pouring_tree.demo_path))),
-        options=RunOptions(),
-    )
+from vlbc.runtime.tree.context import RuntimeContext, skill_pose
 
 
 def _tick(node: py_trees.behaviour.Behaviour) -> Status:
