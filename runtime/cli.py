@@ -387,7 +387,8 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         type=_int_at_least(0),
         default=4,
         metavar="N",
-        help="retries of a grasp that closed on nothing or whose object moved before it (0: none)",
+        help="retries of a grasp that closed on nothing or on an edge, whose object moved before it,"
+        " or whose lift left the object behind (0: none, the no-recovery ablation)",
     )
     p.add_argument(
         "--n", type=_int_at_least(1), default=None, help="override the interpolation density n (Eq. 8, >= 1)"
