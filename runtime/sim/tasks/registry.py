@@ -58,6 +58,10 @@ TASK_MODULES = (
     "unscrew_pouring",
     "tool_use_scoop",
     "tool_use_funnel",
+    "reorient",
+    "upright",
+    "flatting",
+    "flipping",
 )
 
 PLUGIN_ENV_VAR = "VLBC_TASKS"

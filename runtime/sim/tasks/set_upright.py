@@ -1,0 +1,261 @@
+"""Set one object upright (platform P2): the shared family of reorient, upright, flatting, flipping.
+
+One round object (a bottle, a mug) rests on the table in a rest state other than upright
+(:mod:`vlbc.runtime.sim.props.rest_states`): lying on its side, or standing upside down. One
+arm, the one on the object's side (declared per task), grasps it, lifts it, turns it upright
+about the grasp, sets it down where it was grasped and lets go. A task is an
+:class:`UprightSetup` (the object's :class:`~vlbc.runtime.sim.tasks.declaration.Prop`, its
+rest state, the arm, the grasp in the object's frame, the lift) made a task class by
+:func:`upright_task`; the four task modules are those declarations.
+
+The teacher (:func:`upright_demo_script`), from the object's true pose:
+
+- a **lying** object is grasped from above (tool z down), the fingers closing horizontally
+  across its axis; it is turned 90 deg about the finger axis, so the approach ends
+  horizontal, pointing where the object's top pointed (the arm's forward direction, +x, in
+  the shipped tasks: the top lies away from the torso);
+- an **upside-down** object is grasped from the side (tool z horizontal, forward), the fingers
+  closing horizontally across it at its middle; it is rolled 180 deg about the approach axis
+  (a turn of the wrist, as a person flips a cup), in two 90 deg moves so that each move's
+  shortest rotation is the demonstrated sense of the roll.
+
+Either way it is then lowered until its base is :data:`SET_DOWN_CLEARANCE_M` above the table,
+released, and the arm backs off along its approach.
+
+Success (:func:`stands_upright`, judged from the simulator after the settle time): the object's
+axis (base to top) within :data:`MAX_TILT_DEG` = 12 deg of the world vertical, pointing up (a
+bottle on its base, a mug with its opening up), its base at most :data:`MAX_BASE_HEIGHT_M` =
+1 cm above the table top (standing on it, not held up), its centre of mass slower than
+:data:`MAX_REST_SPEED_M_S` = 2 cm/s (at rest), and no arm touching it (released).
+
+Simplifications: the object is set down where the demo set it down when the tree replays the
+turn and the set-down as demonstrated (state-invariant skills), wherever it was grasped; a
+novel object of another height, grasped at its observed middle, is released that much higher
+or lower (half the height difference: a shorter bottle drops a little further, a taller one is
+pressed on the table until the fingers slip).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt_rad
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props.rest_states import RestState, RoundShape
+from vlbc.runtime.sim.tasks import demo_steps as steps
+from vlbc.runtime.sim.tasks.base import Outcome, Placement
+from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
+from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep
+from vlbc.runtime.sim.tasks.predicates import arms_touching
+
+MAX_TILT_DEG = 12.0
+MAX_BASE_HEIGHT_M = 0.01
+MAX_REST_SPEED_M_S = 0.02
+SET_DOWN_CLEARANCE_M = 0.015  # the base stops this far above the table when the gripper opens
+PREGRASP_M = 0.10
+RETREAT_M = 0.10
+RETREAT_UP_M = 0.04
+LEAN_RAD = float(np.deg2rad(15.0))  # a lying object's grasp leans this far from the vertical
+OUTWARD_YAW_RAD = float(np.deg2rad(30.0))  # a lying object's top points this far outwards of forward
+INWARD_YAW_RAD = float(np.deg2rad(60.0))  # an upside-down object's side grasp approaches this far inwards
+SETTLE_S = 1.0
+TIME_LIMIT_S = 50.0
+
+GraspInObject = Callable[[Any], Array]
+"""The grasp of an instance: the TCP pose (4, 4) in the object's frame (origin at its base's
+centre, z from base to top)."""
+
+
+@dataclass(frozen=True)
+class UprightSetup:
+    """One set-upright task, declared.
+
+    Attributes:
+        name: the task's registered name.
+        prop: the object (its builder poses it in ``state``; ``approached_by`` is ``arm``).
+        state: how it rests at the start.
+        arm: the arm that sets it upright.
+        grasp: the TCP pose (4, 4) in the object's frame for an instance.
+        lift_m: how far the grasped object is lifted before it is turned.
+        roll_sign: for an upside-down object, the sense of the roll about the approach
+            (+1: right-handed about tool z); unused for a lying one.
+    """
+
+    name: str
+    prop: Prop[Any]
+    state: RestState
+    arm: str
+    grasp: GraspInObject
+    lift_m: float
+    roll_sign: float = -1.0
+
+
+# --------------------------------------------------------------------------- the success predicate
+
+
+def stands_upright(T_world_object: Array, speed_m_s: float, touching: tuple[str, ...]) -> Outcome:
+    """Whether an object stands upright on the table, at rest and released.
+
+    Args:
+        T_world_object: its true pose (4, 4); origin at its base's centre, z from base to top.
+        speed_m_s: its centre of mass's linear speed.
+        touching: the arms touching it (:func:`~vlbc.runtime.sim.tasks.predicates.arms_touching`).
+
+    Returns:
+        Success when its axis is within :data:`MAX_TILT_DEG` of up, its base at most
+        :data:`MAX_BASE_HEIGHT_M` above the table, it moves slower than
+        :data:`MAX_REST_SPEED_M_S` and no arm touches it.
+    """
+    tilt_deg = float(np.degrees(tilt_rad(T_world_object)))
+    base_m = float(T_world_object[2, 3])
+    problems = []
+    if tilt_deg > MAX_TILT_DEG:
+        problems.append(f"tilted {tilt_deg:.0f} deg (upright within {MAX_TILT_DEG:.0f})")
+    if base_m > MAX_BASE_HEIGHT_M:
+        limit_cm = MAX_BASE_HEIGHT_M * 100
+        problems.append(f"base {base_m * 100:.1f} cm above the table (on it within {limit_cm:.0f})")
+    if speed_m_s > MAX_REST_SPEED_M_S:
+        problems.append(f"moving at {speed_m_s:.2f} m/s")
+    if touching:
+        problems.append(f"still touched by the {' and '.join(touching)} arm")
+    metrics = {"tilt_deg": tilt_deg, "base_height_m": base_m, "speed_m_s": speed_m_s}
+    if problems:
+        return Outcome(False, "; ".join(problems), metrics)
+    return Outcome(True, f"stands upright (tilt {tilt_deg:.1f} deg), released", metrics)
+
+
+# --------------------------------------------------------------------------- grasp frames
+
+
+def axis_rotation(axis: Array, angle_rad: float) -> Array:
+    """Rotation (3, 3) by ``angle_rad`` about the unit vector ``axis`` (3,) (right-handed)."""
+    k = axis / np.linalg.norm(axis)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle_rad) * K + (1.0 - np.cos(angle_rad)) * (K @ K)
+
+
+def lying_top_down_grasp(point_m: Array, lean_rad: float, fingers_sign: float) -> Array:
+    """TCP pose (4, 4), in a lying object's frame, of a grasp from above at ``point_m`` (3,).
+
+    Lying (:func:`~vlbc.runtime.sim.props.rest_states.rest_rotation`), the object's +x is up
+    and its z points to its top: the approach (tool z) points down, leaning ``lean_rad``
+    towards the base (so that, turned upright, it points as far downwards); the fingers close
+    along the object's ``-fingers_sign`` y (horizontal, across the axis), the sense in which
+    the arm's wrist turns the object upright without a flip (found on P2's arms: +1 right,
+    -1 left, both with the top pointing 30 deg outwards of forward).
+    """
+    z = np.array([-np.cos(lean_rad), 0.0, -np.sin(lean_rad)])
+    y = np.array([0.0, -fingers_sign, 0.0])
+    return make_transform(np.asarray(point_m, dtype=float), np.column_stack([np.cross(y, z), y, z]))
+
+
+def upside_down_side_grasp(point_m: Array) -> Array:
+    """TCP pose (4, 4), in an upside-down object's frame, of a side grasp at ``point_m`` (3,).
+
+    Upside down, the object's +x is horizontal (its yaw) and its z points down: the approach
+    is its +x, the fingers close along its -y (horizontal), tool x along its +z (world down).
+    """
+    z = np.array([1.0, 0.0, 0.0])
+    y = np.array([0.0, -1.0, 0.0])
+    return make_transform(np.asarray(point_m, dtype=float), np.column_stack([np.cross(y, z), y, z]))
+
+
+def middle_side_grasp(shape: RoundShape) -> Array:
+    """An upside-down object's side grasp (:func:`upside_down_side_grasp`) on its axis at half its height."""
+    return upside_down_side_grasp(np.array([0.0, 0.0, 0.5 * shape.height_m]))
+
+
+# --------------------------------------------------------------------------- the teacher
+
+
+def turned_upright(T_world_tcp: Array, T_world_object: Array, setup: UprightSetup) -> Array:
+    """The rotation (3, 3), in the world, about the TCP that stands the held object upright.
+
+    Lying: about the finger axis (tool y) by the angle that takes the object's axis to up;
+    upside down: 180 deg about the approach (tool z), in the sense ``setup.roll_sign``.
+    """
+    axis_obj = T_world_object[:3, 2]
+    if setup.state == "lying":
+        y = T_world_tcp[:3, 1]
+        angle = np.arctan2(np.dot(np.cross(axis_obj, UP), y), np.dot(axis_obj, UP))
+        return axis_rotation(y, float(angle))
+    return axis_rotation(T_world_tcp[:3, 2], setup.roll_sign * np.pi)
+
+
+def upright_demo_script(setup: UprightSetup, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+    """The teacher's steps: approach, grasp, lift, turn upright, set down, release and back off.
+
+    Args:
+        setup: the task.
+        poses: the objects' true poses (4, 4) by body name.
+    """
+    shape = setup.prop.variants.demo
+    T_world_object = poses[setup.prop.name]
+    T_object_tcp = setup.grasp(shape)
+    T_grasp = T_world_object @ T_object_tcp
+    R_grasp = T_grasp[:3, :3]
+    lifted = T_grasp[:3, 3] + setup.lift_m * UP
+    R_turn = turned_upright(T_grasp, T_world_object, setup)
+    R_up = R_turn @ R_grasp
+    T_object_up = make_transform(lifted, R_up) @ invert_transform(T_object_tcp)  # the turned object
+    set_down = lifted - (T_object_up[2, 3] - SET_DOWN_CLEARANCE_M) * UP  # its base just above the table
+    T = make_transform
+    arm = setup.arm
+    if setup.state == "lying":
+        turn = steps.move_and_hold({arm: T(lifted, R_up)}, 2.4)
+    else:  # two quarter rolls, each the shortest rotation in the roll's sense
+        R_half = axis_rotation(T_grasp[:3, 2], 0.5 * setup.roll_sign * np.pi) @ R_grasp
+        turn = [
+            *steps.move_and_hold({arm: T(lifted, R_half)}, 1.6),
+            *steps.move_and_hold({arm: T(lifted, R_up)}, 1.6),
+        ]
+    retreat = steps.backed_off(set_down, R_up, RETREAT_M)
+    retreat[:3, 3] += RETREAT_UP_M * UP
+    return [
+        *steps.approach_and_grasp(
+            {arm: steps.backed_off(T_grasp[:3, 3], R_grasp, PREGRASP_M)},
+            {arm: T_grasp},
+            2.2,
+            1.4,
+            joint_space=setup.state == "lying",  # top-down near the table's centre: another wrist branch
+        ),
+        *steps.move_and_hold({arm: T(lifted, R_grasp)}, 1.4),  # lift
+        *turn,
+        *steps.move_and_hold({arm: T(set_down, R_up)}, 1.4, 0.5),  # set down (the gripper opens at its end)
+        *steps.release_and_retreat({arm: retreat}, 1.2, 0.8),
+    ]
+
+
+# --------------------------------------------------------------------------- the task family
+
+
+class UprightTask(DeclaredTask):
+    """A task of the family: one object set upright (see the module's docstring)."""
+
+    setup: UprightSetup
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        """:func:`stands_upright` on the object's true pose, speed and contacts."""
+        name = self.setup.prop.name
+        with sim.privileged("evaluator"):
+            T = sim.object_pose(name)
+            speed = sim.body_speed_m_s(name)
+            touching = arms_touching(sim, name)
+        return stands_upright(T, speed, touching)
+
+
+def upright_task(setup: UprightSetup, doc: str) -> type[UprightTask]:
+    """The task class of ``setup`` (its declaration, teacher and predicate), documented by ``doc``."""
+
+    def teacher(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+        return upright_demo_script(setup, poses)
+
+    declaration = TaskDeclaration(
+        setup.name, (setup.prop,), None, teacher, time_limit_s=TIME_LIMIT_S, settle_s=SETTLE_S
+    )
+    cls_name = "".join(part.capitalize() for part in setup.name.split("_")) + "Task"
+    return type(cls_name, (UprightTask,), {"declaration": declaration, "setup": setup, "__doc__": doc})

@@ -1,0 +1,69 @@
+"""Upright (platform P2): a mug lying on its side is set upright, its opening up.
+
+The mug (:func:`~vlbc.runtime.sim.props.containers.mug`) lies with its axis horizontal, the
+opening pointing along the placement's yaw (in the demo forward, 30 deg outwards, towards +y)
+and its handle up, at (0.0, 0.15), on the left arm's side. The left arm sets it upright
+(:mod:`vlbc.runtime.sim.tasks.set_upright`): it grasps the handle from above (leaning 15 deg
+towards the base), the fingers closing across it, lifts the mug, turns it 90 deg about the
+finger axis (the opening up, the handle towards the torso), sets it down and lets go. The
+spec estimates its orientation by Alg. 1 (the lying mug's footprint is longer than wide: the
+demo mug is a tall one, 12 cm; its ends look alike from above, so the front stays undecided and
+the yaw is known modulo 180 deg, which trials' +-30 deg never reach).
+
+Trials jitter it +-8 cm and +-30 deg; OOD trials draw a shorter (-25 %), a taller (+25 %) or a
+wider (+25 % radius) mug.
+
+Success: :func:`~vlbc.runtime.sim.tasks.set_upright.stands_upright` (axis within 12 deg of up,
+on its base on the table, at rest, released). Simplifications: those of the family; the mug
+is held by its handle alone (a 2.2 cm x 1.4 cm box), which the finger friction holds against
+the turned mug's weight.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vlbc.compiler.geometry import Array
+from vlbc.runtime.sim.props import containers, rest_states
+from vlbc.runtime.sim.props.containers import ContainerShape
+from vlbc.runtime.sim.props.variants import Novel, Variants
+from vlbc.runtime.sim.tasks.base import ObjectPlacement
+from vlbc.runtime.sim.tasks.declaration import Prop
+from vlbc.runtime.sim.tasks.set_upright import (
+    LEAN_RAD,
+    OUTWARD_YAW_RAD,
+    UprightSetup,
+    lying_top_down_grasp,
+    upright_task,
+)
+
+HANDLE_GRASP_OUT_M = 0.022  # the TCP this far out from the body's wall along the handle (its tip at 0.030)
+HANDLE_HEIGHT_FRACTION = 0.55  # the handle's centre along the axis (containers.container)
+
+MUGS: Variants[ContainerShape] = Variants(
+    ContainerShape(0.042, 0.12, handle=True),
+    short=Novel(ContainerShape(0.042, 0.09, handle=True), "height_m", "-25 % height"),
+    tall=Novel(ContainerShape(0.042, 0.15, handle=True), "height_m", "+25 % height"),
+    wide=Novel(ContainerShape(0.0525, 0.12, handle=True), "radius_m", "+25 % radius"),
+)
+"""Mugs with a handle: a tall demo mug (so that the lying footprint has a clear long axis)."""
+
+MUG = Prop(
+    "mug",
+    rest_states.posed_builder(containers.mug, "lying"),
+    MUGS,
+    ("mug", "cup"),
+    ObjectPlacement((0.0, 0.15), OUTWARD_YAW_RAD),
+    approached_by="left",
+)
+
+
+def handle_grasp(shape: ContainerShape) -> Array:
+    """From above, across the handle (which points up on the lying mug)."""
+    point = np.array([shape.radius_m + HANDLE_GRASP_OUT_M, 0.0, HANDLE_HEIGHT_FRACTION * shape.height_m])
+    return lying_top_down_grasp(point, LEAN_RAD, -1.0)
+
+
+SETUP = UprightSetup("upright", MUG, "lying", "left", handle_grasp, lift_m=0.09)
+UprightMugTask = upright_task(SETUP, "A mug lying on its side, set upright by the left arm.")
+TASK = UprightMugTask

@@ -1,0 +1,31 @@
+# Reorient (VLBiMan++ rearrangement, platform P2): a capped bottle lies on its side; the right
+# arm (on the bottle's side) grasps it from above, lifts it, turns it upright and sets it down
+# on its base. One recorded demo: reorient_demo.npz (record it again with
+# `vlbc demo record reorient --robot p2 -o specs/reorient_demo.npz`).
+version: 1
+task: reorient
+description: Set the lying bottle upright, standing on its base.
+robot: p2
+demo: reorient_demo.npz
+objects:
+  - name: bottle
+    prompt: the capped bottle
+    kind: rigid
+    anchor: centroid
+    orientation: true       # Alg. 1: lying, its footprint is long; the narrow cap end is the front
+skills:
+  # Until the right arm holds the bottle, its motions depend on where and how it lies.
+  - {name: approach_bottle, arm: right, type: state_conditioned, object: bottle}
+  - {name: grasp_bottle, arm: right, type: state_conditioned, object: bottle}
+  - {name: lift_bottle, arm: right, type: state_conditioned, object: bottle}
+  # Held with the demonstrated grasp: turned upright and set down as demonstrated.
+  - {name: turn_bottle, arm: right, type: state_invariant, object: bottle}
+  - {name: set_down_bottle, arm: right, type: state_invariant, object: bottle}   # opens at its end
+  - {name: withdraw_right, arm: right, type: state_invariant, object: bottle}
+tolerances:
+  reobserve_m: 0.010
+  geometry_m: 0.010
+interpolation_n: 6
+compensation:
+  base_m: 0.02
+  z_m: 0.01

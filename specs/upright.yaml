@@ -1,0 +1,33 @@
+# Upright (VLBiMan++ rearrangement, platform P2): a mug lies on its side, its handle up; the
+# left arm (on the mug's side) grasps the handle from above, lifts the mug, turns it upright
+# and sets it down, its opening up. One recorded demo: upright_demo.npz (record it again with
+# `vlbc demo record upright --robot p2 -o specs/upright_demo.npz`).
+version: 1
+task: upright
+description: Set the lying mug upright, its opening up.
+robot: p2
+demo: upright_demo.npz
+objects:
+  - name: mug
+    prompt: the red mug
+    kind: rigid
+    anchor: centroid
+    orientation: true       # Alg. 1: lying, its footprint is long (its ends alike: the axis, modulo 180 deg)
+skills:
+  # Until the left arm holds the mug, its motions depend on where and how it lies.
+  - {name: approach_mug, arm: left, type: state_conditioned, object: mug}
+  - {name: grasp_mug, arm: left, type: state_conditioned, object: mug}
+  - {name: lift_mug, arm: left, type: state_conditioned, object: mug}
+  # Held by its handle with the demonstrated grasp: turned upright and set down as demonstrated.
+  - {name: turn_mug, arm: left, type: state_invariant, object: mug}
+  # opens at its end; one motion (the mug meeting the table slows it, which the keypose
+  # detector reads as two)
+  - {name: set_down_mug, arm: left, type: state_invariant, object: mug, segment: {start_s: 10.2, end_s: 11.6}}
+  - {name: withdraw_left, arm: left, type: state_invariant, object: mug}
+tolerances:
+  reobserve_m: 0.010
+  geometry_m: 0.010
+interpolation_n: 6
+compensation:
+  base_m: 0.02
+  z_m: 0.01
