@@ -91,7 +91,7 @@ class UprightSetup:
     arm: str
     grasp: GraspInObject
     lift_m: float
-    roll_sign: float = -1.0
+    roll_sign: float = 1.0
 
 
 # --------------------------------------------------------------------------- the success predicate
@@ -157,10 +157,13 @@ def upside_down_side_grasp(point_m: Array) -> Array:
     """TCP pose (4, 4), in an upside-down object's frame, of a side grasp at ``point_m`` (3,).
 
     Upside down, the object's +x is horizontal (its yaw) and its z points down: the approach
-    is its +x, the fingers close along its -y (horizontal), tool x along its +z (world down).
+    is its +x, the fingers close along its +y (horizontal), tool x along its -z (world up). On
+    P2's right arm this sense keeps the wrist roll (joint 6) near 0 at the grasp wherever the
+    object stands (the other sense puts it near its 175 deg limit, which jittered placements
+    pass); the 180 deg roll then ends near the limit, at the demonstrated set-down pose.
     """
     z = np.array([1.0, 0.0, 0.0])
-    y = np.array([0.0, -1.0, 0.0])
+    y = np.array([0.0, 1.0, 0.0])
     return make_transform(np.asarray(point_m, dtype=float), np.column_stack([np.cross(y, z), y, z]))
 
 
