@@ -18,12 +18,13 @@ skills:
   - {name: approach_mug, arm: left, type: state_conditioned, object: mug}
   - {name: grasp_mug, arm: left, type: state_conditioned, object: mug}
   - {name: lift_mug, arm: left, type: state_conditioned, object: mug}
-  # Held by its handle with the demonstrated grasp: turned upright and set down as demonstrated.
-  - {name: turn_mug, arm: left, type: state_invariant, object: mug}
-  # opens at its end; one motion (the mug meeting the table slows it, which the keypose
-  # detector reads as two)
-  - {name: set_down_mug, arm: left, type: state_invariant, object: mug, segment: {start_s: 10.2, end_s: 11.6}}
-  - {name: withdraw_left, arm: left, type: state_invariant, object: mug}
+  # Held by its handle with the demonstrated grasp: turned upright and set down as demonstrated
+  # (the set-down opens the gripper at its end). Explicit segments: the detector reads the
+  # slowing of the arm where the turned object's weight swings, or where the hand clears it, as
+  # keyposes of their own.
+  - {name: turn_mug, arm: left, type: state_invariant, object: mug, segment: {start_s: 7.4, end_s: 10.1}}
+  - {name: set_down_mug, arm: left, type: state_invariant, object: mug, segment: {start_s: 10.2, end_s: 12.0}}
+  - {name: withdraw_left, arm: left, type: state_invariant, object: mug, segment: {start_s: 12.8, end_s: 14.2}}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

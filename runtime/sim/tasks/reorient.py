@@ -3,12 +3,14 @@
 The bottle (:func:`~vlbc.runtime.sim.props.rest_states.capped_bottle`, the long narrow cap of
 :data:`~vlbc.runtime.sim.props.threaded.LONG_CAP_BOTTLES` as one rigid part of its body, so that
 Alg. 1 tells its cap end from its base) lies with its axis horizontal, the cap pointing along
-the placement's yaw: in the demo forward, 30 deg outwards (towards -y), at (0.0, -0.15), on
-the right arm's side. The right arm sets it upright (:mod:`vlbc.runtime.sim.tasks.set_upright`):
-it grasps it from above (leaning 15 deg towards the base) at the middle of its length, the
-fingers closing across it, lifts it, turns it 90 deg about the finger axis (the cap up, the
-approach ending forward-outwards, 15 deg down), sets it down and lets go.
-The spec estimates its orientation by Alg. 1: the yaw turns the grasp with the bottle.
+the placement's yaw: in the demo 75 deg inwards of forward (towards the table's centre line),
+at (-0.10, -0.22), on the right arm's side (where P2's right arm keeps clear of singularities
+for every jittered placement; found by planning the runtime's paths on a grid of placements).
+The right arm sets it upright (:mod:`vlbc.runtime.sim.tasks.set_upright`): it grasps it from
+above (leaning 30 deg towards the cap, the hand above the base's side) at the middle of its
+length, the fingers closing across it, lifts it, turns it 90 deg about the finger axis (the
+cap up, the approach ending inwards, 30 deg upwards), sets it down and lets go. The spec
+estimates its orientation by Alg. 1: the yaw turns the grasp with the bottle.
 
 Trials jitter it +-8 cm and +-30 deg; OOD trials draw a novel bottle: fat / slim body (+-27 %
 radius), square section, big cap (+30 %), short / tall (-25 % / +25 % height), a thin neck.
@@ -28,8 +30,9 @@ from vlbc.runtime.sim.props.threaded import ThreadedBottleShape
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.declaration import Prop
 from vlbc.runtime.sim.tasks.set_upright import (
+    HIGH_PREGRASP_M,
     LEAN_RAD,
-    OUTWARD_YAW_RAD,
+    LYING_YAW_RAD,
     UprightSetup,
     lying_top_down_grasp,
     upright_task,
@@ -41,7 +44,7 @@ BOTTLE = Prop(
     rest_states.posed_builder(rest_states.capped_bottle, "lying"),
     BOTTLES,
     ("bottle",),
-    ObjectPlacement((0.0, -0.15), -OUTWARD_YAW_RAD),
+    ObjectPlacement((-0.1, -0.22), LYING_YAW_RAD),
     approached_by="right",
 )
 
@@ -51,6 +54,8 @@ def bottle_grasp(shape: ThreadedBottleShape) -> Array:
     return lying_top_down_grasp(np.array([0.0, 0.0, 0.5 * shape.height_m]), LEAN_RAD, 1.0)
 
 
-SETUP = UprightSetup("reorient", BOTTLE, "lying", "right", bottle_grasp, lift_m=0.09)
+SETUP = UprightSetup(
+    "reorient", BOTTLE, "lying", "right", bottle_grasp, lift_m=0.09, pregrasp_m=HIGH_PREGRASP_M
+)
 ReorientTask = upright_task(SETUP, "A capped bottle lying on its side, set upright by the right arm.")
 TASK = ReorientTask

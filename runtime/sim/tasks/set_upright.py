@@ -10,17 +10,17 @@ rest state, the arm, the grasp in the object's frame, the lift) made a task clas
 
 The teacher (:func:`upright_demo_script`), from the object's true pose:
 
-- a **lying** object is grasped from above (tool z down), the fingers closing horizontally
-  across its axis; it is turned 90 deg about the finger axis, so the approach ends
-  horizontal, pointing where the object's top pointed (the arm's forward direction, +x, in
-  the shipped tasks: the top lies away from the torso);
+- a **lying** object is grasped from above (tool z down, leaning 30 deg towards its top),
+  the fingers closing horizontally across its axis; it is turned 90 deg about the finger
+  axis, so the approach ends pointing where the object's top pointed (inwards, towards the
+  table's centre line, in the shipped tasks), 30 deg upwards;
 - an **upside-down** object is grasped from the side (tool z horizontal, forward), the fingers
   closing horizontally across it at its middle; it is rolled 180 deg about the approach axis
   (a turn of the wrist, as a person flips a cup), in two 90 deg moves so that each move's
   shortest rotation is the demonstrated sense of the roll.
 
 Either way it is then lowered until its base is :data:`SET_DOWN_CLEARANCE_M` above the table,
-released, and the arm backs off along its approach.
+released, and the arm backs off horizontally and up.
 
 Success (:func:`stands_upright`, judged from the simulator after the settle time): the object's
 axis (base to top) within :data:`MAX_TILT_DEG` = 12 deg of the world vertical, pointing up (a
@@ -57,10 +57,11 @@ MAX_BASE_HEIGHT_M = 0.01
 MAX_REST_SPEED_M_S = 0.02
 SET_DOWN_CLEARANCE_M = 0.015  # the base stops this far above the table when the gripper opens
 PREGRASP_M = 0.10
+HIGH_PREGRASP_M = 0.20  # from above, the hand at 10 cm hides a third of the object from the head camera
 RETREAT_M = 0.10
 RETREAT_UP_M = 0.04
-LEAN_RAD = float(np.deg2rad(15.0))  # a lying object's grasp leans this far from the vertical
-OUTWARD_YAW_RAD = float(np.deg2rad(30.0))  # a lying object's top points this far outwards of forward
+LEAN_RAD = float(np.deg2rad(30.0))  # a lying object's grasp leans this far from the vertical
+LYING_YAW_RAD = float(np.deg2rad(75.0))  # a lying object's top points this far inwards of forward
 INWARD_YAW_RAD = float(np.deg2rad(60.0))  # an upside-down object's side grasp approaches this far inwards
 SETTLE_S = 1.0
 TIME_LIMIT_S = 50.0
@@ -81,6 +82,7 @@ class UprightSetup:
         arm: the arm that sets it upright.
         grasp: the TCP pose (4, 4) in the object's frame for an instance.
         lift_m: how far the grasped object is lifted before it is turned.
+        pregrasp_m: how far back along the approach the pre-grasp stands.
         roll_sign: for an upside-down object, the sense of the roll about the approach
             (+1: right-handed about tool z); unused for a lying one.
     """
@@ -91,6 +93,7 @@ class UprightSetup:
     arm: str
     grasp: GraspInObject
     lift_m: float
+    pregrasp_m: float = PREGRASP_M
     roll_sign: float = 1.0
 
 
@@ -143,13 +146,14 @@ def lying_top_down_grasp(point_m: Array, lean_rad: float, fingers_sign: float) -
 
     Lying (:func:`~vlbc.runtime.sim.props.rest_states.rest_rotation`), the object's +x is up
     and its z points to its top: the approach (tool z) points down, leaning ``lean_rad``
-    towards the base (so that, turned upright, it points as far downwards); the fingers close
-    along the object's ``-fingers_sign`` y (horizontal, across the axis), the sense in which
-    the arm's wrist turns the object upright without a flip (found on P2's arms: +1 right,
-    -1 left, both with the top pointing 30 deg outwards of forward).
+    towards the top (the hand above the base's side, out of the head camera's view of the
+    object; turned upright, the approach points where the top pointed, ``lean_rad`` upwards);
+    the fingers close along the object's ``fingers_sign`` y (horizontal, across the axis): the
+    sense in which P2's wrist turns the object upright far from its joint limits (+1 for the
+    right arm, -1 for the left, found on the arms).
     """
-    z = np.array([-np.cos(lean_rad), 0.0, -np.sin(lean_rad)])
-    y = np.array([0.0, -fingers_sign, 0.0])
+    z = np.array([-np.cos(lean_rad), 0.0, np.sin(lean_rad)])
+    y = np.array([0.0, fingers_sign, 0.0])
     return make_transform(np.asarray(point_m, dtype=float), np.column_stack([np.cross(y, z), y, z]))
 
 
@@ -216,15 +220,14 @@ def upright_demo_script(setup: UprightSetup, poses: Mapping[str, Array]) -> Sequ
             *steps.move_and_hold({arm: T(lifted, R_half)}, 1.6),
             *steps.move_and_hold({arm: T(lifted, R_up)}, 1.6),
         ]
-    retreat = steps.backed_off(set_down, R_up, RETREAT_M)
-    retreat[:3, 3] += RETREAT_UP_M * UP
+    back = R_up[:3, 2] * np.array([1.0, 1.0, 0.0])  # straight back, horizontally, and up
+    retreat = make_transform(set_down - RETREAT_M * back / np.linalg.norm(back) + RETREAT_UP_M * UP, R_up)
     return [
         *steps.approach_and_grasp(
-            {arm: steps.backed_off(T_grasp[:3, 3], R_grasp, PREGRASP_M)},
+            {arm: steps.backed_off(T_grasp[:3, 3], R_grasp, setup.pregrasp_m)},
             {arm: T_grasp},
             2.2,
             1.4,
-            joint_space=setup.state == "lying",  # top-down near the table's centre: another wrist branch
         ),
         *steps.move_and_hold({arm: T(lifted, R_grasp)}, 1.4),  # lift
         *turn,

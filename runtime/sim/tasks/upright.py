@@ -1,11 +1,12 @@
 """Upright (platform P2): a mug lying on its side is set upright, its opening up.
 
 The mug (:func:`~vlbc.runtime.sim.props.containers.mug`) lies with its axis horizontal, the
-opening pointing along the placement's yaw (in the demo forward, 30 deg outwards, towards +y)
-and its handle up, at (0.0, 0.15), on the left arm's side. The left arm sets it upright
-(:mod:`vlbc.runtime.sim.tasks.set_upright`): it grasps the handle from above (leaning 15 deg
-towards the base), the fingers closing across it, lifts the mug, turns it 90 deg about the
-finger axis (the opening up, the handle towards the torso), sets it down and lets go. The
+opening pointing along the placement's yaw (in the demo 75 deg inwards of forward, towards the
+table's centre line) and its handle up, at (-0.10, 0.26), on the left arm's side. The left arm
+sets it upright (:mod:`vlbc.runtime.sim.tasks.set_upright`): it grasps the handle from above
+(leaning 30 deg towards the opening), the fingers closing across it, lifts the mug, turns it
+90 deg about the finger axis (the opening up, the handle outwards), sets it down and lets go.
+The
 spec estimates its orientation by Alg. 1 (the lying mug's footprint is longer than wide: the
 demo mug is a tall one, 12 cm; its ends look alike from above, so the front stays undecided and
 the yaw is known modulo 180 deg, which trials' +-30 deg never reach).
@@ -30,8 +31,9 @@ from vlbc.runtime.sim.props.variants import Novel, Variants
 from vlbc.runtime.sim.tasks.base import ObjectPlacement
 from vlbc.runtime.sim.tasks.declaration import Prop
 from vlbc.runtime.sim.tasks.set_upright import (
+    HIGH_PREGRASP_M,
     LEAN_RAD,
-    OUTWARD_YAW_RAD,
+    LYING_YAW_RAD,
     UprightSetup,
     lying_top_down_grasp,
     upright_task,
@@ -53,7 +55,7 @@ MUG = Prop(
     rest_states.posed_builder(containers.mug, "lying"),
     MUGS,
     ("mug", "cup"),
-    ObjectPlacement((0.0, 0.15), OUTWARD_YAW_RAD),
+    ObjectPlacement((-0.1, 0.26), -LYING_YAW_RAD),
     approached_by="left",
 )
 
@@ -64,6 +66,6 @@ def handle_grasp(shape: ContainerShape) -> Array:
     return lying_top_down_grasp(point, LEAN_RAD, -1.0)
 
 
-SETUP = UprightSetup("upright", MUG, "lying", "left", handle_grasp, lift_m=0.09)
+SETUP = UprightSetup("upright", MUG, "lying", "left", handle_grasp, lift_m=0.09, pregrasp_m=HIGH_PREGRASP_M)
 UprightMugTask = upright_task(SETUP, "A mug lying on its side, set upright by the left arm.")
 TASK = UprightMugTask
