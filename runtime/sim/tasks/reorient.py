@@ -4,8 +4,10 @@ The bottle (:func:`~vlbc.runtime.sim.props.rest_states.capped_bottle`, the long 
 :data:`~vlbc.runtime.sim.props.threaded.LONG_CAP_BOTTLES` as one rigid part of its body, so that
 Alg. 1 tells its cap end from its base) lies with its axis horizontal, the cap pointing along
 the placement's yaw: in the demo 75 deg inwards of forward (towards the table's centre line),
-at (-0.10, -0.22), on the right arm's side (where P2's right arm keeps clear of singularities
-for every jittered placement; found by planning the runtime's paths on a grid of placements).
+at (-0.10, -0.18), on the right arm's side: where P2's right arm plans the runtime's paths
+without a flip for 25 of 27 jittered placements of a grid (planned offline), and where the
+arm's upper link, seen from the head camera, stays clear of the bottle (at y = -0.22 it hid
+the jittered bottle as the arm set off: realistic seed 101 failed).
 The right arm sets it upright (:mod:`vlbc.runtime.sim.tasks.set_upright`): it grasps it from
 above (leaning 30 deg towards the cap, the hand above the base's side) at the middle of its
 length, the fingers closing across it, lifts it, turns it 90 deg about the finger axis (the
@@ -44,7 +46,7 @@ BOTTLE = Prop(
     rest_states.posed_builder(rest_states.capped_bottle, "lying"),
     BOTTLES,
     ("bottle",),
-    ObjectPlacement((-0.1, -0.22), LYING_YAW_RAD),
+    ObjectPlacement((-0.1, -0.18), LYING_YAW_RAD),
     approached_by="right",
 )
 
