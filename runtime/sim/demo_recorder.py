@@ -73,9 +73,6 @@ class _Recorder:
             self.tick()
 
     def _move(self, step: MoveTo) -> None:
-        if step.joint_space:
-            self._move_joints(step)
-            return
         starts = {a: self.kinematics[a].fk(self.q_cmd[a]) for a in step.goals}
         n = max(1, round(step.duration_s / self.period_s))
         for i in range(1, n + 1):
@@ -83,18 +80,6 @@ class _Recorder:
             for arm, goal in step.goals.items():
                 T = interpolate_pose(starts[arm], goal, s)
                 self.q_cmd[arm] = self.kinematics[arm].ik(T, self.q_cmd[arm], restarts=0).q_rad
-                self.sim.command_arm(arm, self.q_cmd[arm])
-            self.tick()
-
-    def _move_joints(self, step: MoveTo) -> None:
-        """A min-jerk straight line in joint space to each goal's IK solution (restarts allowed)."""
-        starts = {a: self.q_cmd[a].copy() for a in step.goals}
-        ends = {a: self.kinematics[a].ik(goal, starts[a]).q_rad for a, goal in step.goals.items()}
-        n = max(1, round(step.duration_s / self.period_s))
-        for i in range(1, n + 1):
-            s = min_jerk(i / n)
-            for arm in step.goals:
-                self.q_cmd[arm] = starts[arm] + s * (ends[arm] - starts[arm])
                 self.sim.command_arm(arm, self.q_cmd[arm])
             self.tick()
 

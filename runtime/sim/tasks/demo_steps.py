@@ -19,16 +19,10 @@ from vlbc.compiler.geometry import Array, make_transform
 
 @dataclass(frozen=True)
 class MoveTo:
-    """Move the named arms' TCPs to world poses (4, 4) along min-jerk Cartesian paths.
-
-    With ``joint_space``, along a min-jerk straight line in joint space instead, to the goal's
-    IK solution nearest the current joints that converges (the way to a pose whose Cartesian
-    path from here passes a singularity or a wrist flip).
-    """
+    """Move the named arms' TCPs to world poses (4, 4) along min-jerk Cartesian paths."""
 
     goals: Mapping[str, Array]
     duration_s: float
-    joint_space: bool = False
 
 
 @dataclass(frozen=True)
@@ -108,7 +102,6 @@ def approach_and_grasp(
     grasp: Mapping[str, Array],
     approach_s: float = 2.2,
     grasp_s: float = 1.4,
-    joint_space: bool = False,
 ) -> list[DemoStep]:
     """From the start: stand, move to the pre-grasps, move in to the grasps, close those grippers.
 
@@ -116,11 +109,10 @@ def approach_and_grasp(
         pregrasp: per arm, the pre-grasp TCP pose (4, 4).
         grasp: per arm, the grasp TCP pose (4, 4); these arms' grippers close.
         approach_s / grasp_s: durations of the two moves.
-        joint_space: move to the pre-grasps in joint space (see :class:`MoveTo`).
     """
     return [
         Hold(0.5),
-        MoveTo(pregrasp, approach_s, joint_space),
+        MoveTo(pregrasp, approach_s),
         Hold(0.4),
         MoveTo(grasp, grasp_s),
         Hold(0.3),
