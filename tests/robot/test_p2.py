@@ -17,6 +17,7 @@ import pytest
 
 from vlbc.compiler.demo import load_demo
 from vlbc.compiler.geometry import make_transform, rot_z
+from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
 from vlbc.runtime.sim.physics import Simulation
@@ -78,10 +79,17 @@ def test_an_arm_reaches_988_mm_from_its_shoulder_joint_to_the_flange(
     assert np.linalg.norm(p_flange_m - p_shoulder_m) == pytest.approx(0.988, abs=1e-3)
 
 
+def _p1_task_names() -> list[str]:
+    """The tasks whose shipped specs run on P1 (a P2 task's placements are P2's own choice)."""
+    specs = (load_spec(path).spec for path in Path(specs_init).parent.glob("*.yaml"))
+    on_p1 = {spec.task for spec in specs if spec.robot == "p1"}
+    return sorted(name for name in task_names() if name in on_p1)
+
+
 def _p1_task_area_m() -> tuple[tuple[float, float], tuple[float, float]]:
     """The x and y range (m) of every P1 task's trial placements (centres +- jitter)."""
     xs, ys = [], []
-    for name in task_names():
+    for name in _p1_task_names():
         task = make_task(name)
         for placement in task.trial_centres().values():
             xs += [placement.xy_m[0] - task.jitter_m, placement.xy_m[0] + task.jitter_m]
