@@ -1,9 +1,9 @@
 """Flatting (platform P2): an upside-down bottle, standing on its mouth, is set the right way up.
 
 The bottle (:func:`~vlbc.runtime.sim.props.containers.bottle`, open-mouthed) stands upside down
-on its rim at (0.0, -0.15), on the right arm's side. The right arm sets it upright
+on its rim at (0.10, -0.15), on the right arm's side. The right arm sets it upright
 (:mod:`vlbc.runtime.sim.tasks.set_upright`): a side grasp at its middle, the approach
-horizontal, forward and 60 deg inwards (the placement's yaw), the fingers closing
+horizontal, forward and 80 deg inwards (the placement's yaw), the fingers closing
 horizontally; it lifts it, rolls it 180 deg about the approach and sets it down on its base.
 Round seen from above, it has no orientation estimate (the spec says none).
 
@@ -37,7 +37,7 @@ BOTTLE = Prop(
     rest_states.posed_builder(containers.bottle, "upside_down"),
     BOTTLES,
     ("bottle",),
-    ObjectPlacement((0.0, -0.15), INWARD_YAW_RAD),
+    ObjectPlacement((0.10, -0.15), INWARD_YAW_RAD),
     approached_by="right",
 )
 

@@ -1,8 +1,8 @@
 """Flipping (platform P2): an upside-down mug, its opening down, is set upright.
 
 The mug (:func:`~vlbc.runtime.sim.props.containers.mug`) stands upside down on its rim at
-(0.0, -0.15), on the right arm's side, its handle pointing along the placement's yaw (in the
-demo forward, 60 deg inwards). The right arm sets it upright
+(0.10, -0.15), on the right arm's side, its handle pointing along the placement's yaw (in the
+demo forward, 80 deg inwards). The right arm sets it upright
 (:mod:`vlbc.runtime.sim.tasks.set_upright`): a side grasp across its body at its middle, the
 approach along the demo's yaw, so that the handle is on the far side, it lifts it, rolls it 180 deg about
 the approach and sets it down, its opening up. Round seen from above, it has no orientation
@@ -28,7 +28,7 @@ MUG = Prop(
     rest_states.posed_builder(containers.mug, "upside_down"),
     MUGS,
     ("mug", "cup"),
-    ObjectPlacement((0.0, -0.15), INWARD_YAW_RAD),
+    ObjectPlacement((0.10, -0.15), INWARD_YAW_RAD),
     approached_by="right",
 )
 

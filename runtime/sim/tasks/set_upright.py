@@ -55,14 +55,15 @@ from vlbc.runtime.sim.tasks.predicates import arms_touching
 MAX_TILT_DEG = 12.0
 MAX_BASE_HEIGHT_M = 0.01
 MAX_REST_SPEED_M_S = 0.02
-SET_DOWN_CLEARANCE_M = 0.015  # the base stops this far above the table when the gripper opens
+SET_DOWN_CLEARANCE_M = 0.025  # the base stops this far above the table when the gripper opens (a novel
+# object up to 5 cm taller, grasped at its middle, is not pressed on the table)
 PREGRASP_M = 0.10
 HIGH_PREGRASP_M = 0.20  # from above, the hand at 10 cm hides a third of the object from the head camera
 RETREAT_M = 0.10
 RETREAT_UP_M = 0.04
 LEAN_RAD = float(np.deg2rad(30.0))  # a lying object's grasp leans this far from the vertical
 LYING_YAW_RAD = float(np.deg2rad(75.0))  # a lying object's top points this far inwards of forward
-INWARD_YAW_RAD = float(np.deg2rad(60.0))  # an upside-down object's side grasp approaches this far inwards
+INWARD_YAW_RAD = float(np.deg2rad(80.0))  # an upside-down object's side grasp approaches this far inwards
 SETTLE_S = 1.0
 TIME_LIMIT_S = 50.0
 
@@ -94,7 +95,7 @@ class UprightSetup:
     grasp: GraspInObject
     lift_m: float
     pregrasp_m: float = PREGRASP_M
-    roll_sign: float = 1.0
+    roll_sign: float = -1.0
 
 
 # --------------------------------------------------------------------------- the success predicate
@@ -164,7 +165,8 @@ def upside_down_side_grasp(point_m: Array) -> Array:
     is its +x, the fingers close along its +y (horizontal), tool x along its -z (world up). On
     P2's right arm this sense keeps the wrist roll (joint 6) near 0 at the grasp wherever the
     object stands (the other sense puts it near its 175 deg limit, which jittered placements
-    pass); the 180 deg roll then ends near the limit, at the demonstrated set-down pose.
+    pass); the 180 deg roll (``roll_sign`` -1) then ends near the limit, at the demonstrated
+    set-down pose.
     """
     z = np.array([1.0, 0.0, 0.0])
     y = np.array([0.0, 1.0, 0.0])
