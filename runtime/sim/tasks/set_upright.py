@@ -2,25 +2,35 @@
 
 One round object (a bottle, a mug) rests on the table in a rest state other than upright
 (:mod:`vlbc.runtime.sim.props.rest_states`): lying on its side, or standing upside down. One
-arm, the one on the object's side (declared per task), grasps it, lifts it, turns it upright
-about the grasp, sets it down where it was grasped and lets go. A task is an
-:class:`UprightSetup` (the object's :class:`~vlbc.runtime.sim.tasks.declaration.Prop`, its
-rest state, the arm, the grasp in the object's frame, the lift) made a task class by
-:func:`upright_task`; the four task modules are those declarations.
+arm, the one on the object's side (declared per task: the right arm for reorient, flatting and
+flipping, the left for upright), grasps it, lifts it, turns it upright about the grasp, sets
+it down and lets go. A task is an :class:`UprightSetup` (the object's
+:class:`~vlbc.runtime.sim.tasks.declaration.Prop`, its rest state, the arm, the grasp in the
+object's frame, the lift) made a task class by :func:`upright_task`; the four task modules are
+those declarations. The specs adapt the approach, the grasp and the lift to the object (SC) and
+replay the turn, the set-down and the withdrawal as demonstrated (SI): the object is set down
+where the demo set it down, wherever it lay.
 
 The teacher (:func:`upright_demo_script`), from the object's true pose:
 
-- a **lying** object is grasped from above (tool z down, leaning 30 deg towards its top),
-  the fingers closing horizontally across its axis; it is turned 90 deg about the finger
-  axis, so the approach ends pointing where the object's top pointed (inwards, towards the
-  table's centre line, in the shipped tasks), 30 deg upwards;
-- an **upside-down** object is grasped from the side (tool z horizontal, forward), the fingers
-  closing horizontally across it at its middle; it is rolled 180 deg about the approach axis
-  (a turn of the wrist, as a person flips a cup), in two 90 deg moves so that each move's
-  shortest rotation is the demonstrated sense of the roll.
+- a **lying** object is grasped from above (tool z down, leaning 30 deg towards its top, the
+  pre-grasp 20 cm back so that the hand does not hide the object from the head camera), the
+  fingers closing horizontally across its axis; it is turned 90 deg about the finger axis, so
+  the approach ends pointing where the object's top pointed (inwards, towards the table's
+  centre line, in the shipped tasks), 30 deg upwards;
+- an **upside-down** object is grasped from the side (tool z horizontal, 80 deg inwards of
+  forward), the fingers closing horizontally across it at its middle; it is rolled 180 deg
+  about the approach axis (a turn of the wrist, as a person flips a cup), in two 90 deg moves
+  so that each move's shortest rotation is the demonstrated sense of the roll.
 
-Either way it is then lowered until its base is :data:`SET_DOWN_CLEARANCE_M` above the table,
-released, and the arm backs off horizontally and up.
+Either way it is then lowered, where it was grasped, until its base is
+:data:`SET_DOWN_CLEARANCE_M` = 2.5 cm above the table, released (it drops that far), and the
+arm backs off horizontally and up.
+
+The placements are P2's: where its arms plan every path of the jittered trials without a
+joint flip (found by planning the runtime's paths offline on a grid of placements), where the
+wrist's links stay above the table on low side grasps, and where the arms' upper links, seen
+from the head camera, do not hide the object at the start.
 
 Success (:func:`stands_upright`, judged from the simulator after the settle time): the object's
 axis (base to top) within :data:`MAX_TILT_DEG` = 12 deg of the world vertical, pointing up (a
@@ -28,11 +38,9 @@ bottle on its base, a mug with its opening up), its base at most :data:`MAX_BASE
 1 cm above the table top (standing on it, not held up), its centre of mass slower than
 :data:`MAX_REST_SPEED_M_S` = 2 cm/s (at rest), and no arm touching it (released).
 
-Simplifications: the object is set down where the demo set it down when the tree replays the
-turn and the set-down as demonstrated (state-invariant skills), wherever it was grasped; a
-novel object of another height, grasped at its observed middle, is released that much higher
-or lower (half the height difference: a shorter bottle drops a little further, a taller one is
-pressed on the table until the fingers slip).
+Simplifications: the object is released 2.5 cm above the table and dropped; a novel object of
+another height, grasped at its observed middle, is released higher or lower by half the height
+difference (a bottle 25 % shorter drops about 4.5 cm, one 27 % taller about 0.5 cm).
 """
 
 from __future__ import annotations
