@@ -54,6 +54,12 @@ from vlbc.runtime.tree.context import Repair
 
 Mask = NDArray[np.bool_]
 ROUND = 4  # decimals kept for metres and radians
+_GRASP_MISSES = {  # a grasp retry's cause -> what happened, for the trace
+    "empty grasp": "the gripper closed on nothing",
+    "edge grasp": "the gripper closed on the object's edge (far narrower than the demo's grasp)",
+    "no grasp path": "no path to the grasp",
+    "slipped": "the object did not come up with the gripper (seen after the lift)",
+}
 _TIMED_ATTR = "_vlbc_trace_timed"
 _WRITES = (  # the stream calls a key's first write INITIALISED
     py_trees.blackboard.ActivityType.WRITE.value,
@@ -264,11 +270,12 @@ class TraceRecorder(EpisodeObserver):
         self._record_interference(tick.interference)
         self._record_blackboard(t_s)
         self._record_repairs(tick.repairs, t_s)
-        for node_id, behaviour in nodes:
+        for node_id, behaviour in _one_per_id(nodes).items():
             state = (behaviour.status.name, behaviour.feedback_message or "")
             if self._last.get(node_id, ("INVALID", "")) != state:
                 self._last[node_id] = state
                 self._write(StatusRecord(round(t_s, 4), self._tick, node_id, behaviour.name, *state))
+        for node_id, behaviour in nodes:
             self._instrument(node_id, behaviour)  # subtrees a repair swapped in
         self._tick += 1
 
@@ -302,8 +309,8 @@ class TraceRecorder(EpisodeObserver):
 
     def _repair_cause(self, rep: Repair) -> str:
         obj = self._object_of_skill.get(rep.skill, "the object")
-        if rep.cause in ("empty grasp", "no grasp path"):
-            why = "the gripper closed on nothing" if rep.cause == "empty grasp" else "no path to the grasp"
+        if rep.cause in _GRASP_MISSES:
+            why = _GRASP_MISSES[rep.cause]
             return f"{why}: {obj} grounded again, approached and grasped again"
         where = f"planned {_rounded(rep.planned_m, 3)}, observed {_rounded(rep.observed_m, 3)}"
         if rep.cause == "moved before the grasp":
@@ -446,6 +453,17 @@ def _next_due(due_s: float, now_s: float, period_s: float) -> float:
     while due_s <= now_s + 1e-9:
         due_s += period_s
     return due_s
+
+
+def _one_per_id(nodes: Sequence[tuple[str, Behaviour]]) -> dict[str, Behaviour]:
+    """One behaviour per id: a retry rebuilds a skill's subtree with its ids while the finished
+    original stays in its lane; the later copy counts once it has started (its status is not
+    INVALID), so the two do not alternate in the records."""
+    chosen: dict[str, Behaviour] = {}
+    for node_id, behaviour in nodes:
+        if node_id not in chosen or behaviour.status != py_trees.common.Status.INVALID:
+            chosen[node_id] = behaviour
+    return chosen
 
 
 def _walk(behaviour: Behaviour, path_id: str) -> Iterator[tuple[str, Behaviour]]:

@@ -30,6 +30,11 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
+EDGE_GRASP_FRACTION = 0.8  # of the demo's opening, on the demo's object: the pads met a chord off its middle
+EDGE_GRASP_FRACTION_OTHER = 0.5  # on an object that looks different (a novel instance, another side)
+EDGE_GRASP_MARGIN_M = 0.015  # ... and at least this much narrower than the demo's opening
+EDGE_GRASP_MIN_WIDTH_M = 0.04  # grasps the demo's fingers held narrower are not judged (a pen, a handle)
+SAME_SIZE_TOL = 0.12  # extents within this share of the demo's: the object looks like the demo's
 TABLE_Z_M = 0.0
 RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
 
@@ -337,8 +342,41 @@ class Follow(SkillLeaf):
         return Status.RUNNING
 
 
+def edge_grasp_below_m(demo_opening_m: float, looks_like_demo: bool = True) -> float | None:
+    """The finger opening below which a close counts as a grasp of the object's edge.
+
+    Judged only where the demo's fingers stood at least ``EDGE_GRASP_MIN_WIDTH_M`` apart (a
+    bottle, a mug, a cap; a pen, a handle or a wall is judged by its empty close only). On an
+    object that looks like the demo's, an opening under ``EDGE_GRASP_FRACTION`` of the demo's
+    means the pads met a chord well off its middle (on a 60 mm bottle, ~15 mm or more off),
+    which friction may not hold; on one that looks different (a novel instance, or seen from
+    another side, whose width across the jaws the extents cannot tell) only an opening under
+    half the demo's and ``EDGE_GRASP_MARGIN_M`` narrower is.
+
+    Returns:
+        The threshold in metres, or None when the grasp is too narrow to judge.
+    """
+    if demo_opening_m < EDGE_GRASP_MIN_WIDTH_M:
+        return None
+    if looks_like_demo:
+        return EDGE_GRASP_FRACTION * demo_opening_m
+    return min(EDGE_GRASP_FRACTION_OTHER * demo_opening_m, demo_opening_m - EDGE_GRASP_MARGIN_M)
+
+
+def looks_like(demo: ObjectAnchor, now: ObjectAnchor, tol: float = SAME_SIZE_TOL) -> bool:
+    """Whether an object's extents along x, y and z are each within ``tol`` of the demo's."""
+    return bool(np.all(np.abs(now.extent_m - demo.extent_m) <= tol * demo.extent_m))
+
+
 class Gripper(SkillLeaf):
-    """Open or close one gripper and wait for the fingers; an empty close is a failed grasp."""
+    """Open or close one gripper and wait for the fingers.
+
+    A close fails as a grasp when the fingers met nothing (``EMPTY_GRASP_M``) or when they
+    stand far narrower than the demo's did on the same skill (see :func:`edge_grasp_below_m`):
+    they closed on the object's edge, e.g. when it was pushed while the hand hid it. The
+    skill's ``anchor``, when its Ground wrote one, tells how wide the object looks; it is an
+    optional read (not in the IR's reads: a gripper of an SI skill has none).
+    """
 
     failure_class = "execution/grasp"
 
@@ -346,6 +384,7 @@ class Gripper(SkillLeaf):
         super().__init__(name, ctx, skill)
         self.arm = arm
         self.closed = closed
+        self.bb.register_key(key="anchor", access=Access.READ)
 
     def initialise(self) -> None:
         self._t0 = self.ctx.io.time_s
@@ -359,5 +398,19 @@ class Gripper(SkillLeaf):
         opening = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
         if self.closed and opening < EMPTY_GRASP_M:
             return self.fail(self.failure_class, f"the {self.arm} gripper closed on nothing")
+        below_m = self._edge_below_m()
+        if below_m is not None and opening < below_m:
+            message = f"the {self.arm} gripper closed on an edge: fingers {opening * 1000:.0f} mm apart"
+            return self.fail(self.failure_class, f"{message}, expected {below_m * 1000:.0f} mm or more")
         self.feedback_message = f"fingers {opening * 1000:.0f} mm apart"
         return Status.SUCCESS
+
+    def _edge_below_m(self) -> float | None:
+        """The edge-grasp threshold of this close (None: an open, or a grasp not judged)."""
+        demo_m = self.skill.grasp_opening_m.get(self.arm) if self.closed else None
+        if demo_m is None:
+            return None
+        demo_anchor = self.ctx.demo_anchors.get(self.skill.name)
+        if demo_anchor is None or not self.bb.exists("anchor"):
+            return edge_grasp_below_m(demo_m, looks_like_demo=False)
+        return edge_grasp_below_m(demo_m, looks_like(demo_anchor, self.bb.anchor))
