@@ -2,8 +2,11 @@
 
 A prop family's upright builder (``(name, xy_m, yaw_rad, shape) -> BodySpec``, the body's
 origin at the middle of its base, its z axis from the base to the top) is posed in a rest
-state by :func:`posed_builder`: the same geoms, the body's frame turned and placed so that
-the object rests on the table. The shape needs ``radius_m`` and ``height_m``
+state by :func:`posed_builder`: the same geoms, in a body whose frame is the object's *centre
+frame* (origin at the middle of its axis, half its height above the base; z from the base to
+the top), turned and placed so that the object rests on the table. The centre frame keeps the
+body's origin above the middle of its footprint in every rest state (what the interference
+injector measures a footprint about). The shape needs ``radius_m`` and ``height_m``
 (:class:`RoundShape`).
 
 - ``lying``: the axis horizontal along ``yaw_rad`` (the top towards it), the body's +x up
@@ -62,17 +65,20 @@ def rest_rotation(state: RestState, yaw_rad: float) -> Array:
 
 
 def rest_pose(state: RestState, xy_m: tuple[float, float], yaw_rad: float, shape: RoundShape) -> Array:
-    """World pose (4, 4) of a round object resting in ``state`` with its middle above ``xy_m``.
+    """World pose (4, 4) of the centre frame of a round object resting in ``state`` above ``xy_m``.
 
-    Lying, the axis rests ``radius_m`` above the table and the middle of its length is above
-    ``xy_m``; upside down, its top stands on the table (the origin, at the base, ``height_m``
-    up).
+    Lying, the axis rests ``radius_m`` above the table; upside down, its top stands on the
+    table (the centre half its height up).
     """
     R = rest_rotation(state, yaw_rad)
-    if state == "lying":
-        middle = np.array([xy_m[0], xy_m[1], shape.radius_m + SETTLE_GAP_M])
-        return make_transform(middle - 0.5 * shape.height_m * R[:, 2], R)
-    return make_transform(np.array([xy_m[0], xy_m[1], shape.height_m + SETTLE_GAP_M]), R)
+    up_m = shape.radius_m if state == "lying" else 0.5 * shape.height_m
+    return make_transform(np.array([xy_m[0], xy_m[1], up_m + SETTLE_GAP_M]), R)
+
+
+def base_point_m(T_world_centre: Array, height_m: float) -> Array:
+    """The middle of the base (3,) of an object whose centre frame is at ``T_world_centre`` (4, 4)."""
+    point: Array = T_world_centre[:3, 3] - 0.5 * height_m * T_world_centre[:3, 2]
+    return point
 
 
 def posed_builder(upright: UprightBuilder[S], state: RestState) -> UprightBuilder[S]:
@@ -80,9 +86,12 @@ def posed_builder(upright: UprightBuilder[S], state: RestState) -> UprightBuilde
 
     def build(name: str, xy_m: tuple[float, float], yaw_rad: float, shape: S) -> BodySpec:
         body = upright(name, xy_m, 0.0, shape)
+        if body.children:
+            raise ValueError(f"{name}: only a one-body prop can be posed; it has {len(body.children)} parts")
+        geoms = tuple(_raised(g, -0.5 * shape.height_m) for g in body.geoms)  # into the centre frame
         T = rest_pose(state, xy_m, yaw_rad, shape)
         pos = (float(T[0, 3]), float(T[1, 3]), float(T[2, 3]))
-        return replace(body, pos=pos, yaw_rad=0.0, quat=quat_of(T[:3, :3]))
+        return replace(body, geoms=geoms, pos=pos, yaw_rad=0.0, quat=quat_of(T[:3, :3]))
 
     build.__name__ = f"{state}_{getattr(upright, '__name__', 'prop')}"
     build.__doc__ = f"{upright.__doc__ or 'The prop'} Posed {state.replace('_', ' ')}."

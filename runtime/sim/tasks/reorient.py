@@ -53,7 +53,7 @@ BOTTLE = Prop(
 
 def bottle_grasp(shape: ThreadedBottleShape) -> Array:
     """From above, on the axis at the middle of the bottle's length (cap included)."""
-    return lying_top_down_grasp(np.array([0.0, 0.0, 0.5 * shape.height_m]), LEAN_RAD, 1.0)
+    return lying_top_down_grasp(np.zeros(3), LEAN_RAD, 1.0)
 
 
 SETUP = UprightSetup(

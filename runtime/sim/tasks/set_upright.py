@@ -53,7 +53,7 @@ import numpy as np
 
 from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt_rad
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.props.rest_states import RestState, RoundShape
+from vlbc.runtime.sim.props.rest_states import RestState, RoundShape, base_point_m
 from vlbc.runtime.sim.tasks import demo_steps as steps
 from vlbc.runtime.sim.tasks.base import Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
@@ -76,8 +76,8 @@ SETTLE_S = 1.0
 TIME_LIMIT_S = 50.0
 
 GraspInObject = Callable[[Any], Array]
-"""The grasp of an instance: the TCP pose (4, 4) in the object's frame (origin at its base's
-centre, z from base to top)."""
+"""The grasp of an instance: the TCP pose (4, 4) in the object's centre frame (origin at the
+middle of its axis, z from base to top: :mod:`vlbc.runtime.sim.props.rest_states`)."""
 
 
 @dataclass(frozen=True)
@@ -109,11 +109,15 @@ class UprightSetup:
 # --------------------------------------------------------------------------- the success predicate
 
 
-def stands_upright(T_world_object: Array, speed_m_s: float, touching: tuple[str, ...]) -> Outcome:
+def stands_upright(
+    T_world_object: Array, height_m: float, speed_m_s: float, touching: tuple[str, ...]
+) -> Outcome:
     """Whether an object stands upright on the table, at rest and released.
 
     Args:
-        T_world_object: its true pose (4, 4); origin at its base's centre, z from base to top.
+        T_world_object: its true pose (4, 4); its centre frame (origin at the middle of its
+            axis, z from base to top).
+        height_m: its height (the base is half of it below the centre, along z).
         speed_m_s: its centre of mass's linear speed.
         touching: the arms touching it (:func:`~vlbc.runtime.sim.tasks.predicates.arms_touching`).
 
@@ -123,7 +127,7 @@ def stands_upright(T_world_object: Array, speed_m_s: float, touching: tuple[str,
         :data:`MAX_REST_SPEED_M_S` and no arm touches it.
     """
     tilt_deg = float(np.degrees(tilt_rad(T_world_object)))
-    base_m = float(T_world_object[2, 3])
+    base_m = float(base_point_m(T_world_object, height_m)[2])
     problems = []
     if tilt_deg > MAX_TILT_DEG:
         problems.append(f"tilted {tilt_deg:.0f} deg (upright within {MAX_TILT_DEG:.0f})")
@@ -183,7 +187,7 @@ def upside_down_side_grasp(point_m: Array) -> Array:
 
 def middle_side_grasp(shape: RoundShape) -> Array:
     """An upside-down object's side grasp (:func:`upside_down_side_grasp`) on its axis at half its height."""
-    return upside_down_side_grasp(np.array([0.0, 0.0, 0.5 * shape.height_m]))
+    return upside_down_side_grasp(np.zeros(3))
 
 
 # --------------------------------------------------------------------------- the teacher
@@ -219,7 +223,8 @@ def upright_demo_script(setup: UprightSetup, poses: Mapping[str, Array]) -> Sequ
     R_turn = turned_upright(T_grasp, T_world_object, setup)
     R_up = R_turn @ R_grasp
     T_object_up = make_transform(lifted, R_up) @ invert_transform(T_object_tcp)  # the turned object
-    set_down = lifted - (T_object_up[2, 3] - SET_DOWN_CLEARANCE_M) * UP  # its base just above the table
+    base_m = float(base_point_m(T_object_up, shape.height_m)[2])
+    set_down = lifted - (base_m - SET_DOWN_CLEARANCE_M) * UP  # its base just above the table
     T = make_transform
     arm = setup.arm
     if setup.state == "lying":
@@ -261,7 +266,7 @@ class UprightTask(DeclaredTask):
             T = sim.object_pose(name)
             speed = sim.body_speed_m_s(name)
             touching = arms_touching(sim, name)
-        return stands_upright(T, speed, touching)
+        return stands_upright(T, self.setup.prop.shape(placement).height_m, speed, touching)
 
 
 def upright_task(setup: UprightSetup, doc: str) -> type[UprightTask]:

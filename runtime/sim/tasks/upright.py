@@ -62,7 +62,8 @@ MUG = Prop(
 
 def handle_grasp(shape: ContainerShape) -> Array:
     """From above, across the handle (which points up on the lying mug)."""
-    point = np.array([shape.radius_m + HANDLE_GRASP_OUT_M, 0.0, HANDLE_HEIGHT_FRACTION * shape.height_m])
+    along_m = (HANDLE_HEIGHT_FRACTION - 0.5) * shape.height_m  # the handle's centre from the mug's middle
+    point = np.array([shape.radius_m + HANDLE_GRASP_OUT_M, 0.0, along_m])
     return lying_top_down_grasp(point, LEAN_RAD, -1.0)
 
 

@@ -20,16 +20,18 @@ def test_a_lying_pose_lays_the_axis_along_the_yaw_with_the_middle_above_the_spot
     axis = T[:3, 2]
     np.testing.assert_allclose(axis, [np.cos(np.deg2rad(30.0)), np.sin(np.deg2rad(30.0)), 0.0], atol=1e-12)
     np.testing.assert_allclose(T[:3, 0], [0.0, 0.0, 1.0], atol=1e-12)  # body +x (a handle) up
-    middle = T[:3, 3] + 0.5 * MUG.height_m * axis
-    np.testing.assert_allclose(middle[:2], [0.1, -0.2], atol=1e-12)
-    assert middle[2] == pytest.approx(MUG.radius_m, abs=1e-3)
+    np.testing.assert_allclose(T[:2, 3], [0.1, -0.2], atol=1e-12)  # the centre frame: the axis's middle
+    assert T[2, 3] == pytest.approx(MUG.radius_m, abs=1e-3)
+    base = rest_states.base_point_m(T, MUG.height_m)
+    np.testing.assert_allclose(base, T[:3, 3] - 0.06 * axis, atol=1e-12)
 
 
 def test_an_upside_down_pose_points_the_axis_down_from_the_objects_height() -> None:
     T = rest_states.rest_pose("upside_down", (0.0, 0.1), np.deg2rad(80.0), MUG)
     np.testing.assert_allclose(T[:3, 2], [0.0, 0.0, -1.0], atol=1e-12)
     np.testing.assert_allclose(T[:2, 0], [np.cos(np.deg2rad(80.0)), np.sin(np.deg2rad(80.0))], atol=1e-12)
-    assert T[2, 3] == pytest.approx(MUG.height_m, abs=1e-3)
+    assert T[2, 3] == pytest.approx(MUG.height_m / 2, abs=1e-3)
+    assert rest_states.base_point_m(T, MUG.height_m)[2] == pytest.approx(MUG.height_m, abs=1e-3)
 
 
 def test_an_unknown_rest_state_is_refused_naming_the_valid_ones() -> None:

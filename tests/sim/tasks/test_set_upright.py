@@ -25,7 +25,8 @@ from vlbc.runtime.sim.tasks.set_upright import UprightTask, stands_upright
 SPECS = Path(__file__).resolve().parents[3] / "specs"
 TASKS = ("reorient", "upright", "flatting", "flipping")
 ARMS = {"reorient": "right", "upright": "left", "flatting": "right", "flipping": "right"}
-UPRIGHT = make_transform(np.zeros(3), np.eye(3))
+H_M = 0.15  # a made-up object's height
+UPRIGHT = make_transform(np.array([0.0, 0.0, H_M / 2]), np.eye(3))  # its centre frame, standing
 
 
 def _task(name: str) -> UprightTask:
@@ -42,31 +43,36 @@ def tree(request: pytest.FixtureRequest) -> TreeIR:
 # --------------------------------------------------------------------------- the success predicate
 
 
+def _resting(R: np.ndarray) -> np.ndarray:
+    """The made-up object's centre frame (4, 4) turned by ``R`` (3, 3), its base's middle on the table."""
+    return make_transform(0.5 * H_M * R[:, 2], R)
+
+
 def test_an_upright_object_at_rest_and_released_stands_upright() -> None:
-    outcome = stands_upright(UPRIGHT, 0.0, ())
+    outcome = stands_upright(UPRIGHT, H_M, 0.0, ())
     assert outcome.success, outcome.reason
     assert outcome.metrics == {"tilt_deg": 0.0, "base_height_m": 0.0, "speed_m_s": 0.0}
 
 
 def test_an_object_tilted_past_12_deg_does_not_stand_upright() -> None:
-    assert stands_upright(make_transform(np.zeros(3), rot_x(np.deg2rad(11.0))), 0.0, ()).success
-    outcome = stands_upright(make_transform(np.zeros(3), rot_x(np.deg2rad(13.0))), 0.0, ())
+    assert stands_upright(_resting(rot_x(np.deg2rad(11.0))), H_M, 0.0, ()).success
+    outcome = stands_upright(_resting(rot_x(np.deg2rad(13.0))), H_M, 0.0, ())
     assert not outcome.success and "tilted 13 deg" in outcome.reason
 
 
 def test_an_upside_down_or_lying_object_does_not_stand_upright() -> None:
     for R, tilt in ((rot_x(np.pi), 180.0), (rot_y(np.pi / 2), 90.0)):
-        outcome = stands_upright(make_transform(np.zeros(3), R), 0.0, ())
+        outcome = stands_upright(_resting(R), H_M, 0.0, ())
         assert not outcome.success
         assert outcome.metrics["tilt_deg"] == pytest.approx(tilt)
 
 
 def test_an_object_held_above_the_table_moving_or_touched_does_not_stand_upright() -> None:
-    held = stands_upright(make_transform(np.array([0.0, 0.0, 0.02]), np.eye(3)), 0.0, ())
+    held = stands_upright(make_transform(np.array([0.0, 0.0, H_M / 2 + 0.02]), np.eye(3)), H_M, 0.0, ())
     assert not held.success and "base 2.0 cm above the table" in held.reason
-    moving = stands_upright(UPRIGHT, 0.05, ())
+    moving = stands_upright(UPRIGHT, H_M, 0.05, ())
     assert not moving.success and "moving" in moving.reason
-    touched = stands_upright(UPRIGHT, 0.0, ("right",))
+    touched = stands_upright(UPRIGHT, H_M, 0.0, ("right",))
     assert not touched.success and "touched by the right arm" in touched.reason
 
 
