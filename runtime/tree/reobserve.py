@@ -31,6 +31,11 @@ log = logging.getLogger(__name__)
 
 EMPTY_GRASP = "closed on nothing"
 """The Gripper leaf's message for an empty close (a failure a retry answers)."""
+MIN_SEEN_FRACTION = 0.6
+"""A re-observation that sees fewer of the object's points than this share of the planned
+anchor's is not trusted: an arm reaching between the camera and the object (P2's head camera
+looks over the arms) hid most of it, and the rest put the anchor centimetres off (reorient on
+P2: 1700 points down to 100-250 and up to 52 false repairs an episode)."""
 EDGE_GRASP = "closed on an edge"
 """The Gripper leaf's message for a close far narrower than the demo's (a failure a retry answers)."""
 
@@ -123,6 +128,10 @@ class ReObserve(py_trees.decorators.Decorator):
             self.feedback_message = f"re-observation skipped: {exc}"
             return Status.RUNNING
         self.bb.observed_anchor = observed
+        if observed.n_points < MIN_SEEN_FRACTION * planned.n_points:
+            seen = f"{observed.n_points} of the plan's {planned.n_points} points"
+            self.feedback_message = f"re-observation skipped: {self.skill.object} mostly hidden ({seen})"
+            return Status.RUNNING
         deviation = float(np.linalg.norm(observed.position_m[:2] - planned.position_m[:2]))
         self.feedback_message = f"deviation {deviation * 1000:.1f} mm"
         if deviation > self.ctx.tree.settings.reobserve_m:
