@@ -374,8 +374,8 @@ class Gripper(SkillLeaf):
     A close fails as a grasp when the fingers met nothing (``EMPTY_GRASP_M``) or when they
     stand far narrower than the demo's did on the same skill (see :func:`edge_grasp_below_m`):
     they closed on the object's edge, e.g. when it was pushed while the hand hid it. The
-    skill's ``anchor``, when its Ground wrote one, tells how wide the object looks; it is an
-    optional read (not in the IR's reads: a gripper of an SI skill has none).
+    skill's ``anchor``, when its Ground wrote one, tells whether the object looks like the
+    demo's; it is an optional read (not in the IR's reads: a gripper of an SI skill has none).
     """
 
     failure_class = "execution/grasp"
