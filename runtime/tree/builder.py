@@ -86,8 +86,9 @@ def build_behaviour(node: NodeIR, ctx: RuntimeContext, node_id: str = "0") -> Be
         ctx: the episode context.
         node_id: the node's stable id; each behaviour carries it (see :func:`node_id_of`).
     """
-    if node.kind == "sequence" and _grasp_before(node, ctx) is not None:
-        return _hold_check(node, ctx, node_id)
+    grasp = _grasp_before(node, ctx) if node.kind == "sequence" else None
+    if grasp is not None:
+        return _hold_check(node, grasp, ctx, node_id)
     return _build_plain(node, ctx, node_id)
 
 
@@ -130,14 +131,7 @@ def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str
 
     def build(attempt: int) -> Behaviour:
         retry_id = f"{node_id}{RETRY_SUFFIX}{attempt}"
-        steps: list[Behaviour] = [
-            leaves.Gripper(f"open {arm} gripper", ctx, skill, arm, closed=False) for arm in closing
-        ]
-        steps += [
-            leaves.PlanRetreat(f"plan lift ({ctx.options.retreat_m * 1000:.0f} mm) and back", ctx, skill),
-            leaves.TimeTrajectory("time with TOPP-RA", ctx, skill),
-            leaves.Follow("follow trajectory", ctx, skill),
-        ]
+        steps = _release_and_retreat(ctx, skill, closing, skill)
         if approach is not None:  # re-observed again, as the first time
             approach_node, approach_id = subtrees[approach.name]
             steps.append(build_behaviour(approach_node, ctx, approach_id))
@@ -147,6 +141,22 @@ def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str
 
     clearance_m = ctx.tree.settings.compensation_base_m
     return GraspRetry(build, approach.name if approach is not None else None, clearance_m)
+
+
+def _release_and_retreat(
+    ctx: RuntimeContext, grasp: SkillIR, arms: list[str], retreat: SkillIR
+) -> list[Behaviour]:
+    """The first steps of taking an object again: open the arms' grippers (the grasp's), then
+    lift each TCP clear and back to its ready posture (planned in ``retreat``'s namespace)."""
+    steps: list[Behaviour] = [
+        leaves.Gripper(f"open {arm} gripper", ctx, grasp, arm, closed=False) for arm in arms
+    ]
+    return [
+        *steps,
+        leaves.PlanRetreat(f"plan lift ({ctx.options.retreat_m * 1000:.0f} mm) and back", ctx, retreat),
+        leaves.TimeTrajectory("time with TOPP-RA", ctx, retreat),
+        leaves.Follow("follow trajectory", ctx, retreat),
+    ]
 
 
 def _grasp_before(node: NodeIR, ctx: RuntimeContext) -> SkillIR | None:
@@ -167,11 +177,10 @@ def _grasp_before(node: NodeIR, ctx: RuntimeContext) -> SkillIR | None:
     return earlier if demo_rise_m(skill, arm) >= MIN_LIFT_M else None
 
 
-def _hold_check(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
+def _hold_check(node: NodeIR, grasp: SkillIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
     """A lift wrapped in its grasp's postcondition (see :mod:`~vlbc.runtime.tree.holdcheck`)."""
     assert node.skill is not None
-    skill, grasp = ctx.tree.skill(node.skill), _grasp_before(node, ctx)
-    assert grasp is not None
+    skill = ctx.tree.skill(node.skill)
     arm, check_id = skill.arms[0], node_id + HELD_SUFFIX
     subtrees = _skill_subtrees(ctx.tree.root)
     approach = _approach_of(grasp, ctx)
@@ -179,12 +188,7 @@ def _hold_check(node: NodeIR, ctx: RuntimeContext, node_id: str) -> Behaviour:
     def regrasp(attempt: int) -> list[Behaviour]:
         for key in ("anchor", "trajectory"):  # the grasp plans afresh
             py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
-        steps: list[Behaviour] = [
-            leaves.Gripper(f"open {arm} gripper", ctx, grasp, arm, closed=False),
-            leaves.PlanRetreat(f"plan lift ({ctx.options.retreat_m * 1000:.0f} mm) and back", ctx, skill),
-            leaves.TimeTrajectory("time with TOPP-RA", ctx, skill),
-            leaves.Follow("follow trajectory", ctx, skill),
-        ]
+        steps = _release_and_retreat(ctx, grasp, [arm], skill)
         for taken in (approach, grasp):
             if taken is not None:
                 taken_node, taken_id = subtrees[taken.name]

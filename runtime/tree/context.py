@@ -62,8 +62,14 @@ class RunOptions:
 
 REPAIR_CAUSES = ("moved", "empty grasp", "edge grasp", "no grasp path", "moved before the grasp", "slipped")
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
-closed on nothing; no grasp path from where the approach left the gripper; the object moved past
-the pre-grasp clearance before the grasp."""
+closed on nothing; it closed on the object's edge (far narrower than the demo's grasp); no grasp
+path from where the approach left the gripper; the object moved past the pre-grasp clearance
+before the grasp; the lift left the object behind (the grasp is taken again)."""
+
+
+def xyz(v: Array) -> tuple[float, float, float]:
+    """A point (3,) as a tuple of floats (as :class:`Repair` stores it)."""
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 @dataclass(frozen=True)

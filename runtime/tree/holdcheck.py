@@ -27,7 +27,7 @@ from py_trees.common import Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
-from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext
+from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
 
 log = logging.getLogger(__name__)
 
@@ -135,7 +135,7 @@ class HoldCheck(py_trees.decorators.Decorator):
             self.ctx.failures.append(failure)
             return Status.FAILURE
         self.attempts += 1
-        p_tcp = _xyz(self._tcp_m())
+        p_tcp = xyz(self._tcp_m())
         self.ctx.repairs.append(
             Repair(self.skill.name, self.ctx.io.time_s, rise.tcp_m, p_tcp, p_tcp, SLIPPED)
         )
@@ -171,7 +171,3 @@ class _MarkLiftStart(py_trees.behaviour.Behaviour):
     def update(self) -> Status:
         self.check.mark_start()
         return Status.SUCCESS
-
-
-def _xyz(v: Array) -> tuple[float, float, float]:
-    return (float(v[0]), float(v[1]), float(v[2]))

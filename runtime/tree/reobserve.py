@@ -25,7 +25,7 @@ from py_trees.common import Access, Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
-from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext
+from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
 
 log = logging.getLogger(__name__)
 
@@ -155,7 +155,7 @@ class ReObserve(py_trees.decorators.Decorator):
         assert failure is not None
         self.ctx.failures.remove(failure)  # answered by the retry; it counts if the retry fails
         anchor: ObjectAnchor | None = self.bb.anchor if self.bb.exists("anchor") else None
-        at = _xyz(anchor.position_m if anchor is not None else np.full(3, np.nan))
+        at = xyz(anchor.position_m if anchor is not None else np.full(3, np.nan))
         cause = missed_grasp_cause(failure) or "no grasp path"
         self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, 0.0, at, at, cause))
 
@@ -172,7 +172,7 @@ class ReObserve(py_trees.decorators.Decorator):
         if deviation <= self.retry.clearance_m or not self._can_retry():
             return False
         cause = "moved before the grasp"
-        where = (_xyz(approached.position_m), _xyz(planned.position_m))
+        where = (xyz(approached.position_m), xyz(planned.position_m))
         self._swap_in_retry(Repair(self.skill.name, self.ctx.io.time_s, deviation, *where, cause))
         return True
 
@@ -229,7 +229,3 @@ class ReObserve(py_trees.decorators.Decorator):
         )
         self._swap(self.rebuild())
         self.feedback_message = f"repaired: {self.skill.object} moved {deviation * 1000:.0f} mm"
-
-
-def _xyz(v: np.ndarray) -> tuple[float, float, float]:
-    return (float(v[0]), float(v[1]), float(v[2]))
