@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import shutil
-import time
 from pathlib import Path
 
 import pytest
@@ -302,11 +301,8 @@ def test_a_string_longer_than_the_limit_is_located_at_its_token(old: str, new: s
 def test_a_huge_dsl_text_is_refused_before_parsing_naming_the_limit() -> None:
     text = POURING + "# " + "x" * 100_000_000 + "\n"
 
-    started_s = time.perf_counter()
     error = dsl_error(text)
-    elapsed_s = time.perf_counter() - started_s
 
-    assert elapsed_s < 0.5
     line = POURING.count("\n") + 1
     assert (error.location.line, error.location.column) == (line, MAX_SPEC_BYTES - len(POURING) + 1)
     assert f"larger than {MAX_SPEC_BYTES:,} bytes (1 MB)" in error.problem

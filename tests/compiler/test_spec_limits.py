@@ -1,8 +1,9 @@
-"""The value-count limit: a megabyte of tiny values is refused quickly, at the value past the limit."""
+"""The value-count limit: a megabyte of tiny values is refused at the value past the limit.
+
+How long a refusal takes is measured by ``benchmarks/bench_spec_limits.py``, not here.
+"""
 
 from __future__ import annotations
-
-import time
 
 import pytest
 
@@ -10,15 +11,11 @@ from vlbc.compiler.errors import SourceLocation, SpecError
 from vlbc.compiler.spec_limits import MAX_SPEC_BYTES, MAX_SPEC_VALUES, ValueCounter
 from vlbc.compiler.spec_loader import parse_spec_text
 
-TODAY_S = 25.0
-"""How long the loader took on these specs before the limit (parsed and validated in full, 2 busy cores)."""
 
-
-def _refused(text: str, path: str) -> tuple[SpecError, float]:
-    started_s = time.perf_counter()
+def _refused(text: str, path: str) -> SpecError:
     with pytest.raises(SpecError) as info:
         parse_spec_text(text, path)
-    return info.value, time.perf_counter() - started_s
+    return info.value
 
 
 def test_the_counter_refuses_the_value_one_past_the_limit_at_its_location() -> None:
@@ -33,14 +30,13 @@ def test_the_counter_refuses_the_value_one_past_the_limit_at_its_location() -> N
     assert f"more than {MAX_SPEC_VALUES:,} values" in info.value.problem
 
 
-def test_a_yaml_spec_of_200_000_zeros_is_refused_quickly_at_the_value_past_the_limit() -> None:
+def test_a_yaml_spec_of_200_000_zeros_is_refused_at_the_value_past_the_limit() -> None:
     head = "task: x\ndemo: d.npz\nobjects:\n"  # 5 values: task, x, demo, d.npz, objects
     text = head + "- 0\n" * 200_000
     assert len(text) <= MAX_SPEC_BYTES  # within the size limit: only the count refuses it
 
-    error, elapsed_s = _refused(text, "zeros.yaml")
+    error = _refused(text, "zeros.yaml")
 
-    assert elapsed_s < TODAY_S / 5
     zero = MAX_SPEC_VALUES + 1 - 5  # the zero that passes the limit, counted from 1
     assert (error.location.line, error.location.column) == (3 + zero, 3)
     assert f"a spec of at most {MAX_SPEC_VALUES:,} values" in str(error)
@@ -50,20 +46,19 @@ def test_a_yaml_flow_list_of_zeros_is_refused_at_the_zero_past_the_limit() -> No
     head = "task: x\ndemo: d.npz\nobjects: ["
     text = head + ", ".join(["0"] * 200_000) + "]\n"
 
-    error, _ = _refused(text, "zeros.yaml")
+    error = _refused(text, "zeros.yaml")
 
     zero = MAX_SPEC_VALUES + 1 - 5
     assert (error.location.line, error.location.column) == (3, len("objects: [") + 3 * (zero - 1) + 1)
 
 
-def test_a_dsl_spec_of_tiny_statements_is_refused_quickly_at_the_token_past_the_limit() -> None:
+def test_a_dsl_spec_of_tiny_statements_is_refused_at_the_token_past_the_limit() -> None:
     head = 'task x\ndemo "d.npz"\nobject a "a"\n'  # 7 values
     text = head + "skill s left SC on a\n" * 45_000  # 6 values a line, about 1 MB
     assert len(text.encode()) <= MAX_SPEC_BYTES
 
-    error, elapsed_s = _refused(text, "tiny.vlb")
+    error = _refused(text, "tiny.vlb")
 
-    assert elapsed_s < TODAY_S / 5
     token = MAX_SPEC_VALUES + 1 - 7  # counted from 1 over the skill lines
     line, within = divmod(token - 1, 6)
     column = [1, 7, 9, 14, 17, 20][within]

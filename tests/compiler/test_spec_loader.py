@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import pytest
@@ -548,12 +547,9 @@ def test_nesting_up_to_the_limit_reaches_validation() -> None:
 def test_a_huge_spec_text_is_refused_before_parsing_naming_the_limit() -> None:
     text = "task: " + "x" * 100_000_000  # 100 MB
 
-    started_s = time.perf_counter()
     with pytest.raises(SpecError) as info:
         parse_spec_text(text, "huge.yaml")
-    elapsed_s = time.perf_counter() - started_s
 
-    assert elapsed_s < 0.5
     assert (info.value.location.line, info.value.location.column) == (1, MAX_SPEC_BYTES + 1)
     assert f"larger than {MAX_SPEC_BYTES:,} bytes (1 MB)" in str(info.value)
 
@@ -565,12 +561,9 @@ def test_a_huge_spec_file_is_refused_at_the_line_where_it_passes_the_size_limit(
         file.write(MINIMAL.encode() + line.encode() * 20_000)  # past the limit after ~10 000 lines
         file.truncate(100_000_000)  # a sparse 100 MB file: the reader must stop at the limit
 
-    started_s = time.perf_counter()
     err = load_error(path)
-    elapsed_s = time.perf_counter() - started_s
 
     past = MAX_SPEC_BYTES - len(MINIMAL.encode())
-    assert elapsed_s < 0.5
     assert_located(err, path, MINIMAL.count("\n") + past // len(line) + 1, past % len(line) + 1)
     assert f"at most {MAX_SPEC_BYTES:,} bytes" in str(err)
 
@@ -587,11 +580,8 @@ def test_a_multibyte_character_split_by_the_size_limit_is_located_at_its_start()
 def test_a_string_longer_than_the_limit_is_refused_at_the_string(tmp_path: Path) -> None:
     text = MINIMAL.replace("the yellow sponge", "s" * (MAX_STRING_CHARS + 1))
 
-    started_s = time.perf_counter()
     err = spec_error(tmp_path, text)
-    elapsed_s = time.perf_counter() - started_s
 
-    assert elapsed_s < 0.5
     assert_located(err, tmp_path / "spec.yaml", *position_of(text, "sss"))
     assert f"a string of {MAX_STRING_CHARS + 1:,} characters" in err.problem
     assert f"at most {MAX_STRING_CHARS:,} characters" in str(err)
