@@ -149,6 +149,7 @@ def grasp_openings(demo: Demo, segment: SkillSegment) -> dict[str, float]:
 
 def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> list[SkillIR]:
     segments = decomposition.segments
+    paces = {skill.name: skill.pace for skill in loaded.spec.skills}
     out = []
     for i, seg in enumerate(segments):
         sc = seg.skill_type is SkillType.STATE_CONDITIONED
@@ -168,6 +169,7 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
                 pregrasp=sc and not seg.gripper_events and _next_grasps(segments, i),
                 monitored=sc and holds_nothing,
                 holds_object=seg.object in seg.bound_objects.values(),
+                min_duration_s=seg.end_s - seg.start_s if paces.get(seg.skill) == "demonstrated" else 0.0,
             )
         )
     return out

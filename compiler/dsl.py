@@ -52,6 +52,7 @@ _KIND_WORDS: Final = ("rigid", "articulated", "deformable")
 _ANCHOR_WORDS: Final = ("centroid", "contact_point")
 _ARM_WORDS: Final = ("left", "right", "both")
 _TYPE_WORDS: Final = {"SI": "state_invariant", "SC": "state_conditioned"}
+_PACE_WORDS: Final = ("optimal", "demonstrated")
 _TOLERANCE_KEYS: Final = ("reobserve_m", "geometry_m")
 _COMPENSATION_KEYS: Final = ("base_m", "z_m")
 
@@ -79,6 +80,8 @@ _KEYWORDS: Final = (
     "segment",
     "auto",
     "to",
+    "pace",
+    *_PACE_WORDS,
     *_TOLERANCE_KEYS,
     *_COMPENSATION_KEYS,
 )
@@ -137,6 +140,7 @@ skill_prop: ({_words(_ARM_WORDS)})            -> arm
           | KW_AFTER word ("," word)*         -> after
           | KW_SEGMENT KW_AUTO                -> segment_auto
           | KW_SEGMENT NUMBER KW_TO NUMBER    -> segment_span
+          | KW_PACE ({_words(_PACE_WORDS)})    -> pace
           | KW_AS word                        -> rename
 
 REF.2: /{REF_PATTERN.pattern}/
@@ -448,6 +452,8 @@ class _Builder:
             return _Field("orientation", word == "oriented", first, first)
         if kind == "segment_auto":
             return _Field("segment", "auto", first, tokens[1])
+        if kind == "pace":
+            return _Field("pace", str(tokens[1]), first, tokens[1])
         key = {"rename": "name", "part_of": "part_of"}.get(kind, "object")
         return _Field(key, self.value(tokens[1]), first, tokens[1])
 
@@ -607,6 +613,8 @@ def _skill_line(entry: Mapping[str, Any]) -> str:
     names = [after] if isinstance(after, str) else list(after)
     if names:
         parts.append("after " + ", ".join(_bare_or_quoted(n) for n in names))
+    if entry.get("pace", "optimal") != "optimal":  # the default is not written
+        parts.append(f"pace {entry['pace']}")
     return " ".join(parts)
 
 

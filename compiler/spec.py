@@ -152,6 +152,9 @@ class SkillSpec(_Model):
         segment: ``auto`` (keypose detection) or an explicit ``{start_s, end_s}``.
         after: skills of the other arm, declared before this one, that must have finished
             before this skill starts (see :func:`after_problems`).
+        pace: ``optimal`` (the default: TOPP-RA's fastest timing under the joint limits) or
+            ``demonstrated`` (no faster than the demo segment: for a motion through contact,
+            such as a scoop's lip pushed through a bead bed).
     """
 
     name: str = Field(pattern=r"^[a-z][a-z0-9_]*$", description="identifier, also the subtree's name")
@@ -168,6 +171,11 @@ class SkillSpec(_Model):
         default_factory=list,
         description="skills of the other arm, declared before this one, that must have finished before "
         "this skill starts: one name or a list",
+    )
+    pace: Literal["optimal", "demonstrated"] = Field(
+        default="optimal",
+        description="optimal: the fastest timing under the joint limits; demonstrated: no faster than the"
+        " demo segment (a motion through contact)",
     )
 
 

@@ -133,6 +133,8 @@ class SkillIR(_Model):
         monitored: whether the closed loop re-observes its object (Eq. 10).
         holds_object: whether its arm already holds the reference object; its
             state change is then the one measured before the grasp.
+        min_duration_s: the shortest its timed motion may last (the demo segment's duration for
+            a skill declared ``pace: demonstrated``; 0: as fast as the limits allow).
     """
 
     name: str
@@ -148,6 +150,7 @@ class SkillIR(_Model):
     pregrasp: bool = False
     monitored: bool = False
     holds_object: bool = False
+    min_duration_s: float = 0.0
 
 
 class NodeIR(_Model):

@@ -27,9 +27,11 @@ skills:
   - use: handover.grasp_spoon
   - use: handover.lift_spoon
   # The held spoon follows the white bowl wherever it stands: SC on the bowl (not the spoon).
+  # The dip and the push go through the bead bed at the demonstrated pace: at the fastest
+  # timing the lip met the bed at 0.2 m/s, the spoon turned in the pads and scooped nothing.
   - {name: reach_source, arm: right, type: state_conditioned, object: source_bowl}
-  - {name: dip, arm: right, type: state_conditioned, object: source_bowl}
-  - {name: push, arm: right, type: state_conditioned, object: source_bowl}
+  - {name: dip, arm: right, type: state_conditioned, object: source_bowl, pace: demonstrated}
+  - {name: push, arm: right, type: state_conditioned, object: source_bowl, pace: demonstrated}
   - {name: scoop_up, arm: right, type: state_conditioned, object: source_bowl}
   # The green bowl stands on the table: the spoon is carried over it and turned over it in
   # two straight motions (tip, dump); the dump's end is split off by a velocity dip, hence the span.

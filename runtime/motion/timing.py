@@ -123,6 +123,22 @@ class TimedTrajectory:
         """Number of samples k."""
         return int(self.t_s.shape[0])
 
+    def stretched(self, min_duration_s: float, dt_s: float) -> TimedTrajectory:
+        """The same path slowed uniformly to last at least ``min_duration_s``, sampled every ``dt_s``.
+
+        Uniform time scaling by k >= 1 divides every velocity by k and every acceleration by
+        k^2, so the slowed trajectory stays within the limits it was timed under.
+        """
+        if self.duration_s <= 0.0 or self.duration_s >= min_duration_s:
+            return self
+        k = min_duration_s / self.duration_s
+        t_s = np.arange(0.0, min_duration_s + 0.5 * dt_s, dt_s)  # (k',)
+        t_s[-1] = min_duration_s
+        q = np.array([self.sample(t / k) for t in t_s])  # (k', d)
+        qd = np.gradient(q, t_s, axis=0)
+        qd[0], qd[-1] = 0.0, 0.0
+        return TimedTrajectory(t_s=t_s, q_rad=q, qd_rad_s=qd)
+
     def sample(self, t: float) -> Array:
         """Joint positions (d,) at time ``t`` (linear between samples, clamped to the ends)."""
         if t <= self.t_s[0]:

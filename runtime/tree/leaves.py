@@ -37,6 +37,8 @@ EDGE_GRASP_MIN_WIDTH_M = 0.04  # grasps the demo's fingers held narrower are not
 SAME_SIZE_TOL = 0.12  # extents within this share of the demo's: the object looks like the demo's
 TABLE_Z_M = 0.0
 RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
+OCCLUDED_TALLER_FRACTION = 0.15  # a resting object seen this much taller than at first: something is over it
+OCCLUDED_SEEN_FRACTION = 0.8  # ... or seen with fewer than this share of its last clear view's points
 
 
 class SkillLeaf(py_trees.behaviour.Behaviour):
@@ -114,10 +116,12 @@ class Ground(SkillLeaf):
 
     def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
         super().__init__(name, ctx, skill)
+        held_before = _times_held_before(ctx.tree, skill)
         self._object_key = f"/objects/{skill.object}/anchor"
-        self._extent_key = f"/objects/{skill.object}/extent/{_times_held_before(ctx.tree, skill)}"
-        self.bb.register_key(key=self._object_key, access=Access.WRITE)
-        self.bb.register_key(key=self._extent_key, access=Access.WRITE)
+        self._extent_key = f"/objects/{skill.object}/extent/{held_before}"
+        self._clear_key = f"/objects/{skill.object}/clear_view/{held_before}"
+        for key in (self._object_key, self._extent_key, self._clear_key):
+            self.bb.register_key(key=key, access=Access.WRITE)
 
     def initialise(self) -> None:
         self._t0 = self._next_s = self.ctx.io.time_s
@@ -140,11 +144,41 @@ class Ground(SkillLeaf):
             return Status.RUNNING
 
     def _ground(self) -> Status:
-        anchor = self._first_size(self.ctx.perceive(self.skill.object))
+        seen = self.ctx.perceive(self.skill.object)
+        occluded = self._occlusion(seen)
+        if occluded:
+            anchor: ObjectAnchor = self.bb.get(self._clear_key)
+            self.feedback_message = f"{self.skill.object}: {occluded}; its last clear view kept"
+        else:
+            anchor = self._first_size(seen)
+            if _rests_on_table(seen):
+                self.bb.set(self._clear_key, anchor)
+            self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
         self.bb.anchor = anchor
         self.bb.set(self._object_key, anchor)
-        self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
         return Status.SUCCESS
+
+    def _occlusion(self, seen: ObjectAnchor) -> str:
+        """Why this view of a resting object is not clear (empty: it is, or there is no earlier one).
+
+        A held tool or an arm over a resting object hides part of it and lends it points of its
+        own: the scoop's spoon over the white bowl (seed 100) made the bowl look 25 % taller
+        and moved its centroid 10-15 mm, and the dip then put the spoon's lip on the bowl's
+        wall. A rigid resting object keeps its height, so a view in which it looks
+        :data:`OCCLUDED_TALLER_FRACTION` taller than at first, or shows fewer than
+        :data:`OCCLUDED_SEEN_FRACTION` of its last clear view's points, is not trusted; the
+        last clear anchor stands in (the paper's partial occlusion: execution goes on and
+        adapts again once the object is seen clearly).
+        """
+        if not _rests_on_table(seen) or not self.bb.exists(self._clear_key):
+            return ""
+        clear: ObjectAnchor = self.bb.get(self._clear_key)
+        taller = seen.extent_m[2] / clear.extent_m[2] - 1.0
+        if taller > OCCLUDED_TALLER_FRACTION:
+            return f"seen {100 * taller:.0f} % taller than at first (something is over it)"
+        if seen.n_points < OCCLUDED_SEEN_FRACTION * clear.n_points:
+            return f"{seen.n_points} of its {clear.n_points} points seen"
+        return ""
 
     def _first_size(self, anchor: ObjectAnchor) -> ObjectAnchor:
         """The anchor with the object's size as first seen in the episode.
@@ -310,6 +344,7 @@ class TimeTrajectory(SkillLeaf):
         stacked = np.hstack([self.bb.waypoints[a] for a in arms])  # (m, 6 * len(arms))
         dt = self.ctx.description.control_period_s
         traj = time_path(stacked, self.ctx.velocity_limits(arms), self.ctx.accel_limits(arms), dt)
+        traj = traj.stretched(self.skill.min_duration_s, dt)  # pace: demonstrated
         self.bb.trajectory = traj
         self.feedback_message = f"{traj.duration_s:.2f} s"
         return Status.SUCCESS

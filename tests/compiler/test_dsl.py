@@ -409,3 +409,35 @@ def test_a_bad_after_name_is_located_at_its_dsl_token() -> None:
 
     assert located_at(error, text, "approach_botle")
     assert "unknown skill 'approach_botle'; did you mean 'approach_bottle'?" in error.problem
+
+
+# --------------------------------------------------------------------------- pace:
+
+
+def test_pace_round_trips_between_dsl_and_yaml_and_compiles_to_the_demo_segments_duration(
+    tmp_path: Path,
+) -> None:
+    text = (SPECS / "pouring.vlb").read_text()
+    text = text.replace("approach_mug left SC on mug\n", "approach_mug left SC on mug pace demonstrated\n")
+    dsl = tmp_path / "pouring.vlb"
+    dsl.write_text(text.replace("pouring_demo.npz", str(SPECS / "pouring_demo.npz")))
+
+    yaml_text = format_spec(dsl, "yaml")
+    (tmp_path / "pouring.yaml").write_text(yaml_text)
+    tree = compile_spec(load_spec(dsl))
+
+    assert "object: mug, pace: demonstrated}" in yaml_text
+    assert load_spec(tmp_path / "pouring.yaml").spec == load_spec(dsl).spec
+    assert "skill approach_mug left SC on mug pace demonstrated\n" in format_spec(dsl, "dsl")
+    paced = tree.skill("approach_mug")
+    assert paced.min_duration_s == pytest.approx(paced.end_s - paced.start_s)
+    assert all(s.min_duration_s == 0.0 for s in tree.skills if s.name != "approach_mug")
+
+
+def test_a_bad_pace_is_located_at_its_dsl_token_with_the_valid_choices() -> None:
+    text = POURING.replace("skill approach_mug left SC on mug", "skill approach_mug left SC on mug pace slow")
+
+    error = dsl_error(text)
+
+    assert located_at(error, text, "slow")
+    assert "demonstrated" in str(error) and "optimal" in str(error)

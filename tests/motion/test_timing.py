@@ -294,3 +294,13 @@ def test_the_lean_solver_rejects_a_grid_toppra_rejects(vlim: Array, alim: Array)
     for bad in (grid[1:], grid[::-1], np.concatenate([grid[:3], grid[2:]])):
         with pytest.raises(ValueError):
             timing._seidel_solver(path, bad, vlim, alim)
+
+
+def test_a_stretched_trajectory_lasts_the_minimum_with_the_same_ends_and_slower_velocities() -> None:
+    W = np.array([[0.0] * 6, [0.3, -0.2, 0.1, 0.0, 0.2, 0.0], [0.5, -0.1, 0.3, 0.1, 0.2, 0.1]])  # (3, 6)
+    fast = time_path(W, np.full(6, 2.0), np.full(6, 8.0), 0.01)
+    slow = fast.stretched(3.0 * fast.duration_s, 0.01)
+    assert slow.duration_s == pytest.approx(3.0 * fast.duration_s)
+    assert np.allclose(slow.q_rad[0], W[0]) and np.allclose(slow.q_rad[-1], W[-1])
+    assert np.abs(slow.qd_rad_s).max() == pytest.approx(np.abs(fast.qd_rad_s).max() / 3.0, rel=0.05)
+    assert fast.stretched(0.5 * fast.duration_s, 0.01) is fast  # already slow enough

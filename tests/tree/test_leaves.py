@@ -47,6 +47,51 @@ def test_ground_keeps_the_objects_first_seen_size_and_resting_height(
     assert moved.position_m[2] == seen.position_m[2]
 
 
+def _seen_as(ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch, anchor: ObjectAnchor) -> None:
+    monkeypatch.setattr(ctx, "perceive", lambda name: anchor)
+
+
+@pytest.mark.parametrize(
+    ("taller", "seen_fraction", "why"),
+    [(1.25, 1.0, "25 % taller than at first"), (1.0, 0.7, "of its")],
+)
+def test_ground_keeps_the_last_clear_view_of_an_object_that_something_is_over(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch, taller: float, seen_fraction: float, why: str
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    clear = first.bb.anchor
+    extent_m = clear.extent_m * np.array([1.0, 1.0, taller])
+    occluded = ObjectAnchor(
+        clear.position_m + np.array([0.015, 0.0, 0.5 * (taller - 1.0) * clear.extent_m[2]]),
+        clear.yaw_rad,
+        extent_m,
+        int(seen_fraction * clear.n_points),
+    )
+    _seen_as(ctx, monkeypatch, occluded)  # a held tool over the bottle: taller, or mostly hidden
+    later = leaves.Ground("ground bottle under the tool", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert np.array_equal(later.bb.anchor.position_m, clear.position_m)
+    assert why in later.feedback_message and "last clear view kept" in later.feedback_message
+
+
+def test_ground_trusts_a_clear_view_again_after_an_occluded_one(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    clear = first.bb.anchor
+    moved = ObjectAnchor(
+        clear.position_m + np.array([0.0, 0.04, 0.0]), clear.yaw_rad, clear.extent_m, clear.n_points
+    )
+    _seen_as(ctx, monkeypatch, moved)
+    later = leaves.Ground("ground bottle again", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert later.bb.anchor.position_m[1] == pytest.approx(clear.position_m[1] + 0.04)
+
+
 def test_unreachable_goal_is_a_planning_failure_naming_the_arm(ctx: RuntimeContext) -> None:
     skill = ctx.tree.skill("approach_bottle")
     plan = leaves.PlanApproach("plan approach", ctx, skill)
