@@ -89,7 +89,7 @@ def _options(args: argparse.Namespace) -> RunOptions:
     return RunOptions(
         closed_loop=not args.no_closed_loop,
         repair=not args.no_repair,
-        grasp_retries=args.grasp_retries,
+        grasp_retries=0 if args.no_recovery else args.grasp_retries,
         interpolation_n=args.n,
         collision_compensation=not args.no_collision_compensation,
         state_aware=not args.no_state_aware,
@@ -121,7 +121,23 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
         options=_options(args),
         perception=args.perception,
         robot=_robot(args),
+        fault=_fault(args),
     )
+
+
+def _fault(args: argparse.Namespace) -> str | None:
+    """The ``--fault`` of ``vlbc run|eval``, checked to be a known fault (None: no fault).
+
+    Raises:
+        UnknownFaultError: not one of the faults (naming them).
+    """
+    if args.fault is None:
+        return None
+    from vlbc.runtime.sim.faults import FAULTS, UnknownFaultError
+
+    if args.fault not in FAULTS:
+        raise UnknownFaultError(args.fault)
+    return str(args.fault)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -155,6 +171,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"interference at {event.time_s:.2f} s: {event.body} moved by {offset} m")
     for event in result.strikes_skipped:
         print(f"interference at {event.time_s:.2f} s on {event.body} skipped: {event.skipped}")
+    for fault in result.fault_log:
+        print(f"fault at {fault.t_s:.2f} s: {fault.body} slipped in the {fault.arm} gripper")
     for rep in result.repair_log:
         moved = f"anchor moved {rep.deviation_m * 1000:.0f} mm"
         print(f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt ({rep.cause}), {moved}")
@@ -389,6 +407,17 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="retries of a grasp that closed on nothing or on an edge, whose object moved before it,"
         " or whose lift left the object behind (0: none, the no-recovery ablation)",
+    )
+    p.add_argument(
+        "--no-recovery",
+        action="store_true",
+        help="ablation: no failure recovery (no grasp retries, no regrasp of a dropped object; as"
+        " --grasp-retries 0)",
+    )
+    p.add_argument(
+        "--fault",
+        metavar="FAULT",
+        help="inject an execution fault once per episode: slip (the carried object slips out of the gripper)",
     )
     p.add_argument(
         "--n", type=_int_at_least(1), default=None, help="override the interpolation density n (Eq. 8, >= 1)"

@@ -59,6 +59,7 @@ _GRASP_MISSES = {  # a grasp retry's cause -> what happened, for the trace
     "edge grasp": "the gripper closed on the object's edge (far narrower than the demo's grasp)",
     "no grasp path": "no path to the grasp",
     "slipped": "the object did not come up with the gripper (seen after the lift)",
+    "dropped": "the object left the carrying gripper (its fingers closed on nothing)",
 }
 _TIMED_ATTR = "_vlbc_trace_timed"
 _WRITES = (  # the stream calls a key's first write INITIALISED

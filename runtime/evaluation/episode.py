@@ -30,6 +30,7 @@ from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.robot.protocol import CameraCalibration, Robot
+from vlbc.runtime.sim.faults import FaultEvent, SlipFault, make_fault
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent, NoInterferenceError, Workspace
 from vlbc.runtime.sim.mask_errors import MaskErrorModel
@@ -66,6 +67,7 @@ class EpisodeConfig:
     options: RunOptions = field(default_factory=RunOptions)
     perception: str = "realistic"
     robot: str | None = None
+    fault: str | None = None
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,7 @@ class EpisodeResult:
     mask_errors: Mapping[str, int] = field(default_factory=dict)
     strikes_skipped: tuple[InterferenceEvent, ...] = ()
     metrics: Mapping[str, float] = field(default_factory=dict)
+    fault_log: tuple[FaultEvent, ...] = ()
 
     @property
     def strikes(self) -> int:
@@ -113,6 +116,7 @@ class EpisodeResult:
             "strikes": self.strikes,
             "interference_log": [asdict(e) for e in self.interference_log],
             "strikes_skipped": [asdict(e) for e in self.strikes_skipped],
+            "faults": [asdict(e) for e in self.fault_log],
             "mask_errors": dict(self.mask_errors),
             "metrics": {name: float(value) for name, value in self.metrics.items()},
         }
@@ -199,6 +203,7 @@ class _Episode:
     placement: Placement
     observers: tuple[EpisodeObserver, ...]
     grounder: SimGrounder
+    fault: SlipFault | None = None
 
 
 def _setup(
@@ -241,6 +246,9 @@ def _setup(
     else:
         tree = build_tree(ctx)
     injector = _injector(task, config, rng) if config.interference > 0 else None
+    fault = (
+        _fault(task, config, description, rng) if config.fault else None
+    )  # drawn last: no fault, same seeds
     return _Episode(
         tree_ir,
         demo,
@@ -255,6 +263,7 @@ def _setup(
         placement,
         observers,
         sim_grounder,
+        fault,
     )
 
 
@@ -284,6 +293,15 @@ def _injector(task: Task, config: EpisodeConfig, rng: np.random.Generator) -> In
     return Injector(
         task.interference, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces
     )
+
+
+def _fault(
+    task: Task, config: EpisodeConfig, description: RobotDescription, rng: np.random.Generator
+) -> SlipFault:
+    """The fault of ``config`` (``--fault``); its generator is the episode's next draw."""
+    assert config.fault is not None
+    bodies = [label.body for label in task.labels]
+    return make_fault(config.fault, bodies, description.arms, np.random.default_rng(rng.integers(2**32)))
 
 
 def run_episode(
@@ -379,6 +397,7 @@ def _result(
         repair_log=tuple(ep.ctx.repairs),
         interference_log=tuple(ep.injector.events) if ep.injector else (),
         strikes_skipped=tuple(ep.injector.skipped) if ep.injector else (),
+        fault_log=tuple(ep.fault.events) if ep.fault else (),
         mask_errors={k: v for k, v in sorted(ep.grounder.events.items()) if k != "boundary"},
     )
 
@@ -387,11 +406,13 @@ def classify_failure(ep: _Episode, status: Status) -> str:
     """One of :data:`~vlbc.runtime.tree.context.FAILURE_CLASSES` for a failed episode.
 
     A leaf failure gives its own class (a both-arm skill's execution failure counts as
-    dual-arm coordination); after an interference the failure is one of recovery; a
+    dual-arm coordination); after an interference or a fault the failure is one of recovery; a
     tree that ran to the end but missed the goal failed in execution (coordination when
     its last skill moves both arms).
     """
-    disturbed = ep.injector is not None and bool(ep.injector.events)
+    disturbed = (ep.injector is not None and bool(ep.injector.events)) or (
+        ep.fault is not None and bool(ep.fault.events)
+    )
     if ep.ctx.failures:
         first = ep.ctx.failures[0]
         if disturbed and first.failure_class != "planning/IK":
@@ -424,6 +445,8 @@ def _tick_until_done(ep: _Episode) -> Status:
             return status
         if ep.injector is not None:
             ep.injector.update(ep.sim)
+        if ep.fault is not None:
+            ep.fault.update(ep.sim)
         ep.task.physics_hook(ep.sim)
         ep.sim.step(period)
     return Status.RUNNING

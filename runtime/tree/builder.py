@@ -10,6 +10,7 @@ from py_trees.behaviour import Behaviour
 from vlbc.compiler.tree_ir import NodeIR, SkillIR, node_ids
 from vlbc.runtime.tree import leaves, sync
 from vlbc.runtime.tree.context import RuntimeContext
+from vlbc.runtime.tree.dropcheck import DropCheck
 from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, demo_rise_m
 from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
@@ -19,6 +20,7 @@ NODE_ID_ATTR = "vlbc_node_id"
 PLAN_SUFFIX = ".plan"
 RETRY_SUFFIX = ".retry"
 HELD_SUFFIX = ".held"
+KEPT_SUFFIX = ".kept"
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -89,6 +91,9 @@ def build_behaviour(node: NodeIR, ctx: RuntimeContext, node_id: str = "0") -> Be
     grasp = _grasp_before(node, ctx) if node.kind == "sequence" else None
     if grasp is not None:
         return _hold_check(node, grasp, ctx, node_id)
+    carried = _carried_after_lift(node, ctx) if node.kind == "sequence" else {}
+    if carried:
+        return _drop_check(node, carried, ctx, node_id)
     return _build_plain(node, ctx, node_id)
 
 
@@ -201,6 +206,73 @@ def _hold_check(node: NodeIR, grasp: SkillIR, ctx: RuntimeContext, node_id: str)
     holder = py_trees.composites.Sequence(f"lift of {skill.name}", memory=True, children=[rebuild()])
     _tag(holder, check_id + PLAN_SUFFIX)
     check = HoldCheck(f"check that {skill.object} came up", holder, ctx, skill, regrasp, rebuild)
+    return _tag(check, check_id)
+
+
+def _carried_after_lift(node: NodeIR, ctx: RuntimeContext) -> dict[str, str]:
+    """Per arm of a skill's subtree that carries an object it grasped and lifted before (see
+    :func:`_taking_of`), that object; empty for every other subtree (the lift itself has the
+    hold check)."""
+    if node.skill is None:
+        return {}
+    skill = ctx.tree.skill(node.skill)
+    carried = {}
+    for arm in skill.arms:
+        held = skill.bound_objects.get(arm)
+        taking = _taking_of(skill, arm, ctx) if held is not None else None
+        if taking is not None and taking[2].name != skill.name:
+            carried[arm] = str(held)
+    return carried
+
+
+def _taking_of(
+    skill: SkillIR, arm: str, ctx: RuntimeContext
+) -> tuple[SkillIR | None, SkillIR, SkillIR] | None:
+    """(approach, grasp, lift) that took the object ``arm`` holds in ``skill``: the arm's last
+    close on it before the skill, its approach (if any) and the first skill after it on the arm,
+    which lifts it (see :func:`_grasp_before`); None when the object was not taken so."""
+    held = skill.bound_objects.get(arm)
+    skills = ctx.tree.skills
+    index = next(i for i, s in enumerate(skills) if s.name == skill.name)
+    grasp_at = next(
+        (i for i in range(index - 1, -1, -1) if skills[i].gripper_events.get(arm) == "close"), None
+    )
+    if grasp_at is None or skills[grasp_at].object != held:
+        return None
+    lift = next((s for s in skills[grasp_at + 1 : index + 1] if arm in s.arms), None)
+    if lift is None or len(lift.arms) != 1 or demo_rise_m(lift, arm) < MIN_LIFT_M:
+        return None
+    grasp = skills[grasp_at]
+    return _approach_of(grasp, ctx), grasp, lift
+
+
+def _drop_check(node: NodeIR, carried: dict[str, str], ctx: RuntimeContext, node_id: str) -> Behaviour:
+    """A carrying skill wrapped in its fingers' watch (see :mod:`~vlbc.runtime.tree.dropcheck`)."""
+    assert node.skill is not None
+    skill = ctx.tree.skill(node.skill)
+    check_id = node_id + KEPT_SUFFIX
+    subtrees = _skill_subtrees(ctx.tree.root)
+
+    def regrasp(arm: str, attempt: int) -> list[Behaviour]:
+        taking = _taking_of(skill, arm, ctx)
+        assert taking is not None
+        approach, grasp, lift = taking
+        for key in ("anchor", "trajectory"):  # the grasp plans afresh
+            py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
+        steps = _release_and_retreat(ctx, grasp, [arm], lift)
+        for taken in (approach, grasp, lift):
+            if taken is not None:
+                taken_node, taken_id = subtrees[taken.name]
+                steps.append(build_behaviour(taken_node, ctx, taken_id))
+        return steps
+
+    def rebuild() -> Behaviour:
+        return _build_plain(node, ctx, node_id)
+
+    holder = py_trees.composites.Sequence(f"carry of {skill.name}", memory=True, children=[rebuild()])
+    _tag(holder, check_id + PLAN_SUFFIX)
+    arms = " and ".join(f"the {arm} gripper keeps {obj}" for arm, obj in carried.items())
+    check = DropCheck(f"check that {arms}", holder, ctx, skill, carried, regrasp, rebuild)
     return _tag(check, check_id)
 
 

@@ -60,11 +60,20 @@ class RunOptions:
     retreat_m: float = 0.06
 
 
-REPAIR_CAUSES = ("moved", "empty grasp", "edge grasp", "no grasp path", "moved before the grasp", "slipped")
+REPAIR_CAUSES = (
+    "moved",
+    "empty grasp",
+    "edge grasp",
+    "no grasp path",
+    "moved before the grasp",
+    "slipped",
+    "dropped",
+)
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
 closed on nothing; it closed on the object's edge (far narrower than the demo's grasp); no grasp
 path from where the approach left the gripper; the object moved past the pre-grasp clearance
-before the grasp; the lift left the object behind (the grasp is taken again)."""
+before the grasp; the lift left the object behind (the grasp is taken again); a carrying
+gripper's fingers closed on nothing (the object is taken again and the skill run anew)."""
 
 
 def xyz(v: Array) -> tuple[float, float, float]:

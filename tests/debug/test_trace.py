@@ -88,6 +88,12 @@ def test_status_records_use_the_stable_ids_and_the_plan_holder_ids(
         if node.kind == "sequence" and node.skill in ("lift_bottle", "lift_mug")
     ]
     checks = {f"{nid}.held{suffix}" for nid in lifts for suffix in ("", ".plan")}  # the grasps' hold checks
+    carries = [
+        n for n, node in ids.items() if node.kind == "sequence" and node.skill in ("bring_together", "pour")
+    ]
+    checks |= {
+        f"{nid}.kept{suffix}" for nid in carries for suffix in ("", ".plan")
+    }  # the carries' drop checks
     seen = {rec.node for rec in trace.statuses}
     assert seen <= set(ids) | holders | checks
     assert holders <= seen and checks <= seen
