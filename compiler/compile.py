@@ -27,7 +27,7 @@ from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.errors import SourceLocation, SpecError
 from vlbc.compiler.spec import ARMS, SkillType
 from vlbc.compiler.spec_document import LoadedSpec
-from vlbc.compiler.tree_ir import NodeIR, ObjectIR, PoseSample, Settings, SkillIR, TreeIR
+from vlbc.compiler.tree_ir import EitherIR, NodeIR, ObjectIR, PoseSample, Settings, SkillIR, TreeIR
 
 
 def compile_spec(loaded: LoadedSpec) -> TreeIR:
@@ -67,7 +67,15 @@ def compile_spec(loaded: LoadedSpec) -> TreeIR:
             {s.name: tuple(s.after) for s in spec.skills if s.after},
         ),
         warnings=list(decomposition.warnings),
+        either=_either(decomposition, skills),
     )
+
+
+def _either(decomposition: Decomposition, skills: Sequence[SkillIR]) -> EitherIR | None:
+    """How an ``arm: either`` task picks its arm: its demo arm and the first skill's object."""
+    if decomposition.either_arm is None:
+        return None
+    return EitherIR(demo_arm=decomposition.either_arm, object=skills[0].object)
 
 
 def source_hash(loaded: LoadedSpec) -> str:

@@ -115,11 +115,14 @@ class Decomposition:
         segments: one per declared skill, in spec order.
         keyposes: per arm, the detected keyposes in time order.
         warnings: places where the spec seems to contradict the demo.
+        either_arm: for a spec whose skills are ``arm: either``, the arm that performed them
+            in the demo (the segments name it); None for every other spec.
     """
 
     segments: tuple[SkillSegment, ...]
     keyposes: Mapping[str, tuple[Keypose, ...]]
     warnings: tuple[str, ...]
+    either_arm: str | None = None
 
 
 @dataclass(frozen=True)
@@ -666,6 +669,9 @@ def decompose(
             skill, or an override lies outside the demo or before the arm's previous skill.
     """
     motion = {a: _analyse(demo, a, speed_threshold_m_s, angular_threshold_rad_s) for a in ARMS}
+    either_arm = _either_demo_arm(spec, motion)
+    if either_arm is not None:
+        spec = _with_arm(spec, either_arm)
     pool = _Pool(demo, spec, {a: m.intervals for a, m in motion.items()})
     spans = [_Span(s, _skill_arms(s), *_match_skill(pool, s)) for s in spec.skills]
     _check_all_consumed(pool)
@@ -679,4 +685,34 @@ def decompose(
         segments=segments,
         keyposes=MappingProxyType({a: m.keyposes for a, m in motion.items()}),
         warnings=tuple(_header_warnings(spec, demo) + warnings),
+        either_arm=either_arm,
     )
+
+
+def _either_demo_arm(spec: TaskSpec, motion: Mapping[str, _ArmMotion]) -> str | None:
+    """The arm that performed a spec's ``either`` skills in the demo: the one arm that moves.
+
+    Raises:
+        DecompositionError: the spec's skills are ``either`` but the demo moves both arms, or
+            neither (an ``either`` demo is one arm's).
+    """
+    if not any(s.arm is Arm.EITHER for s in spec.skills):
+        return None
+    moving = [a for a in ARMS if motion[a].intervals]
+    if len(moving) == 1:
+        return moving[0]
+    counts = ", ".join(f"{a}: {len(motion[a].intervals)}" for a in ARMS)
+    raise DecompositionError(
+        "either",
+        sum(len(motion[a].intervals) for a in ARMS),
+        [s.name for s in spec.skills],
+        f"`arm: either` skills are one arm's, mirrored for the other at run time, so their demo must"
+        f" move exactly one arm; this one moves {'both' if moving else 'neither'} ({counts} motion"
+        " segments): record the demo with one arm, or name the arm of each skill",
+    )
+
+
+def _with_arm(spec: TaskSpec, arm: str) -> TaskSpec:
+    """``spec`` with every ``either`` skill given ``arm``."""
+    skills = [s.model_copy(update={"arm": Arm(arm)}) if s.arm is Arm.EITHER else s for s in spec.skills]
+    return spec.model_copy(update={"skills": skills})

@@ -50,7 +50,7 @@ DSL_SUFFIX: Final = ".vlb"
 
 _KIND_WORDS: Final = ("rigid", "articulated", "deformable")
 _ANCHOR_WORDS: Final = ("centroid", "contact_point")
-_ARM_WORDS: Final = ("left", "right", "both")
+_ARM_WORDS: Final = ("left", "right", "both", "either")
 _TYPE_WORDS: Final = {"SI": "state_invariant", "SC": "state_conditioned"}
 _TOLERANCE_KEYS: Final = ("reobserve_m", "geometry_m")
 _COMPENSATION_KEYS: Final = ("base_m", "z_m")

@@ -49,11 +49,18 @@ class AnchorType(str, Enum):
 
 
 class Arm(str, Enum):
-    """Which arm performs a skill."""
+    """Which arm performs a skill.
+
+    ``either``: one arm, picked at run time from where the object lies (the arm on its side,
+    or the other one where that arm cannot reach it); the demo's motion, recorded with one
+    arm, is mirrored for the other (see :mod:`vlbc.runtime.tree.either`). A spec's skills are
+    then all ``either``: one arm does the whole task.
+    """
 
     LEFT = "left"
     RIGHT = "right"
     BOTH = "both"
+    EITHER = "either"
 
 
 ARMS: Final[tuple[str, ...]] = (Arm.LEFT.value, Arm.RIGHT.value)
@@ -146,7 +153,8 @@ class SkillSpec(_Model):
 
     Attributes:
         name: identifier, also the subtree's name.
-        arm: left, right or both (both: the two arms move together, timed together).
+        arm: left, right or both (both: the two arms move together, timed together), or
+            either (the runtime picks one arm per episode and mirrors the demo for the other).
         type: state_invariant (replayed) or state_conditioned (adapted to the object).
         object: the reference object whose state conditions the skill.
         segment: ``auto`` (keypose detection) or an explicit ``{start_s, end_s}``.
@@ -155,7 +163,10 @@ class SkillSpec(_Model):
     """
 
     name: str = Field(pattern=r"^[a-z][a-z0-9_]*$", description="identifier, also the subtree's name")
-    arm: Arm = Field(description="the arm that moves; both: the two arms are planned and timed together")
+    arm: Arm = Field(
+        description="the arm that moves; both: the two arms are planned and timed together; either: the"
+        " runtime picks the arm on the object's side and mirrors the demo for it (all skills `either`)"
+    )
     type: SkillType = Field(
         description="state_invariant: replayed as demonstrated; state_conditioned: adapted to the object"
     )
@@ -238,15 +249,16 @@ class TaskSpec(_Model):
     @field_validator("skills")
     @classmethod
     def _check_after(cls, skills: list[SkillSpec]) -> list[SkillSpec]:
-        # Raised as a ValidationError located at the offending ``after`` name, so the
-        # loader points at it (file:line:col) like any other field error.
+        # Raised as a ValidationError located at the offending ``arm`` or ``after`` name, so
+        # the loader points at it (file:line:col) like any other field error.
         problems = [
             InitErrorDetails(
-                type=PydanticCustomError("after", "{message}", {"message": message}),
+                type=PydanticCustomError(kind, "{message}", {"message": message}),
                 loc=loc,
                 input=None,
             )
-            for loc, message in after_problems(skills)
+            for kind, found in (("either", either_problems(skills)), ("after", after_problems(skills)))
+            for loc, message in found
         ]
         if problems:
             raise ValidationError.from_exception_data("TaskSpec", problems[:1])
@@ -263,6 +275,43 @@ class TaskSpec(_Model):
             if obj.name == name:
                 return obj
         raise KeyError(name)
+
+
+# --------------------------------------------------------------------------- arm: either
+
+
+def either_problems(skills: Sequence[SkillSpec]) -> Iterator[tuple[tuple[str | int, ...], str]]:
+    """What is wrong with the skills' ``arm: either``, in file order: (location, message).
+
+    The runtime picks one arm for a task's ``either`` skills and mirrors the demo's motion for
+    it; a skill that names an arm beside them could be given the same arm, or wait for a
+    mirrored motion its own demo never saw. So once one skill is ``either`` every skill is.
+
+    Args:
+        skills: the spec's skills, in demo order.
+
+    Yields:
+        The location of the first skill that names an arm (``(2, "arm")``) and the problem,
+        ending with what is valid there.
+    """
+    either = [s for s in skills if s.arm is Arm.EITHER]
+    if not either:
+        return
+    for i, skill in enumerate(skills):
+        if skill.arm is Arm.EITHER:
+            continue
+        same = [s.name for s in either if s.object == skill.object]
+        shown = (same or [s.name for s in either])[:3]
+        verb = "is" if len(shown) == 1 else "are"
+        shared = f" on the same object ({skill.object})" if same else ""
+        yield (
+            (i, "arm"),
+            f"'{skill.name}' names the {skill.arm.value} arm while {', '.join(map(repr, shown))} {verb}"
+            f" `either`{shared}: the runtime picks one arm for a task's `either` skills and mirrors the"
+            " demo for it, so no skill beside them can keep an arm fixed; expected `arm: either` on"
+            " every skill of the spec (or on none); valid choices here: either",
+        )
+        return
 
 
 # --------------------------------------------------------------------------- after: synchronisation

@@ -150,6 +150,20 @@ class SkillIR(_Model):
     holds_object: bool = False
 
 
+class EitherIR(_Model):
+    """How a task whose skills are ``arm: either`` picks its arm (see :mod:`vlbc.runtime.tree.either`).
+
+    Attributes:
+        demo_arm: the arm that performed the skills in the demo; the skills, their poses and
+            the tree name it, and the runtime mirrors them when it picks the other arm.
+        object: the object whose observed side of the arms' mirror plane picks the arm (the
+            first skill's).
+    """
+
+    demo_arm: str
+    object: str
+
+
 class NodeIR(_Model):
     """A tree node: composite, decorator or leaf."""
 
@@ -187,6 +201,8 @@ class TreeIR(_Model):
         skills: the skills, in demo order.
         root: the tree.
         warnings: decomposition warnings.
+        either: for a spec whose skills are ``arm: either``, how the runtime picks the arm;
+            None when the spec names its arms.
     """
 
     format: Literal["vlbc-tree"] = "vlbc-tree"
@@ -202,6 +218,7 @@ class TreeIR(_Model):
     skills: list[SkillIR]
     root: NodeIR
     warnings: list[str] = Field(default_factory=list)
+    either: EitherIR | None = None
 
     def skill(self, name: str) -> SkillIR:
         """The skill called ``name``."""
@@ -397,6 +414,8 @@ def tree_problems(tree: TreeIR) -> list[str]:
                 problems.append(
                     f"skill {skill.name!r}: its {event} of the {arm} gripper has no `gripper` leaf"
                 )
+    if tree.either is not None:
+        problems += _either_problems(tree.either, tree.skills, objects)
     signalled = {n.skill for n in leaves if n.kind == "signal"}
     for node_id, node in ids.items():
         if node.kind == "wait" and node.skill in skills and node.skill not in signalled:
@@ -407,6 +426,20 @@ def tree_problems(tree: TreeIR) -> list[str]:
     if signalled:
         problems += _deadlock_problems(tree.root, signalled)
     return problems
+
+
+def _either_problems(either: EitherIR, skills: Sequence[SkillIR], objects: Sequence[str]) -> Iterator[str]:
+    """An ``either`` task's demo arm is an arm, its object declared, and every skill that arm's alone."""
+    if either.demo_arm not in ARMS:
+        yield f"either.demo_arm {either.demo_arm!r} is not an arm; valid arms: {', '.join(ARMS)}"
+    if either.object not in objects:
+        yield f"either.object {either.object!r} is not declared; valid objects: {', '.join(objects)}"
+    for skill in skills:
+        if skill.arms != (either.demo_arm,):
+            yield (
+                f"skill {skill.name!r} moves {', '.join(skill.arms)}, but an `either` task's skills all move"
+                f" its demo arm ({either.demo_arm}) alone"
+            )
 
 
 def _sync_leaves(node: NodeIR, node_id: str) -> list[tuple[str, NodeIR]]:

@@ -14,14 +14,14 @@ objects:
     anchor: centroid        # round seen from above: position only, no orientation estimate
 skills:
   # Until the right arm holds the bottle, its motions depend on where it stands.
-  - {name: approach_bottle, arm: right, type: state_conditioned, object: bottle}
-  - {name: grasp_bottle, arm: right, type: state_conditioned, object: bottle}
-  - {name: lift_bottle, arm: right, type: state_conditioned, object: bottle}
+  - {name: approach_bottle, arm: either, type: state_conditioned, object: bottle}
+  - {name: grasp_bottle, arm: either, type: state_conditioned, object: bottle}
+  - {name: lift_bottle, arm: either, type: state_conditioned, object: bottle}
   # Held with the demonstrated grasp: rolled over in two quarter turns and set down as demonstrated.
-  - {name: tip_bottle, arm: right, type: state_invariant, object: bottle}
-  - {name: turn_bottle, arm: right, type: state_invariant, object: bottle}
-  - {name: set_down_bottle, arm: right, type: state_invariant, object: bottle}   # opens at its end
-  - {name: withdraw_right, arm: right, type: state_invariant, object: bottle}
+  - {name: tip_bottle, arm: either, type: state_invariant, object: bottle}
+  - {name: turn_bottle, arm: either, type: state_invariant, object: bottle}
+  - {name: set_down_bottle, arm: either, type: state_invariant, object: bottle}   # opens at its end
+  - {name: withdraw, arm: either, type: state_invariant, object: bottle}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

@@ -14,15 +14,15 @@ objects:
     anchor: centroid        # round seen from above: position only, no orientation estimate
 skills:
   # Until the right arm holds the mug, its motions depend on where it stands.
-  - {name: approach_mug, arm: right, type: state_conditioned, object: mug}
+  - {name: approach_mug, arm: either, type: state_conditioned, object: mug}
   # one motion (the fingers brushing the mug slow it, which the keypose detector reads as two)
-  - {name: grasp_mug, arm: right, type: state_conditioned, object: mug, segment: {start_s: 3.1, end_s: 4.5}}
-  - {name: lift_mug, arm: right, type: state_conditioned, object: mug}
+  - {name: grasp_mug, arm: either, type: state_conditioned, object: mug, segment: {start_s: 3.1, end_s: 4.5}}
+  - {name: lift_mug, arm: either, type: state_conditioned, object: mug}
   # Held with the demonstrated grasp: rolled over in two quarter turns and set down as demonstrated.
-  - {name: tip_mug, arm: right, type: state_invariant, object: mug}
-  - {name: turn_mug, arm: right, type: state_invariant, object: mug}
-  - {name: set_down_mug, arm: right, type: state_invariant, object: mug}   # opens at its end
-  - {name: withdraw_right, arm: right, type: state_invariant, object: mug}
+  - {name: tip_mug, arm: either, type: state_invariant, object: mug}
+  - {name: turn_mug, arm: either, type: state_invariant, object: mug}
+  - {name: set_down_mug, arm: either, type: state_invariant, object: mug}   # opens at its end
+  - {name: withdraw, arm: either, type: state_invariant, object: mug}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

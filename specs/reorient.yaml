@@ -15,16 +15,16 @@ objects:
     orientation: true       # Alg. 1: lying, its footprint is long; the narrow cap end is the front
 skills:
   # Until the right arm holds the bottle, its motions depend on where and how it lies.
-  - {name: approach_bottle, arm: right, type: state_conditioned, object: bottle}
-  - {name: grasp_bottle, arm: right, type: state_conditioned, object: bottle}
-  - {name: lift_bottle, arm: right, type: state_conditioned, object: bottle}
+  - {name: approach_bottle, arm: either, type: state_conditioned, object: bottle}
+  - {name: grasp_bottle, arm: either, type: state_conditioned, object: bottle}
+  - {name: lift_bottle, arm: either, type: state_conditioned, object: bottle}
   # Held with the demonstrated grasp: turned upright and set down as demonstrated
   # (the set-down opens the gripper at its end). Explicit segments: the detector reads the
   # slowing of the arm where the turned object's weight swings, or where the hand clears it, as
   # keyposes of their own.
-  - {name: turn_bottle, arm: right, type: state_invariant, object: bottle, segment: {start_s: 7.4, end_s: 10.1}}
-  - {name: set_down_bottle, arm: right, type: state_invariant, object: bottle, segment: {start_s: 10.2, end_s: 12.0}}
-  - {name: withdraw_right, arm: right, type: state_invariant, object: bottle, segment: {start_s: 12.8, end_s: 14.2}}
+  - {name: turn_bottle, arm: either, type: state_invariant, object: bottle, segment: {start_s: 7.4, end_s: 10.1}}
+  - {name: set_down_bottle, arm: either, type: state_invariant, object: bottle, segment: {start_s: 10.2, end_s: 12.0}}
+  - {name: withdraw, arm: either, type: state_invariant, object: bottle, segment: {start_s: 12.8, end_s: 14.2}}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

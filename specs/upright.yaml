@@ -15,16 +15,16 @@ objects:
     orientation: true       # Alg. 1: lying, its footprint is long (its ends alike: the axis, modulo 180 deg)
 skills:
   # Until the left arm holds the mug, its motions depend on where and how it lies.
-  - {name: approach_mug, arm: left, type: state_conditioned, object: mug}
-  - {name: grasp_mug, arm: left, type: state_conditioned, object: mug}
-  - {name: lift_mug, arm: left, type: state_conditioned, object: mug}
+  - {name: approach_mug, arm: either, type: state_conditioned, object: mug}
+  - {name: grasp_mug, arm: either, type: state_conditioned, object: mug}
+  - {name: lift_mug, arm: either, type: state_conditioned, object: mug}
   # Held by its handle with the demonstrated grasp: turned upright and set down as demonstrated
   # (the set-down opens the gripper at its end). Explicit segments: the detector reads the
   # slowing of the arm where the turned object's weight swings, or where the hand clears it, as
   # keyposes of their own.
-  - {name: turn_mug, arm: left, type: state_invariant, object: mug, segment: {start_s: 7.4, end_s: 10.1}}
-  - {name: set_down_mug, arm: left, type: state_invariant, object: mug, segment: {start_s: 10.2, end_s: 12.0}}
-  - {name: withdraw_left, arm: left, type: state_invariant, object: mug, segment: {start_s: 12.8, end_s: 14.2}}
+  - {name: turn_mug, arm: either, type: state_invariant, object: mug, segment: {start_s: 7.4, end_s: 10.1}}
+  - {name: set_down_mug, arm: either, type: state_invariant, object: mug, segment: {start_s: 10.2, end_s: 12.0}}
+  - {name: withdraw, arm: either, type: state_invariant, object: mug, segment: {start_s: 12.8, end_s: 14.2}}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

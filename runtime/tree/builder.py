@@ -8,8 +8,10 @@ import py_trees
 from py_trees.behaviour import Behaviour
 
 from vlbc.compiler.tree_ir import NodeIR, SkillIR, node_ids
+from vlbc.runtime.motion.mirror import MirrorPlane
 from vlbc.runtime.tree import leaves, sync
 from vlbc.runtime.tree.context import RuntimeContext
+from vlbc.runtime.tree.either import ChooseArm
 from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, demo_rise_m
 from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
@@ -19,6 +21,7 @@ NODE_ID_ATTR = "vlbc_node_id"
 PLAN_SUFFIX = ".plan"
 RETRY_SUFFIX = ".retry"
 HELD_SUFFIX = ".held"
+ARM_SUFFIX = ".arm"
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -224,6 +227,26 @@ def _skill_subtrees(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
 
 
 def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
-    """The whole runnable tree of ``ctx.tree``."""
+    """The whole runnable tree of ``ctx.tree`` (an ``either`` tree picks its arm first)."""
     py_trees.blackboard.Blackboard.clear()
-    return py_trees.trees.BehaviourTree(build_behaviour(ctx.tree.root, ctx))
+    root = build_behaviour(ctx.tree.root, ctx)
+    if ctx.tree.either is not None:
+        assert isinstance(root, py_trees.composites.Sequence)
+        _add_arm_choice(root, ctx)
+    return py_trees.trees.BehaviourTree(root)
+
+
+def _add_arm_choice(root: py_trees.composites.Sequence, ctx: RuntimeContext, node_id: str = "0") -> None:
+    """Put a :class:`~vlbc.runtime.tree.either.ChooseArm` first in an ``either`` tree's root
+    sequence (id ``node_id + ARM_SUFFIX``); after a mirror it rebuilds the stages from the
+    mirrored ``ctx.tree``, which keep their ids."""
+    either = ctx.tree.either
+    assert either is not None
+
+    def rebuild() -> None:
+        for i, stage in enumerate(ctx.tree.root.children):
+            root.replace_child(root.children[i + 1], build_behaviour(stage, ctx, f"{node_id}.{i}"))
+
+    name = f"choose the arm for {either.object} (either; demo by the {either.demo_arm} arm)"
+    leaf = ChooseArm(name, ctx, ctx.tree.skills[0], rebuild, MirrorPlane.between_arms(ctx.description))
+    root.insert_child(_tag(leaf, node_id + ARM_SUFFIX), 0)

@@ -84,6 +84,31 @@ class Repair:
     cause: str = "moved"
 
 
+@dataclass(frozen=True)
+class ArmChoice:
+    """The arm an ``arm: either`` tree runs on this episode, and why (:mod:`vlbc.runtime.tree.either`).
+
+    Attributes:
+        arm: the arm picked.
+        mirrored: whether it is the other arm than the demo's (its motion is the demo's mirrored).
+        side: the arm on whose side of the arms' mirror plane the object was seen.
+        distance_m: how far from the plane it was seen (positive: the left arm's side).
+        reason: why this arm, in words ("its side", or why the side's arm was passed over).
+    """
+
+    arm: str
+    mirrored: bool
+    side: str
+    distance_m: float
+    reason: str
+
+    def describe(self) -> str:
+        """The choice in words, as the trace and the log give it."""
+        how = "the demo mirrored" if self.mirrored else "the demo as recorded"
+        where = f"{abs(self.distance_m) * 100:.1f} cm on the {self.side} arm's side of the mirror plane"
+        return f"{self.arm} arm ({how}): the object lies {where}; {self.reason}"
+
+
 FAILURE_CLASSES = ("perception", "planning/IK", "execution/grasp", "dual-arm coordination", "recovery")
 """Why an episode failed (the rows of the failure table of ``vlbc eval``)."""
 
@@ -115,6 +140,7 @@ class RuntimeContext:
     footprint_from: Mapping[str, str] = field(default_factory=dict)  # per object, see demo_footprint_modes
     repairs: list[Repair] = field(default_factory=list)
     failures: list[LeafFailure] = field(default_factory=list)
+    arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
 
     def perceive(self, object_name: str) -> ObjectAnchor:
         """Observe, ground the object by its prompt and extract its anchor (its footprint made as

@@ -46,7 +46,7 @@ difference (a bottle 25 % shorter drops about 4.5 cm, one 27 % taller about 0.5 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -55,7 +55,7 @@ from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.rest_states import RestState, RoundShape, base_point_m
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep
 from vlbc.runtime.sim.tasks.predicates import arms_touching
@@ -74,6 +74,7 @@ LYING_YAW_RAD = float(np.deg2rad(75.0))  # a lying object's top points this far 
 INWARD_YAW_RAD = float(np.deg2rad(80.0))  # an upside-down object's side grasp approaches this far inwards
 SETTLE_S = 1.0
 TIME_LIMIT_S = 50.0
+MIRRORED_SHARE = 0.5  # of the trials, the object lies mirrored, on the other arm's side than the demo's
 
 GraspInObject = Callable[[Any], Array]
 """The grasp of an instance: the TCP pose (4, 4) in the object's centre frame (origin at the
@@ -254,10 +255,25 @@ def upright_demo_script(setup: UprightSetup, poses: Mapping[str, Array]) -> Sequ
 # --------------------------------------------------------------------------- the task family
 
 
+def mirrored_placement(at: ObjectPlacement) -> ObjectPlacement:
+    """A placement mirrored across the table's centre line y = 0 (P2's arms' mirror plane):
+    ``(x, -y)``, its yaw reflected (``-yaw``); the same instance."""
+    return replace(at, xy_m=(at.xy_m[0], -at.xy_m[1]), yaw_rad=-at.yaw_rad)
+
+
 class UprightTask(DeclaredTask):
     """A task of the family: one object set upright (see the module's docstring)."""
 
     setup: UprightSetup
+
+    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
+        """The object jittered around its demo spot (and, OOD, a novel instance) as for every
+        declared task, then on either arm's side: mirrored across y = 0 with probability 1/2
+        (a further draw), so that the specs' ``arm: either`` picks either arm."""
+        placement = super().sample_placement(rng, setting)
+        if rng.uniform() < MIRRORED_SHARE:
+            return {name: mirrored_placement(at) for name, at in placement.items()}
+        return placement
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         """:func:`stands_upright` on the object's true pose, speed and contacts."""

@@ -1,0 +1,269 @@
+"""``arm: either``: the runtime picks the arm of a one-arm task and mirrors the demo for it.
+
+A spec whose skills are all ``arm: either`` compiles to a tree of its demo arm (the IR's
+:class:`~vlbc.compiler.tree_ir.EitherIR`). Before its first skill a :class:`ChooseArm` leaf
+grounds the deciding object (camera only) and picks the arm:
+
+1. the arm on the object's side of the arms' mirror plane
+   (:meth:`~vlbc.runtime.motion.mirror.MirrorPlane.between_arms`; P2: y = 0, left for y > 0);
+2. the other arm when the side's arm cannot reach the object: IK, from the arm's current
+   joints, of each adapted goal (Eq. 7, with Eq. 9's clearance where it applies) of the skills
+   that move towards the object before holding it (approach, grasp, lift);
+3. the side's arm when neither reaches (its planning leaf then fails by name).
+
+Picking the demo's arm leaves the tree as compiled. Picking the other arm swaps in the
+mirrored tree (:func:`mirrored_tree`: every demo TCP pose mirrored, see
+:mod:`vlbc.runtime.motion.mirror`; the arms' names swapped) and the mirrored demo anchors
+(Eq. 7's change is then measured against the mirrored demo), and rebuilds the stages after
+the leaf from it: every later leaf, repair and retry plans the mirrored motion. The choice is
+made once per episode and kept in :attr:`~vlbc.runtime.tree.context.RuntimeContext.arm_choice`;
+the leaf's feedback message (in the trace) and the log (``vlbc run -v``) say which arm and why.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+from py_trees.common import Status
+
+from vlbc.compiler.geometry import Array, matrix_to_quat, quat_to_matrix
+from vlbc.compiler.spec import ARMS
+from vlbc.compiler.tree_ir import NodeIR, PoseSample, SkillIR, TreeIR
+from vlbc.runtime.motion.adaptation import adapt_pose, compensate, state_change
+from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError
+from vlbc.runtime.motion.mirror import MirrorPlane
+from vlbc.runtime.perception.anchors import ObjectAnchor
+from vlbc.runtime.perception.errors import ObjectLostError
+from vlbc.runtime.tree.context import ArmChoice, RunOptions, RuntimeContext, skill_pose
+from vlbc.runtime.tree.leaves import LOST_PATIENCE_S, SkillLeaf
+
+log = logging.getLogger(__name__)
+
+
+def other_arm(arm: str) -> str:
+    """The other arm of a bimanual robot."""
+    return ARMS[1 - ARMS.index(arm)]
+
+
+def side_arm(plane: MirrorPlane, p_world_m: Array, tie: str) -> str:
+    """The arm on whose side of ``plane`` a point (3,) lies (``tie`` on the plane itself)."""
+    distance_m = plane.signed_distance_m(p_world_m)
+    if distance_m == 0.0:
+        return tie
+    return ARMS[0] if distance_m > 0.0 else ARMS[1]
+
+
+# --------------------------------------------------------------------------- the mirrored tree
+
+
+def _mirrored_samples(samples: Sequence[PoseSample], plane: MirrorPlane) -> list[PoseSample]:
+    out = []
+    for sample in samples:
+        T = np.eye(4)
+        T[:3, :3] = _quat_matrix(sample.quat_wxyz)
+        T[:3, 3] = sample.pos_m
+        T_mirrored = plane.tcp_pose(T)
+        out.append(
+            PoseSample(
+                t_s=sample.t_s,
+                pos_m=tuple(float(v) for v in T_mirrored[:3, 3]),
+                quat_wxyz=tuple(float(v) for v in matrix_to_quat(T_mirrored[:3, :3])),
+            )
+        )
+    return out
+
+
+def _quat_matrix(quat_wxyz: Sequence[float]) -> Array:
+    return quat_to_matrix(np.asarray(quat_wxyz, dtype=float))
+
+
+def _renamed(mapping: Mapping[str, object], arm: str, to: str) -> dict[str, object]:
+    return {to if key == arm else key: value for key, value in mapping.items()}
+
+
+def mirrored_skill(skill: SkillIR, plane: MirrorPlane, arm: str, to: str) -> SkillIR:
+    """A one-arm skill of ``arm`` as ``to`` performs it: its demo poses mirrored about ``plane``."""
+    return skill.model_copy(
+        update={
+            "arms": tuple(to if a == arm else a for a in skill.arms),
+            "poses": {to if a == arm else a: _mirrored_samples(p, plane) for a, p in skill.poses.items()},
+            "gripper_events": _renamed(skill.gripper_events, arm, to),
+            "grasp_opening_m": _renamed(skill.grasp_opening_m, arm, to),
+            "bound_objects": _renamed(skill.bound_objects, arm, to),
+        }
+    )
+
+
+def _mirrored_node(node: NodeIR, arm: str, to: str) -> NodeIR:
+    name = node.name
+    if node.kind == "sequence" and name == f"{arm} arm":
+        name = f"{to} arm"
+    elif node.kind == "gripper":
+        name = name.replace(f" {arm} gripper", f" {to} gripper")
+    return node.model_copy(
+        update={
+            "name": name,
+            "arms": tuple(to if a == arm else a for a in node.arms),
+            "children": [_mirrored_node(c, arm, to) for c in node.children],
+        }
+    )
+
+
+def mirrored_tree(tree: TreeIR, plane: MirrorPlane, to: str) -> TreeIR:
+    """An ``either`` tree as the other arm ``to`` performs it: the same nodes (and node ids).
+
+    Every skill's demo TCP poses are mirrored about ``plane``, and its arms, gripper events,
+    grasp openings and bound objects, and the nodes' arms and lane names, name ``to``. The
+    result names its arm like a compiled tree (``either`` None): it is not chosen again.
+
+    Raises:
+        ValueError: ``tree`` is no ``either`` tree, or ``to`` is its demo arm.
+    """
+    if tree.either is None or to == tree.either.demo_arm:
+        raise ValueError(f"mirrored_tree: {tree.task} is no `either` tree of another arm than {to}")
+    arm = tree.either.demo_arm
+    return tree.model_copy(
+        update={
+            "skills": [mirrored_skill(s, plane, arm, to) for s in tree.skills],
+            "root": _mirrored_node(tree.root, arm, to),
+            "either": None,
+        }
+    )
+
+
+def mirrored_anchors(anchors: Mapping[str, ObjectAnchor], plane: MirrorPlane) -> dict[str, ObjectAnchor]:
+    """Per skill, the demo anchor as the mirrored demo shows it."""
+    return {skill: plane.anchor(anchor) for skill, anchor in anchors.items()}
+
+
+# --------------------------------------------------------------------------- the choice
+
+
+def first_goals(
+    tree: TreeIR, demo_anchors: Mapping[str, ObjectAnchor], seen: ObjectAnchor, options: RunOptions
+) -> list[tuple[str, Array]]:
+    """The goals (skill, T_world_tcp (4, 4)) of a tree's leading state-conditioned skills for an
+    object seen at ``seen`` (approach, grasp, lift): each skill's demo end pose moved by Eq. 7's
+    change from its demo anchor to ``seen``, with Eq. 9's clearance on a pre-grasp goal when
+    compensation is on (as the Adapt and Compensate leaves will make them)."""
+    goals = []
+    settings = tree.settings
+    tol = settings.geometry_m if options.state_aware else np.inf
+    for skill in tree.skills:
+        if skill.type != "SC":
+            break
+        change = state_change(demo_anchors[skill.name], seen, tol, use_yaw=options.state_aware)
+        for arm in skill.arms:
+            T_goal = adapt_pose(change, skill_pose(skill, arm, -1))
+            if skill.pregrasp and options.collision_compensation:
+                T_goal = compensate(T_goal, settings.compensation_base_m, settings.compensation_z_m)
+            goals.append((skill.name, T_goal))
+    return goals
+
+
+def unreachable_goal(kin: ArmKinematics, q_now: Array, goals: Sequence[tuple[str, Array]]) -> str | None:
+    """The first goal's skill that ``kin`` finds no IK for, chained from ``q_now`` (None: all reached)."""
+    q = q_now
+    for skill, T_goal in goals:
+        try:
+            q = kin.ik(T_goal, q).q_rad
+        except UnreachablePoseError:
+            return skill
+    return None
+
+
+def choose_arm(
+    ctx: RuntimeContext, seen: ObjectAnchor, plane: MirrorPlane
+) -> tuple[ArmChoice, TreeIR, dict[str, ObjectAnchor]]:
+    """Which arm performs an ``either`` tree for an object seen at ``seen``, with its tree and anchors.
+
+    Returns:
+        The choice, the tree of that arm (the compiled one for the demo arm, else the
+        mirrored one) and its demo anchors.
+    """
+    tree = ctx.tree
+    assert tree.either is not None
+    demo_arm = tree.either.demo_arm
+    side = side_arm(plane, seen.position_m, demo_arm)
+    distance_m = plane.signed_distance_m(seen.position_m)
+
+    def variant(arm: str) -> tuple[TreeIR, dict[str, ObjectAnchor]]:
+        if arm == demo_arm:
+            return tree, dict(ctx.demo_anchors)
+        return mirrored_tree(tree, plane, arm), mirrored_anchors(ctx.demo_anchors, plane)
+
+    misses: dict[str, str] = {}
+    for arm in (side, other_arm(side)):
+        arm_tree, anchors = variant(arm)
+        missed = unreachable_goal(
+            ctx.kinematics[arm], ctx.io.arm_q(arm), first_goals(arm_tree, anchors, seen, ctx.options)
+        )
+        if missed is None:
+            reason = (
+                "the arm on its side reaches it"
+                if arm == side
+                else f"the {side} arm cannot reach its {misses[side]} goal"
+            )
+            return ArmChoice(arm, arm != demo_arm, side, distance_m, reason), arm_tree, anchors
+        misses[arm] = missed
+    other = other_arm(side)
+    reason = f"neither arm reaches it ({side}: {misses[side]}, {other}: {misses[other]}); the arm on its side tries"
+    arm_tree, anchors = variant(side)
+    return ArmChoice(side, side != demo_arm, side, distance_m, reason), arm_tree, anchors
+
+
+class ChooseArm(SkillLeaf):
+    """Ground an ``either`` tree's object, pick the arm (see the module) and, for the other arm
+    than the demo's, swap in the mirrored tree.
+
+    Args:
+        name: the node's name.
+        ctx: the episode context (its ``tree``, ``demo_anchors`` and ``arm_choice`` are set here).
+        skill: the tree's first skill (the leaf grounds its object for it).
+        rebuild: builds the stages after the leaf from ``ctx.tree`` (called after a mirror).
+        plane: the arms' mirror plane.
+    """
+
+    failure_class = "perception"
+
+    def __init__(
+        self,
+        name: str,
+        ctx: RuntimeContext,
+        skill: SkillIR,
+        rebuild: Callable[[], None],
+        plane: MirrorPlane,
+    ) -> None:
+        super().__init__(name, ctx, skill)
+        self.rebuild = rebuild
+        self.plane = plane
+
+    def initialise(self) -> None:
+        self._t0 = self._next_s = self.ctx.io.time_s
+
+    def act(self) -> Status:
+        if self.ctx.arm_choice is not None:
+            self.feedback_message = self.ctx.arm_choice.describe()
+            return Status.SUCCESS
+        if self.ctx.io.time_s + 1e-9 < self._next_s:
+            return Status.RUNNING
+        assert self.ctx.tree.either is not None
+        obj = self.ctx.tree.either.object
+        try:
+            seen = self.ctx.perceive(obj)
+        except ObjectLostError as exc:
+            if self.ctx.io.time_s - self._t0 >= LOST_PATIENCE_S:
+                raise
+            self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
+            self.feedback_message = f"looking for {obj} again: {exc}"
+            return Status.RUNNING
+        choice, tree, anchors = choose_arm(self.ctx, seen, self.plane)
+        self.ctx.arm_choice = choice
+        if choice.mirrored:
+            self.ctx.tree, self.ctx.demo_anchors = tree, anchors
+            self.rebuild()
+        self.feedback_message = choice.describe()
+        log.info("%s: %s", self.ctx.tree.task, self.feedback_message)
+        return Status.SUCCESS
