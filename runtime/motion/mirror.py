@@ -12,6 +12,10 @@ arm's TCP pose at the negated joint angles (``fk_left(-q) == mirror(fk_right(q))
 so every demonstrated joint path has a mirror within the same (symmetric) joint limits, with
 the same margins; ``M T M`` alone is ``fk_left(-q1..-q5, pi - q6)``, past joint 6's 175 deg
 limit where the demo's wrist roll stays under 5 deg (reorient's right arm: -23..39 deg).
+P2's homes, though, are each other's ``M T M`` mirrors (joint 6 at 39 and 141 deg), so where the
+demo's wrist roll stays within 5..175 deg (upright's left arm: 10..141 deg) ``M T M`` is the
+exact mirror from the home on, and the half turn would add a half turn of the wrist to the
+first approach; :func:`vlbc.runtime.tree.either.pick_half_turn` chooses per episode.
 
 Object anchors mirror alike: position reflected, yaw as the reflected direction, extents
 (along the world axes) reordered by the reflection.
@@ -87,10 +91,12 @@ class MirrorPlane:
         v = self.direction(np.array([np.cos(yaw_rad), np.sin(yaw_rad), 0.0]))
         return wrap_angle_rad(float(np.arctan2(v[1], v[0])))
 
-    def tcp_pose(self, T_world_tcp: Array) -> Array:
-        """A parallel gripper's TCP pose (4, 4) mirrored for the other arm: ``M T M Rz(pi)``."""
+    def tcp_pose(self, T_world_tcp: Array, half_turn: bool = True) -> Array:
+        """A parallel gripper's TCP pose (4, 4) mirrored for the other arm: ``M T M Rz(pi)``
+        (``M T M`` without the half turn)."""
         M = self.reflection
-        return M @ np.asarray(T_world_tcp, dtype=float) @ M @ HALF_TURN
+        T = M @ np.asarray(T_world_tcp, dtype=float) @ M
+        return T @ HALF_TURN if half_turn else T
 
     def anchor(self, anchor: ObjectAnchor) -> ObjectAnchor:
         """An object's anchor as the mirrored scene shows it: position, yaw and extents reflected."""

@@ -90,21 +90,29 @@ class ArmChoice:
 
     Attributes:
         arm: the arm picked.
-        mirrored: whether it is the other arm than the demo's (its motion is the demo's mirrored).
+        half_turn: None when it is the demo's arm (the demo as recorded); else how the demo was
+            mirrored for it: with the fingers' half turn (True) or without (False).
         side: the arm on whose side of the arms' mirror plane the object was seen.
         distance_m: how far from the plane it was seen (positive: the left arm's side).
-        reason: why this arm, in words ("its side", or why the side's arm was passed over).
+        reason: why this arm, in words (the side's arm reaches it, or why it was passed over).
     """
 
     arm: str
-    mirrored: bool
+    half_turn: bool | None
     side: str
     distance_m: float
     reason: str
 
+    @property
+    def mirrored(self) -> bool:
+        """Whether the arm is the other one than the demo's (it performs the demo mirrored)."""
+        return self.half_turn is not None
+
     def describe(self) -> str:
         """The choice in words, as the trace and the log give it."""
-        how = "the demo mirrored" if self.mirrored else "the demo as recorded"
+        how = "the demo as recorded"
+        if self.half_turn is not None:
+            how = "the demo mirrored" + (", fingers turned half a turn" if self.half_turn else "")
         where = f"{abs(self.distance_m) * 100:.1f} cm on the {self.side} arm's side of the mirror plane"
         return f"{self.arm} arm ({how}): the object lies {where}; {self.reason}"
 

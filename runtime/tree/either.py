@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from py_trees.common import Status
@@ -32,7 +33,7 @@ from vlbc.compiler.geometry import Array, matrix_to_quat, quat_to_matrix
 from vlbc.compiler.spec import ARMS
 from vlbc.compiler.tree_ir import NodeIR, PoseSample, SkillIR, TreeIR
 from vlbc.runtime.motion.adaptation import adapt_pose, compensate, state_change
-from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError
+from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
 from vlbc.runtime.motion.mirror import MirrorPlane
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.perception.errors import ObjectLostError
@@ -58,13 +59,13 @@ def side_arm(plane: MirrorPlane, p_world_m: Array, tie: str) -> str:
 # --------------------------------------------------------------------------- the mirrored tree
 
 
-def _mirrored_samples(samples: Sequence[PoseSample], plane: MirrorPlane) -> list[PoseSample]:
+def _mirrored_samples(samples: Sequence[PoseSample], plane: MirrorPlane, half_turn: bool) -> list[PoseSample]:
     out = []
     for sample in samples:
         T = np.eye(4)
         T[:3, :3] = _quat_matrix(sample.quat_wxyz)
         T[:3, 3] = sample.pos_m
-        T_mirrored = plane.tcp_pose(T)
+        T_mirrored = plane.tcp_pose(T, half_turn)
         out.append(
             PoseSample(
                 t_s=sample.t_s,
@@ -83,12 +84,14 @@ def _renamed(mapping: Mapping[str, object], arm: str, to: str) -> dict[str, obje
     return {to if key == arm else key: value for key, value in mapping.items()}
 
 
-def mirrored_skill(skill: SkillIR, plane: MirrorPlane, arm: str, to: str) -> SkillIR:
-    """A one-arm skill of ``arm`` as ``to`` performs it: its demo poses mirrored about ``plane``."""
+def mirrored_skill(skill: SkillIR, plane: MirrorPlane, arm: str, to: str, half_turn: bool = True) -> SkillIR:
+    """A one-arm skill of ``arm`` as ``to`` performs it: its demo poses mirrored about ``plane``
+    (:meth:`~vlbc.runtime.motion.mirror.MirrorPlane.tcp_pose`, with or without the half turn)."""
+    poses = {to if a == arm else a: _mirrored_samples(p, plane, half_turn) for a, p in skill.poses.items()}
     return skill.model_copy(
         update={
             "arms": tuple(to if a == arm else a for a in skill.arms),
-            "poses": {to if a == arm else a: _mirrored_samples(p, plane) for a, p in skill.poses.items()},
+            "poses": poses,
             "gripper_events": _renamed(skill.gripper_events, arm, to),
             "grasp_opening_m": _renamed(skill.grasp_opening_m, arm, to),
             "bound_objects": _renamed(skill.bound_objects, arm, to),
@@ -111,7 +114,7 @@ def _mirrored_node(node: NodeIR, arm: str, to: str) -> NodeIR:
     )
 
 
-def mirrored_tree(tree: TreeIR, plane: MirrorPlane, to: str) -> TreeIR:
+def mirrored_tree(tree: TreeIR, plane: MirrorPlane, to: str, half_turn: bool = True) -> TreeIR:
     """An ``either`` tree as the other arm ``to`` performs it: the same nodes (and node ids).
 
     Every skill's demo TCP poses are mirrored about ``plane``, and its arms, gripper events,
@@ -126,7 +129,7 @@ def mirrored_tree(tree: TreeIR, plane: MirrorPlane, to: str) -> TreeIR:
     arm = tree.either.demo_arm
     return tree.model_copy(
         update={
-            "skills": [mirrored_skill(s, plane, arm, to) for s in tree.skills],
+            "skills": [mirrored_skill(s, plane, arm, to, half_turn) for s in tree.skills],
             "root": _mirrored_node(tree.root, arm, to),
             "either": None,
         }
@@ -136,6 +139,31 @@ def mirrored_tree(tree: TreeIR, plane: MirrorPlane, to: str) -> TreeIR:
 def mirrored_anchors(anchors: Mapping[str, ObjectAnchor], plane: MirrorPlane) -> dict[str, ObjectAnchor]:
     """Per skill, the demo anchor as the mirrored demo shows it."""
     return {skill: plane.anchor(anchor) for skill, anchor in anchors.items()}
+
+
+def demo_path(tree: TreeIR, arm: str) -> list[Array]:
+    """Every demo TCP pose (4, 4) of a one-arm tree's skills, in order (its segments end to end)."""
+    return [skill_pose(s, arm, i) for s in tree.skills if arm in s.arms for i in range(len(s.poses[arm]))]
+
+
+def pick_half_turn(tree: TreeIR, plane: MirrorPlane, kin: ArmKinematics, q_now: Array) -> bool:
+    """Whether an ``either`` tree is mirrored for ``kin``'s arm with the fingers' half turn.
+
+    Each way, the whole mirrored demo path is solved by the runtime's chained IK
+    (:func:`~vlbc.runtime.motion.kinematics.ik_path`) from the arm's joints ``q_now``; the way
+    that solves it without a joint flip and with the least joint travel is taken (the half turn
+    where neither solves it: it is the exact joint mirror on P2).
+    """
+    assert tree.either is not None
+    poses = demo_path(tree, tree.either.demo_arm)
+    travel: dict[bool, float] = {}
+    for half_turn in (False, True):
+        try:
+            path = ik_path(kin, [plane.tcp_pose(T, half_turn) for T in poses], q_now)  # (N, 6)
+        except UnreachablePoseError:
+            continue
+        travel[half_turn] = float(np.abs(np.diff(np.vstack([q_now, path]), axis=0)).sum())
+    return min(travel, key=travel.__getitem__) if travel else True
 
 
 # --------------------------------------------------------------------------- the choice
@@ -174,44 +202,58 @@ def unreachable_goal(kin: ArmKinematics, q_now: Array, goals: Sequence[tuple[str
     return None
 
 
-def choose_arm(
-    ctx: RuntimeContext, seen: ObjectAnchor, plane: MirrorPlane
-) -> tuple[ArmChoice, TreeIR, dict[str, ObjectAnchor]]:
-    """Which arm performs an ``either`` tree for an object seen at ``seen``, with its tree and anchors.
+@dataclass(frozen=True)
+class ArmVariant:
+    """An ``either`` tree as one arm performs it.
 
-    Returns:
-        The choice, the tree of that arm (the compiled one for the demo arm, else the
-        mirrored one) and its demo anchors.
+    Attributes:
+        arm: the arm.
+        tree: the compiled tree (the demo arm) or its mirror (the other arm).
+        demo_anchors: per skill, the demo anchor (mirrored with the tree).
+        half_turn: how the tree was mirrored (:func:`pick_half_turn`); None: not mirrored.
+    """
+
+    arm: str
+    tree: TreeIR
+    demo_anchors: dict[str, ObjectAnchor]
+    half_turn: bool | None
+
+
+def arm_variant(ctx: RuntimeContext, arm: str, plane: MirrorPlane) -> ArmVariant:
+    """``ctx.tree`` (an ``either`` tree) as ``arm`` performs it."""
+    tree = ctx.tree
+    assert tree.either is not None
+    if arm == tree.either.demo_arm:
+        return ArmVariant(arm, tree, dict(ctx.demo_anchors), None)
+    half_turn = pick_half_turn(tree, plane, ctx.kinematics[arm], ctx.io.arm_q(arm))
+    mirrored = mirrored_tree(tree, plane, arm, half_turn)
+    return ArmVariant(arm, mirrored, mirrored_anchors(ctx.demo_anchors, plane), half_turn)
+
+
+def choose_arm(ctx: RuntimeContext, seen: ObjectAnchor, plane: MirrorPlane) -> tuple[ArmChoice, ArmVariant]:
+    """Which arm performs an ``either`` tree (``ctx.tree``) for an object seen at ``seen``, and how.
+
+    The arm on the object's side of ``plane`` when its leading goals are reachable
+    (:func:`first_goals`, :func:`unreachable_goal`), else the other arm when its are, else the
+    side's arm.
     """
     tree = ctx.tree
     assert tree.either is not None
-    demo_arm = tree.either.demo_arm
-    side = side_arm(plane, seen.position_m, demo_arm)
+    side = side_arm(plane, seen.position_m, tree.either.demo_arm)
     distance_m = plane.signed_distance_m(seen.position_m)
-
-    def variant(arm: str) -> tuple[TreeIR, dict[str, ObjectAnchor]]:
-        if arm == demo_arm:
-            return tree, dict(ctx.demo_anchors)
-        return mirrored_tree(tree, plane, arm), mirrored_anchors(ctx.demo_anchors, plane)
-
     misses: dict[str, str] = {}
     for arm in (side, other_arm(side)):
-        arm_tree, anchors = variant(arm)
-        missed = unreachable_goal(
-            ctx.kinematics[arm], ctx.io.arm_q(arm), first_goals(arm_tree, anchors, seen, ctx.options)
-        )
+        variant = arm_variant(ctx, arm, plane)
+        goals = first_goals(variant.tree, variant.demo_anchors, seen, ctx.options)
+        missed = unreachable_goal(ctx.kinematics[arm], ctx.io.arm_q(arm), goals)
         if missed is None:
-            reason = (
-                "the arm on its side reaches it"
-                if arm == side
-                else f"the {side} arm cannot reach its {misses[side]} goal"
-            )
-            return ArmChoice(arm, arm != demo_arm, side, distance_m, reason), arm_tree, anchors
+            reason = f"the {side} arm cannot reach its {misses[side]} goal" if misses else "it reaches it"
+            return ArmChoice(arm, variant.half_turn, side, distance_m, reason), variant
         misses[arm] = missed
     other = other_arm(side)
-    reason = f"neither arm reaches it ({side}: {misses[side]}, {other}: {misses[other]}); the arm on its side tries"
-    arm_tree, anchors = variant(side)
-    return ArmChoice(side, side != demo_arm, side, distance_m, reason), arm_tree, anchors
+    reason = f"neither arm reaches it ({side}: {misses[side]} goal, {other}: {misses[other]} goal); it tries"
+    variant = arm_variant(ctx, side, plane)
+    return ArmChoice(side, variant.half_turn, side, distance_m, reason), variant
 
 
 class ChooseArm(SkillLeaf):
@@ -259,10 +301,10 @@ class ChooseArm(SkillLeaf):
             self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
             self.feedback_message = f"looking for {obj} again: {exc}"
             return Status.RUNNING
-        choice, tree, anchors = choose_arm(self.ctx, seen, self.plane)
+        choice, variant = choose_arm(self.ctx, seen, self.plane)
         self.ctx.arm_choice = choice
         if choice.mirrored:
-            self.ctx.tree, self.ctx.demo_anchors = tree, anchors
+            self.ctx.tree, self.ctx.demo_anchors = variant.tree, variant.demo_anchors
             self.rebuild()
         self.feedback_message = choice.describe()
         log.info("%s: %s", self.ctx.tree.task, self.feedback_message)

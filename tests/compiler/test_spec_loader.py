@@ -219,7 +219,7 @@ def test_duplicate_skill_name_is_located_at_the_second_declaration(tmp_path: Pat
 @pytest.mark.parametrize(
     ("old", "new", "bad", "choices"),
     [
-        ("arm: both", "arm: bth", "bth", ("left", "right", "both")),
+        ("arm: both", "arm: bth", "bth", ("left", "right", "both", "either")),
         ("type: state_invariant", "type: invariant", "invariant", ("state_invariant", "state_conditioned")),
         (
             "anchor: centroid\n    orientation",

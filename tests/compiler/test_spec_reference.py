@@ -48,7 +48,7 @@ def test_every_model_and_field_is_documented_with_a_description() -> None:
 
 def test_types_spell_out_choices_and_link_nested_models() -> None:
     assert type_text(ObjectKind) == "`rigid` \\| `articulated` \\| `deformable`"
-    assert type_text(Arm).count("`") == 6
+    assert type_text(Arm).count("`") == 8  # left, right, both, either
     assert type_text(TaskSpec.model_fields["skills"].annotation) == "list of [`SkillSpec`](#skillspec)"
     assert type_text(TaskSpec.model_fields["tolerances"].annotation) == "[`Tolerances`](#tolerances)"
 

@@ -14,13 +14,15 @@ from vlbc.compiler.geometry import make_transform, rot_x, rot_y, tilt_rad
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import load_robot
-from vlbc.runtime.evaluation.episode import CAMERA, EpisodeConfig, run_episode
+from vlbc.runtime.evaluation.episode import CAMERA, EpisodeConfig, EpisodeObserver, EpisodeStart, run_episode
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.rest_states import rest_pose
 from vlbc.runtime.sim.tasks import set_upright
 from vlbc.runtime.sim.tasks.registry import make_task
-from vlbc.runtime.sim.tasks.set_upright import UprightTask, stands_upright
+from vlbc.runtime.sim.tasks.set_upright import UprightTask, mirrored_placement, stands_upright
+from vlbc.runtime.tree.context import ArmChoice
+from vlbc.runtime.tree.either import ChooseArm
 
 SPECS = Path(__file__).resolve().parents[3] / "specs"
 TASKS = ("reorient", "upright", "flatting", "flipping")
@@ -133,6 +135,20 @@ def test_ood_placements_draw_only_novel_instances(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", TASKS)
+def test_trials_put_the_object_on_either_arms_side_mirroring_the_jittered_placement(name: str) -> None:
+    task = _task(name)
+    body = task.setup.prop.name
+    demo_y_m = task.setup.prop.demo.xy_m[1]
+    ys = [task.sample_placement(np.random.default_rng(seed), "id")[body].xy_m[1] for seed in range(100, 130)]
+    assert sum(y * demo_y_m > 0 for y in ys) >= 8 and sum(y * demo_y_m < 0 for y in ys) >= 8
+    again = task.sample_placement(np.random.default_rng(100), "id")[body]
+    assert again == task.sample_placement(np.random.default_rng(100), "id")[body]  # seeded
+    mirrored = mirrored_placement(again)
+    assert mirrored.xy_m == (again.xy_m[0], -again.xy_m[1]) and mirrored.yaw_rad == -again.yaw_rad
+    assert mirrored.variant == again.variant
+
+
+@pytest.mark.parametrize("name", TASKS)
 def test_the_start_scene_is_visible_from_the_head_camera_and_judged_a_failure(name: str) -> None:
     task = _task(name)
     placement = task.demo_placement()
@@ -168,6 +184,27 @@ def test_each_spec_compiles_to_approach_grasp_lift_then_the_demonstrated_turn(tr
 
 def test_one_realistic_episode_sets_the_object_upright(tree: TreeIR) -> None:
     result = run_episode(tree, EpisodeConfig(seed=101))
+    assert result.success, result.reason
+
+
+class _ArmWatcher(EpisodeObserver):
+    """Keeps the episode's arm choice (read off the tree's ChooseArm leaf at the end)."""
+
+    def begin(self, start: EpisodeStart) -> None:
+        [self.leaf] = [b for b in start.tree.root.iterate() if isinstance(b, ChooseArm)]
+
+    @property
+    def choice(self) -> ArmChoice | None:
+        return self.leaf.ctx.arm_choice
+
+
+@pytest.mark.parametrize(("seed", "arm"), [(100, "left"), (101, "right")])
+def test_reorient_is_done_by_the_arm_on_the_bottles_side_mirrored_or_as_recorded(seed: int, arm: str) -> None:
+    tree = compile_spec(load_spec(SPECS / "reorient.yaml"))
+    watcher = _ArmWatcher()
+    result = run_episode(tree, EpisodeConfig(seed=seed), observers=[watcher])
+    assert watcher.choice is not None and watcher.choice.arm == arm
+    assert watcher.choice.mirrored == (arm != "right")
     assert result.success, result.reason
 
 

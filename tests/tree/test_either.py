@@ -1,0 +1,168 @@
+"""``arm: either`` at run time: the mirrored tree, and the arm picked on either side of P2's table."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import py_trees
+import pytest
+
+from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.demo import load_demo
+from vlbc.compiler.spec_loader import load_spec
+from vlbc.compiler.tree_ir import TreeIR, node_ids
+from vlbc.robots.description import load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.motion.mirror import MirrorPlane
+from vlbc.runtime.robot.io import RobotIO
+from vlbc.runtime.sim.grounder import SimGrounder
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.robot import MujocoRobot
+from vlbc.runtime.sim.tasks import set_upright
+from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.runtime.tree import either
+from vlbc.runtime.tree.builder import build_tree, node_id_of
+from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors, skill_pose
+
+SPECS = Path(__file__).resolve().parents[2] / "specs"
+P2 = load_robot("p2")
+PLANE = MirrorPlane.between_arms(P2)
+
+
+@pytest.fixture(scope="module")
+def reorient_tree() -> TreeIR:
+    return compile_spec(load_spec(SPECS / "reorient.yaml"))
+
+
+def _context(tree: TreeIR, mirrored: bool) -> Iterator[RuntimeContext]:
+    """An episode context of ``tree`` on its task's demo scene, mirrored to the other side or not
+    (oracle perception)."""
+    task = make_task(tree.task)
+    placement = task.demo_placement()
+    if mirrored:
+        placement = {name: set_upright.mirrored_placement(at) for name, at in placement.items()}
+    sim = Simulation(P2, task.build_scene(placement))
+    sim.step(0.3)
+    py_trees.blackboard.Blackboard.clear()
+    yield RuntimeContext(
+        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, task.labels, "scene"), "scene"),
+        tree=tree,
+        description=P2,
+        kinematics={a: ArmKinematics(P2, a) for a in P2.arms},
+        demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
+        options=RunOptions(),
+    )
+    sim.close()
+
+
+@pytest.fixture()
+def demo_side(reorient_tree: TreeIR) -> Iterator[RuntimeContext]:
+    yield from _context(reorient_tree, mirrored=False)
+
+
+@pytest.fixture()
+def other_side(reorient_tree: TreeIR) -> Iterator[RuntimeContext]:
+    yield from _context(reorient_tree, mirrored=True)
+
+
+# --------------------------------------------------------------------------- the mirrored tree
+
+
+@pytest.mark.parametrize("half_turn", [True, False])
+def test_the_mirrored_tree_moves_the_other_arm_through_the_mirrored_demo(
+    reorient_tree: TreeIR, half_turn: bool
+) -> None:
+    mirrored = either.mirrored_tree(reorient_tree, PLANE, "left", half_turn)
+    assert mirrored.either is None
+    assert {s.arms for s in mirrored.skills} == {("left",)}
+    for skill, twin in zip(reorient_tree.skills, mirrored.skills, strict=True):
+        assert set(twin.poses) == {"left"} and len(twin.poses["left"]) == len(skill.poses["right"])
+        assert set(twin.gripper_events) <= {"left"} and set(twin.bound_objects) == {"left"}
+        for i in (0, -1):
+            expected = PLANE.tcp_pose(skill_pose(skill, "right", i), half_turn)
+            assert np.allclose(skill_pose(twin, "left", i), expected, atol=1e-9)
+        back = either.mirrored_skill(twin, PLANE, "left", "right", half_turn)
+        assert np.allclose(skill_pose(back, "right", -1), skill_pose(skill, "right", -1), atol=1e-9)
+    ids, twin_ids = node_ids(reorient_tree.root), node_ids(mirrored.root)
+    assert list(ids) == list(twin_ids)  # the same nodes, so traces and repairs keep their ids
+    assert all(n.arms in ((), ("left",)) for n in twin_ids.values())
+    assert "left arm" in {n.name for n in twin_ids.values()}
+    assert "close left gripper" in {n.name for n in twin_ids.values()}
+
+
+def test_the_compiled_either_tree_is_its_demo_arms_and_cannot_be_mirrored_onto_it(
+    reorient_tree: TreeIR,
+) -> None:
+    assert reorient_tree.either is not None and reorient_tree.either.demo_arm == "right"
+    assert reorient_tree.either.object == "bottle"
+    with pytest.raises(ValueError, match="no `either` tree"):
+        either.mirrored_tree(reorient_tree, PLANE, "right")
+
+
+def test_the_right_arms_demo_is_mirrored_with_the_half_turn_and_the_left_arms_without(
+    reorient_tree: TreeIR,
+) -> None:
+    left = ArmKinematics(P2, "left")
+    assert either.pick_half_turn(
+        reorient_tree, PLANE, left, left.home_rad
+    )  # M T M would pass joint 6's limit
+    upright = compile_spec(load_spec(SPECS / "upright.yaml"))
+    assert upright.either is not None and upright.either.demo_arm == "left"
+    right = ArmKinematics(P2, "right")
+    assert not either.pick_half_turn(upright, PLANE, right, right.home_rad)  # M T M mirrors the homes too
+
+
+# --------------------------------------------------------------------------- the choice
+
+
+def test_on_the_demos_side_the_demo_arm_performs_the_demo_as_recorded(demo_side: RuntimeContext) -> None:
+    choice, variant = either.choose_arm(demo_side, demo_side.perceive("bottle"), PLANE)
+    assert (choice.arm, choice.side, choice.mirrored) == ("right", "right", False)
+    assert choice.distance_m < -0.1 and variant.tree is demo_side.tree
+    assert "right arm (the demo as recorded)" in choice.describe()
+
+
+def test_on_the_other_side_the_other_arm_performs_the_demo_mirrored(other_side: RuntimeContext) -> None:
+    seen = other_side.perceive("bottle")
+    choice, variant = either.choose_arm(other_side, seen, PLANE)
+    assert (choice.arm, choice.side, choice.half_turn) == ("left", "left", True)
+    assert choice.distance_m > 0.1
+    assert {s.arms for s in variant.tree.skills} == {("left",)}
+    demo_anchor = variant.demo_anchors["approach_bottle"]
+    assert demo_anchor.position_m[1] == pytest.approx(
+        -other_side.demo_anchors["approach_bottle"].position_m[1]
+    )
+    # mirrored scene, mirrored demo: Eq. 7's change is the demo's own, mirrored (nearly none here)
+    assert np.linalg.norm(seen.position_m[:2] - demo_anchor.position_m[:2]) < 0.02
+    assert "left arm (the demo mirrored, fingers turned half a turn)" in choice.describe()
+
+
+def test_an_arm_that_cannot_reach_the_object_passes_it_to_the_other(
+    other_side: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    reachable = either.unreachable_goal
+
+    def left_short(kin: ArmKinematics, q_now: np.ndarray, goals: list[tuple[str, np.ndarray]]) -> str | None:
+        return goals[0][0] if kin.arm == "left" else reachable(kin, q_now, goals)
+
+    monkeypatch.setattr(either, "unreachable_goal", left_short)
+    choice, variant = either.choose_arm(other_side, other_side.perceive("bottle"), PLANE)
+    assert (choice.arm, choice.side, choice.mirrored) == ("right", "left", False)
+    assert choice.reason == "the left arm cannot reach its approach_bottle goal"
+    assert variant.tree is other_side.tree
+
+
+def test_the_choice_leaf_swaps_the_mirrored_stages_into_the_running_tree(other_side: RuntimeContext) -> None:
+    tree = build_tree(other_side)
+    choose = tree.root.children[0]
+    assert isinstance(choose, either.ChooseArm) and node_id_of(choose) == "0.arm"
+    compiled = other_side.tree
+    tree.tick()
+    assert choose.status == py_trees.common.Status.SUCCESS
+    assert other_side.arm_choice is not None and other_side.arm_choice.arm == "left"
+    assert other_side.tree is not compiled and other_side.tree.skills[0].arms == ("left",)
+    stage = tree.root.children[1]
+    assert node_id_of(stage) == "0.0" and stage.name == "left arm"
+    assert choose.feedback_message.startswith("left arm (the demo mirrored")
