@@ -1,6 +1,7 @@
 # Flatting (VLBiMan++ rearrangement, platform P2): a bottle stands upside down on its mouth;
-# the right arm (on the bottle's side) grasps it from the side, lifts it, rolls it over and
-# sets it down on its base. One recorded demo: flatting_demo.npz (record it again with
+# the arm on its side grasps it from the side, lifts it, rolls it over and sets it down on its
+# base. `arm: either`: the demo is the right arm's; on the left side the runtime picks the left
+# arm and mirrors the demo for it. One recorded demo: flatting_demo.npz (record it again with
 # `vlbc demo record flatting --robot p2 -o specs/flatting_demo.npz`).
 version: 1
 task: flatting
@@ -13,7 +14,7 @@ objects:
     kind: rigid
     anchor: centroid        # round seen from above: position only, no orientation estimate
 skills:
-  # Until the right arm holds the bottle, its motions depend on where it stands.
+  # Until the arm holds the bottle, its motions depend on where it stands.
   - {name: approach_bottle, arm: either, type: state_conditioned, object: bottle}
   - {name: grasp_bottle, arm: either, type: state_conditioned, object: bottle}
   - {name: lift_bottle, arm: either, type: state_conditioned, object: bottle}

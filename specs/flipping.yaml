@@ -1,7 +1,9 @@
 # Flipping (VLBiMan++ rearrangement, platform P2): a mug stands upside down on its rim; the
-# right arm (on the mug's side) grasps it from the side (the handle on the far side), lifts
-# it, rolls it over and sets it down, its opening up. One recorded demo: flipping_demo.npz
-# (record it again with `vlbc demo record flipping --robot p2 -o specs/flipping_demo.npz`).
+# arm on its side grasps it from the side (the handle on the far side), lifts it, rolls it over
+# and sets it down, its opening up. `arm: either`: the demo is the right arm's; on the left
+# side the runtime picks the left arm and mirrors the demo for it. One recorded demo:
+# flipping_demo.npz (record it again with
+# `vlbc demo record flipping --robot p2 -o specs/flipping_demo.npz`).
 version: 1
 task: flipping
 description: Set the upside-down mug upright, its opening up.
@@ -13,7 +15,7 @@ objects:
     kind: rigid
     anchor: centroid        # round seen from above: position only, no orientation estimate
 skills:
-  # Until the right arm holds the mug, its motions depend on where it stands.
+  # Until the arm holds the mug, its motions depend on where it stands.
   - {name: approach_mug, arm: either, type: state_conditioned, object: mug}
   # one motion (the fingers brushing the mug slow it, which the keypose detector reads as two)
   - {name: grasp_mug, arm: either, type: state_conditioned, object: mug, segment: {start_s: 3.1, end_s: 4.5}}

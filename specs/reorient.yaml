@@ -1,6 +1,7 @@
-# Reorient (VLBiMan++ rearrangement, platform P2): a capped bottle lies on its side; the right
-# arm (on the bottle's side) grasps it from above, lifts it, turns it upright and sets it down
-# on its base. One recorded demo: reorient_demo.npz (record it again with
+# Reorient (VLBiMan++ rearrangement, platform P2): a capped bottle lies on its side; the arm
+# on its side grasps it from above, lifts it, turns it upright and sets it down on its base.
+# `arm: either`: the demo is the right arm's; on the left side the runtime picks the left arm
+# and mirrors the demo for it. One recorded demo: reorient_demo.npz (record it again with
 # `vlbc demo record reorient --robot p2 -o specs/reorient_demo.npz`).
 version: 1
 task: reorient
@@ -14,7 +15,7 @@ objects:
     anchor: centroid
     orientation: true       # Alg. 1: lying, its footprint is long; the narrow cap end is the front
 skills:
-  # Until the right arm holds the bottle, its motions depend on where and how it lies.
+  # Until the arm holds the bottle, its motions depend on where and how it lies.
   - {name: approach_bottle, arm: either, type: state_conditioned, object: bottle}
   - {name: grasp_bottle, arm: either, type: state_conditioned, object: bottle}
   - {name: lift_bottle, arm: either, type: state_conditioned, object: bottle}

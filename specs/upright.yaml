@@ -1,6 +1,8 @@
 # Upright (VLBiMan++ rearrangement, platform P2): a mug lies on its side, its handle up; the
-# left arm (on the mug's side) grasps the handle from above, lifts the mug, turns it upright
-# and sets it down, its opening up. One recorded demo: upright_demo.npz (record it again with
+# arm on its side grasps the handle from above, lifts the mug, turns it upright and sets it
+# down, its opening up. `arm: either`: the demo is the left arm's; on the right side the
+# runtime picks the right arm and mirrors the demo for it. One recorded demo:
+# upright_demo.npz (record it again with
 # `vlbc demo record upright --robot p2 -o specs/upright_demo.npz`).
 version: 1
 task: upright
@@ -14,7 +16,7 @@ objects:
     anchor: centroid
     orientation: true       # Alg. 1: lying, its footprint is long (its ends alike: the axis, modulo 180 deg)
 skills:
-  # Until the left arm holds the mug, its motions depend on where and how it lies.
+  # Until the arm holds the mug, its motions depend on where and how it lies.
   - {name: approach_mug, arm: either, type: state_conditioned, object: mug}
   - {name: grasp_mug, arm: either, type: state_conditioned, object: mug}
   - {name: lift_mug, arm: either, type: state_conditioned, object: mug}

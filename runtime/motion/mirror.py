@@ -12,10 +12,10 @@ arm's TCP pose at the negated joint angles (``fk_left(-q) == mirror(fk_right(q))
 so every demonstrated joint path has a mirror within the same (symmetric) joint limits, with
 the same margins; ``M T M`` alone is ``fk_left(-q1..-q5, pi - q6)``, past joint 6's 175 deg
 limit where the demo's wrist roll stays under 5 deg (reorient's right arm: -23..39 deg).
-P2's homes, though, are each other's ``M T M`` mirrors (joint 6 at 39 and 141 deg), so where the
-demo's wrist roll stays within 5..175 deg (upright's left arm: 10..141 deg) ``M T M`` is the
-exact mirror from the home on, and the half turn would add a half turn of the wrist to the
-first approach; :func:`vlbc.runtime.tree.either.pick_half_turn` chooses per episode.
+P2's homes, though, are each other's ``M T M`` mirrors (joint 6 at 39 and 141 deg), so with the
+half turn the first approach also turns the wrist by about half a turn;
+:func:`vlbc.runtime.tree.either.pick_half_turn` chooses per episode (the larger least
+joint-limit margin along the mirrored demo: the half turn for all four P2 tasks).
 
 Object anchors mirror alike: position reflected, yaw as the reflected direction, extents
 (along the world axes) reordered by the reflection.

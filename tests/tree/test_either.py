@@ -101,17 +101,13 @@ def test_the_compiled_either_tree_is_its_demo_arms_and_cannot_be_mirrored_onto_i
         either.mirrored_tree(reorient_tree, PLANE, "right")
 
 
-def test_the_right_arms_demo_is_mirrored_with_the_half_turn_and_the_left_arms_without(
-    reorient_tree: TreeIR,
-) -> None:
-    left = ArmKinematics(P2, "left")
-    assert either.pick_half_turn(
-        reorient_tree, PLANE, left, left.home_rad
-    )  # M T M would pass joint 6's limit
-    upright = compile_spec(load_spec(SPECS / "upright.yaml"))
-    assert upright.either is not None and upright.either.demo_arm == "left"
-    right = ArmKinematics(P2, "right")
-    assert not either.pick_half_turn(upright, PLANE, right, right.home_rad)  # M T M mirrors the homes too
+@pytest.mark.parametrize("task", ["reorient", "upright"])
+def test_the_demo_is_mirrored_with_the_fingers_half_turn_keeping_the_demos_joint_margins(task: str) -> None:
+    tree = compile_spec(load_spec(SPECS / f"{task}.yaml"))
+    assert tree.either is not None
+    kin = ArmKinematics(P2, either.other_arm(tree.either.demo_arm))
+    # reorient: M T M would take joint 6 past its limit; upright: within 5 deg of it
+    assert either.pick_half_turn(tree, PLANE, kin, kin.home_rad)
 
 
 # --------------------------------------------------------------------------- the choice

@@ -7,8 +7,10 @@ horizontal, forward and 80 deg inwards (the placement's yaw), the fingers closin
 horizontally; it lifts it, rolls it 180 deg about the approach and sets it down on its base.
 Round seen from above, it has no orientation estimate (the spec says none).
 
-Trials jitter it +-8 cm (and turn it, which a round bottle does not show); OOD trials draw a
-taller (+27 %), a shorter (-27 %) or a wider (+27 % radius) bottle.
+Trials jitter it +-8 cm (and turn it, which a round bottle does not show), then mirror half of
+them across y = 0 to the left arm's side (the spec's ``arm: either``: the left arm does those
+with the demo mirrored); OOD trials draw a taller (+27 %), a shorter (-27 %) or a wider (+27 %
+radius) bottle.
 
 Success: :func:`~vlbc.runtime.sim.tasks.set_upright.stands_upright` (axis within 12 deg of up,
 on its base on the table, at rest, released). Simplifications: those of the family.

@@ -8,8 +8,10 @@ approach along the demo's yaw, so that the handle is on the far side, it lifts i
 the approach and sets it down, its opening up. Round seen from above, it has no orientation
 estimate (the handle only turns about the approach axis with the roll).
 
-Trials jitter it +-8 cm and +-30 deg (the handle up to 30 deg off the approach axis); OOD
-trials draw a mug without a handle, a taller (+26 %) or a shorter (-26 %) one.
+Trials jitter it +-8 cm and +-30 deg (the handle up to 30 deg off the approach axis), then
+mirror half of them across y = 0 to the left arm's side (the spec's ``arm: either``: the left
+arm does those with the demo mirrored); OOD trials draw a mug without a handle, a taller
+(+26 %) or a shorter (-26 %) one.
 
 Success: :func:`~vlbc.runtime.sim.tasks.set_upright.stands_upright` (axis within 12 deg of up,
 on its base on the table, at rest, released). Simplifications: those of the family.

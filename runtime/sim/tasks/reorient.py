@@ -14,8 +14,10 @@ length, the fingers closing across it, lifts it, turns it 90 deg about the finge
 cap up, the approach ending inwards, 30 deg upwards), sets it down and lets go. The spec
 estimates its orientation by Alg. 1: the yaw turns the grasp with the bottle.
 
-Trials jitter it +-8 cm and +-30 deg; OOD trials draw a novel bottle: fat / slim body (+-27 %
-radius), square section, big cap (+30 %), short / tall (-25 % / +25 % height), a thin neck.
+Trials jitter it +-8 cm and +-30 deg, then mirror half of them across y = 0 to the left arm's
+side (the spec's ``arm: either``: the left arm does those with the demo mirrored); OOD trials
+draw a novel bottle: fat / slim body (+-27 % radius), square section, big cap (+30 %), short /
+tall (-25 % / +25 % height), a thin neck.
 
 Success: :func:`~vlbc.runtime.sim.tasks.set_upright.stands_upright` (axis within 12 deg of up,
 on its base on the table, at rest, released). Simplifications: those of the family; the cap

@@ -2,9 +2,14 @@
 
 One round object (a bottle, a mug) rests on the table in a rest state other than upright
 (:mod:`vlbc.runtime.sim.props.rest_states`): lying on its side, or standing upside down. One
-arm, the one on the object's side (declared per task: the right arm for reorient, flatting and
-flipping, the left for upright), grasps it, lifts it, turns it upright about the grasp, sets
-it down and lets go. A task is an :class:`UprightSetup` (the object's
+arm, the one on the object's side, grasps it, lifts it, turns it upright about the grasp, sets
+it down and lets go. The demo is recorded on one side by its arm (declared per task: the right
+arm for reorient, flatting and flipping, the left for upright); trials put the object on either
+side (:meth:`UprightTask.sample_placement`: half of them mirrored across y = 0), and the specs
+declare their skills ``arm: either``, so the runtime picks the arm on the object's side and
+mirrors the demo for the other (:mod:`vlbc.runtime.tree.either`).
+
+A task is an :class:`UprightSetup` (the object's
 :class:`~vlbc.runtime.sim.tasks.declaration.Prop`, its rest state, the arm, the grasp in the
 object's frame, the lift) made a task class by :func:`upright_task`; the four task modules are
 those declarations. The specs adapt the approach, the grasp and the lift to the object (SC) and
@@ -27,8 +32,10 @@ Either way it is then lowered, where it was grasped, until its base is
 :data:`SET_DOWN_CLEARANCE_M` = 2.5 cm above the table, released (it drops that far), and the
 arm backs off horizontally and up.
 
-The placements are P2's: where its arms plan every path of the jittered trials without a
-joint flip (found by planning the runtime's paths offline on a grid of placements), where the
+The placements are P2's (found for the demo's side; the mirrored ones are their mirror images,
+which P2's mirror-symmetric arms reach alike, though the head camera's stereo pair, its right
+camera 12 cm to the right, is not symmetric): where its arms plan every path of the jittered
+trials without a joint flip (found by planning the runtime's paths offline on a grid of placements), where the
 wrist's links stay above the table on low side grasps, and where the arms' upper links, seen
 from the head camera, do not hide the object at the start.
 
@@ -38,7 +45,10 @@ bottle on its base, a mug with its opening up), its base at most :data:`MAX_BASE
 1 cm above the table top (standing on it, not held up), its centre of mass slower than
 :data:`MAX_REST_SPEED_M_S` = 2 cm/s (at rest), and no arm touching it (released).
 
-Simplifications: the object is released 2.5 cm above the table and dropped; a novel object of
+Simplifications: the object is released 2.5 cm above the table and dropped; the interference
+injector (``--interference``) still disturbs the object during the demo arm's approach and
+within the demo side's trial region (its task declaration is one side's), so on the mirrored
+side its strikes are skipped or mistimed; a novel object of
 another height, grasped at its observed middle, is released higher or lower by half the height
 difference (a bottle 25 % shorter drops about 4.5 cm, one 27 % taller about 0.5 cm).
 """

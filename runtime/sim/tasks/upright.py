@@ -11,8 +11,14 @@ spec estimates its orientation by Alg. 1 (the lying mug's footprint is longer th
 demo mug is a tall one, 12 cm; its ends look alike from above, so the front stays undecided and
 the yaw is known modulo 180 deg, which trials' +-30 deg never reach).
 
-Trials jitter it +-8 cm and +-30 deg; OOD trials draw a shorter (-25 %), a taller (+25 %) or a
-wider (+25 % radius) mug.
+Trials jitter it +-8 cm and +-30 deg, then mirror half of them across y = 0 to the right arm's
+side (the spec's ``arm: either``: the right arm does those with the demo mirrored); OOD trials
+draw a shorter (-25 %), a taller (+25 %) or a wider (+25 % radius) mug. On the right side the
+head camera's stereo pair (its right camera 12 cm to the right, behind the right arm's upper
+links) misplaces the lying mug at the start (centroids 5-9 cm inwards and 13-27 cm high, seeds
+100-104), so the right arm's approach goals are unreachable: 0 of 4 mirrored realistic trials
+succeeded (seeds 100-104, ID and OOD); with the oracle's depth it grasps where the left arm
+does.
 
 Success: :func:`~vlbc.runtime.sim.tasks.set_upright.stands_upright` (axis within 12 deg of up,
 on its base on the table, at rest, released). Simplifications: those of the family; the mug
