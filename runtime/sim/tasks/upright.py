@@ -14,11 +14,13 @@ the yaw is known modulo 180 deg, which trials' +-30 deg never reach).
 Trials jitter it +-8 cm and +-30 deg, then mirror half of them across y = 0 to the right arm's
 side (the spec's ``arm: either``: the right arm does those with the demo mirrored); OOD trials
 draw a shorter (-25 %), a taller (+25 %) or a wider (+25 % radius) mug. On the right side the
-head camera's stereo pair (its right camera 12 cm to the right, behind the right arm's upper
-links) misplaces the lying mug at the start (centroids 5-9 cm inwards and 13-27 cm high, seeds
-100-104), so the right arm's approach goals are unreachable: 0 of 4 mirrored realistic trials
-succeeded (seeds 100-104, ID and OOD); with the oracle's depth it grasps where the left arm
-does.
+head camera's stereo depth (its right camera 12 cm to the right of the reference one) misplaces
+the lying mug at the start, its centroid 4-9 cm inwards and 13-27 cm above the table (seeds
+100-104), so the right arm's adapted approach goals are out of its reach: realistic seeds
+100-104, ID and OOD, succeeded 0 of 5 on the right side (4 mirrored, 1 passed to the left arm)
+and 5 of 5 on the left. With the oracle's depth the mirrored right arm does as the left arm
+does on the mirrored-back placements (seed 101 OOD succeeds on both sides; 100 and 104 ID, as
+far out as y = 0.28-0.29 m, fail on both).
 
 Success: :func:`~vlbc.runtime.sim.tasks.set_upright.stands_upright` (axis within 12 deg of up,
 on its base on the table, at rest, released). Simplifications: those of the family; the mug
