@@ -53,6 +53,11 @@ def render_unicode(tree: TreeIR, statuses: Mapping[str, str] | None = None, *, c
     """
     known = statuses or {}
     lines = [f"{tree.task} ({tree.robot}) · {len(tree.skills)} skills · hash {tree.source_hash[:12]}"]
+    if tree.either is not None:
+        lines.append(
+            f"arm: either · drawn for the demo's {tree.either.demo_arm} arm; at run time the arm on"
+            f" {tree.either.object}'s side does it (the other arm mirrors the demo)"
+        )
     lines.append(_label(tree.root, "0", tree, known, color))
     _walk(tree.root, "0", tree, known, color, "", lines)
     return "\n".join(lines)

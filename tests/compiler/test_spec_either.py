@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.display import render_unicode
 from vlbc.compiler.errors import DecompositionError, SpecError
 from vlbc.compiler.fmt import format_spec
 from vlbc.compiler.spec import Arm
@@ -63,6 +64,8 @@ def test_an_either_spec_compiles_to_its_demo_arms_tree_with_the_choice_declared(
     assert (tree.either.demo_arm, tree.either.object) == ("right", "bottle")
     assert {s.arms for s in tree.skills} == {("right",)}
     assert tree.skills[1].gripper_events == {"right": "close"}
+    drawing = render_unicode(tree).splitlines()
+    assert drawing[1].startswith("arm: either · drawn for the demo's right arm")
 
 
 def test_an_either_spec_whose_demo_moves_both_arms_is_a_decomposition_error(tmp_path: Path) -> None:
