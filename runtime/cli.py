@@ -24,11 +24,15 @@ from vlbc.compiler.outputs import check_output_path, write_atomic
 from vlbc.compiler.tree_ir import LAST_TREE, STATE_DIR
 
 if TYPE_CHECKING:
+    from py_trees.behaviour import Behaviour
+
     from vlbc.compiler.tree_ir import TreeIR
     from vlbc.runtime.debug.trace import TraceRecorder
     from vlbc.runtime.debug.video import VideoRecorder
-    from vlbc.runtime.evaluation.episode import EpisodeConfig
-    from vlbc.runtime.tree.context import RunOptions
+    from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult, EpisodeStart, TickReport
+    from vlbc.runtime.perception.grounder import Grounder
+    from vlbc.runtime.robot.protocol import Robot
+    from vlbc.runtime.tree.context import ArmChoice, RunOptions
 
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_INTERRUPTED = 130
@@ -142,7 +146,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     tree = _tree(args.tree)
     check_cell(tree.task, _config(args, args.seed))
     video, trace = _debug_observers(args)
-    observers: list[EpisodeObserver] = [o for o in (trace, video) if o is not None]
+    arms = _ArmChoiceWatcher()
+    observers: list[EpisodeObserver] = [o for o in (trace, video, arms) if o is not None]
     config = _config(args, args.seed)
     on_robot = f" on robot {config.robot}" if config.robot else ""
     print(
@@ -150,6 +155,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         flush=True,
     )
     result = run_episode(tree, config, observers=observers)
+    if arms.choice is not None:
+        print(f"arm: {arms.choice.describe()}")
     for event in result.interference_log:
         offset = [round(v, 3) for v in event.offset_m]
         print(f"interference at {event.time_s:.2f} s: {event.body} moved by {offset} m")
@@ -168,6 +175,38 @@ def _cmd_run(args: argparse.Namespace) -> int:
     verdict = "SUCCESS" if result.success else "FAILURE"
     print(f"{verdict}: {result.reason} [{result.sim_time_s:.1f} s simulated, {result.wall_s:.1f} s wall]")
     return EXIT_OK if result.success else EXIT_TASK_FAILED
+
+
+class _ArmChoiceWatcher:
+    """Keeps the running tree, to read an ``arm: either`` tree's arm choice off it at the end."""
+
+    def __init__(self) -> None:
+        self.root: Behaviour | None = None
+
+    def wrap_grounder(self, grounder: Grounder, tree_ir: TreeIR) -> Grounder:
+        return grounder
+
+    def begin(self, start: EpisodeStart) -> None:
+        self.root = start.tree.root
+
+    def on_sample(self, robot: Robot) -> None:
+        pass
+
+    def after_tick(self, tick: TickReport) -> None:
+        pass
+
+    def finish(self, result: EpisodeResult) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    @property
+    def choice(self) -> ArmChoice | None:
+        """The arm the tree picked (None: it names its arms, or it stopped before choosing)."""
+        from vlbc.runtime.tree.either import arm_choice_of
+
+        return None if self.root is None else arm_choice_of(self.root)
 
 
 def _debug_observers(args: argparse.Namespace) -> tuple[VideoRecorder | None, TraceRecorder | None]:

@@ -27,6 +27,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
 from vlbc.compiler.geometry import Array, matrix_to_quat, quat_to_matrix
@@ -313,3 +314,9 @@ class ChooseArm(SkillLeaf):
         self.feedback_message = choice.describe()
         log.info("%s: %s", self.ctx.tree.task, self.feedback_message)
         return Status.SUCCESS
+
+
+def arm_choice_of(root: Behaviour) -> ArmChoice | None:
+    """The arm choice of the tree under ``root`` (None: no ``either`` tree, or not chosen yet)."""
+    leaf = next((b for b in root.iterate() if isinstance(b, ChooseArm)), None)
+    return None if leaf is None else leaf.ctx.arm_choice

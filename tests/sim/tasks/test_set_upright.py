@@ -22,7 +22,7 @@ from vlbc.runtime.sim.tasks import set_upright
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.sim.tasks.set_upright import UprightTask, mirrored_placement, stands_upright
 from vlbc.runtime.tree.context import ArmChoice
-from vlbc.runtime.tree.either import ChooseArm
+from vlbc.runtime.tree.either import arm_choice_of
 
 SPECS = Path(__file__).resolve().parents[3] / "specs"
 TASKS = ("reorient", "upright", "flatting", "flipping")
@@ -188,14 +188,14 @@ def test_one_realistic_episode_sets_the_object_upright(tree: TreeIR) -> None:
 
 
 class _ArmWatcher(EpisodeObserver):
-    """Keeps the episode's arm choice (read off the tree's ChooseArm leaf at the end)."""
+    """Keeps the running tree, to read its arm choice at the end."""
 
     def begin(self, start: EpisodeStart) -> None:
-        [self.leaf] = [b for b in start.tree.root.iterate() if isinstance(b, ChooseArm)]
+        self.root = start.tree.root
 
     @property
     def choice(self) -> ArmChoice | None:
-        return self.leaf.ctx.arm_choice
+        return arm_choice_of(self.root)
 
 
 @pytest.mark.parametrize(("seed", "arm"), [(100, "left"), (101, "right")])
