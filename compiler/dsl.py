@@ -50,7 +50,7 @@ DSL_SUFFIX: Final = ".vlb"
 
 _KIND_WORDS: Final = ("rigid", "articulated", "deformable")
 _ANCHOR_WORDS: Final = ("centroid", "contact_point")
-_ARM_WORDS: Final = ("left", "right", "both")
+_ARM_WORDS: Final = ("left", "right", "both", "either")
 _TYPE_WORDS: Final = {"SI": "state_invariant", "SC": "state_conditioned"}
 _PACE_WORDS: Final = ("optimal", "demonstrated")
 _TOLERANCE_KEYS: Final = ("reobserve_m", "geometry_m")

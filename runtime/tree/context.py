@@ -93,6 +93,39 @@ class Repair:
     cause: str = "moved"
 
 
+@dataclass(frozen=True)
+class ArmChoice:
+    """The arm an ``arm: either`` tree runs on this episode, and why (:mod:`vlbc.runtime.tree.either`).
+
+    Attributes:
+        arm: the arm picked.
+        half_turn: None when it is the demo's arm (the demo as recorded); else how the demo was
+            mirrored for it: with the fingers' half turn (True) or without (False).
+        side: the arm on whose side of the arms' mirror plane the object was seen.
+        distance_m: how far from the plane it was seen (positive: the left arm's side).
+        reason: why this arm, in words (the side's arm reaches it, or why it was passed over).
+    """
+
+    arm: str
+    half_turn: bool | None
+    side: str
+    distance_m: float
+    reason: str
+
+    @property
+    def mirrored(self) -> bool:
+        """Whether the arm is the other one than the demo's (it performs the demo mirrored)."""
+        return self.half_turn is not None
+
+    def describe(self) -> str:
+        """The choice in words, as the trace and the log give it."""
+        how = "the demo as recorded"
+        if self.half_turn is not None:
+            how = "the demo mirrored" + (", fingers turned half a turn" if self.half_turn else "")
+        where = f"{abs(self.distance_m) * 100:.1f} cm on the {self.side} arm's side of the mirror plane"
+        return f"{self.arm} arm ({how}): the object lies {where}; {self.reason}"
+
+
 FAILURE_CLASSES = ("perception", "planning/IK", "execution/grasp", "dual-arm coordination", "recovery")
 """Why an episode failed (the rows of the failure table of ``vlbc eval``)."""
 
@@ -124,6 +157,7 @@ class RuntimeContext:
     footprint_from: Mapping[str, str] = field(default_factory=dict)  # per object, see demo_footprint_modes
     repairs: list[Repair] = field(default_factory=list)
     failures: list[LeafFailure] = field(default_factory=list)
+    arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
 
     def perceive(self, object_name: str) -> ObjectAnchor:
         """Observe, ground the object by its prompt and extract its anchor (its footprint made as

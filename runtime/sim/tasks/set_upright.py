@@ -2,9 +2,14 @@
 
 One round object (a bottle, a mug) rests on the table in a rest state other than upright
 (:mod:`vlbc.runtime.sim.props.rest_states`): lying on its side, or standing upside down. One
-arm, the one on the object's side (declared per task: the right arm for reorient, flatting and
-flipping, the left for upright), grasps it, lifts it, turns it upright about the grasp, sets
-it down and lets go. A task is an :class:`UprightSetup` (the object's
+arm, the one on the object's side, grasps it, lifts it, turns it upright about the grasp, sets
+it down and lets go. The demo is recorded on one side by its arm (declared per task: the right
+arm for reorient, flatting and flipping, the left for upright); trials put the object on either
+side (:meth:`UprightTask.sample_placement`: half of them mirrored across y = 0), and the specs
+declare their skills ``arm: either``, so the runtime picks the arm on the object's side and
+mirrors the demo for the other (:mod:`vlbc.runtime.tree.either`).
+
+A task is an :class:`UprightSetup` (the object's
 :class:`~vlbc.runtime.sim.tasks.declaration.Prop`, its rest state, the arm, the grasp in the
 object's frame, the lift) made a task class by :func:`upright_task`; the four task modules are
 those declarations. The specs adapt the approach, the grasp and the lift to the object (SC) and
@@ -27,8 +32,10 @@ Either way it is then lowered, where it was grasped, until its base is
 :data:`SET_DOWN_CLEARANCE_M` = 2.5 cm above the table, released (it drops that far), and the
 arm backs off horizontally and up.
 
-The placements are P2's: where its arms plan every path of the jittered trials without a
-joint flip (found by planning the runtime's paths offline on a grid of placements), where the
+The placements are P2's (found for the demo's side; the mirrored ones are their mirror images,
+which P2's mirror-symmetric arms reach alike, though the head camera's stereo pair, its right
+camera 12 cm to the right, is not symmetric): where its arms plan every path of the jittered
+trials without a joint flip (found by planning the runtime's paths offline on a grid of placements), where the
 wrist's links stay above the table on low side grasps, and where the arms' upper links, seen
 from the head camera, do not hide the object at the start.
 
@@ -38,7 +45,10 @@ bottle on its base, a mug with its opening up), its base at most :data:`MAX_BASE
 1 cm above the table top (standing on it, not held up), its centre of mass slower than
 :data:`MAX_REST_SPEED_M_S` = 2 cm/s (at rest), and no arm touching it (released).
 
-Simplifications: the object is released 2.5 cm above the table and dropped; a novel object of
+Simplifications: the object is released 2.5 cm above the table and dropped; the interference
+injector (``--interference``) still disturbs the object during the demo arm's approach and
+within the demo side's trial region (its task declaration is one side's), so on the mirrored
+side its strikes are skipped or mistimed; a novel object of
 another height, grasped at its observed middle, is released higher or lower by half the height
 difference (a bottle 25 % shorter drops about 4.5 cm, one 27 % taller about 0.5 cm).
 """
@@ -46,7 +56,7 @@ difference (a bottle 25 % shorter drops about 4.5 cm, one 27 % taller about 0.5 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -55,7 +65,7 @@ from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.rest_states import RestState, RoundShape, base_point_m
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import Outcome, Placement
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep
 from vlbc.runtime.sim.tasks.predicates import arms_touching
@@ -74,6 +84,7 @@ LYING_YAW_RAD = float(np.deg2rad(75.0))  # a lying object's top points this far 
 INWARD_YAW_RAD = float(np.deg2rad(80.0))  # an upside-down object's side grasp approaches this far inwards
 SETTLE_S = 1.0
 TIME_LIMIT_S = 50.0
+MIRRORED_SHARE = 0.5  # of the trials, the object lies mirrored, on the other arm's side than the demo's
 
 GraspInObject = Callable[[Any], Array]
 """The grasp of an instance: the TCP pose (4, 4) in the object's centre frame (origin at the
@@ -254,10 +265,25 @@ def upright_demo_script(setup: UprightSetup, poses: Mapping[str, Array]) -> Sequ
 # --------------------------------------------------------------------------- the task family
 
 
+def mirrored_placement(at: ObjectPlacement) -> ObjectPlacement:
+    """A placement mirrored across the table's centre line y = 0 (P2's arms' mirror plane):
+    ``(x, -y)``, its yaw reflected (``-yaw``); the same instance."""
+    return replace(at, xy_m=(at.xy_m[0], -at.xy_m[1]), yaw_rad=-at.yaw_rad)
+
+
 class UprightTask(DeclaredTask):
     """A task of the family: one object set upright (see the module's docstring)."""
 
     setup: UprightSetup
+
+    def sample_placement(self, rng: np.random.Generator, setting: str) -> Placement:
+        """The object jittered around its demo spot (and, OOD, a novel instance) as for every
+        declared task, then on either arm's side: mirrored across y = 0 with probability 1/2
+        (a further draw), so that the specs' ``arm: either`` picks either arm."""
+        placement = super().sample_placement(rng, setting)
+        if rng.uniform() < MIRRORED_SHARE:
+            return {name: mirrored_placement(at) for name, at in placement.items()}
+        return placement
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         """:func:`stands_upright` on the object's true pose, speed and contacts."""
