@@ -39,7 +39,14 @@ from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks.base import Placement, Task
 from vlbc.runtime.sim.tasks.registry import make_task, task_names
 from vlbc.runtime.tree.builder import build_tree
-from vlbc.runtime.tree.context import Repair, RunOptions, RuntimeContext, demo_anchors, demo_footprint_modes
+from vlbc.runtime.tree.context import (
+    ArmChoice,
+    Repair,
+    RunOptions,
+    RuntimeContext,
+    demo_anchors,
+    demo_footprint_modes,
+)
 from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
 from vlbc.runtime.tree.replay import ReplayDemo
 
@@ -94,6 +101,7 @@ class EpisodeResult:
     strikes_skipped: tuple[InterferenceEvent, ...] = ()
     metrics: Mapping[str, float] = field(default_factory=dict)
     fault_log: tuple[FaultEvent, ...] = ()
+    arm_choice: ArmChoice | None = None
 
     @property
     def strikes(self) -> int:
@@ -117,6 +125,7 @@ class EpisodeResult:
             "interference_log": [asdict(e) for e in self.interference_log],
             "strikes_skipped": [asdict(e) for e in self.strikes_skipped],
             "faults": [asdict(e) for e in self.fault_log],
+            **({"arm_choice": asdict(self.arm_choice)} if self.arm_choice is not None else {}),
             "mask_errors": dict(self.mask_errors),
             "metrics": {name: float(value) for name, value in self.metrics.items()},
         }
@@ -245,7 +254,7 @@ def _setup(
         tree = py_trees.trees.BehaviourTree(ReplayDemo(ctx, demo))
     else:
         tree = build_tree(ctx)
-    injector = _injector(task, config, rng) if config.interference > 0 else None
+    injector = _injector(task, config, placement, rng) if config.interference > 0 else None
     fault = (
         _fault(task, config, description, rng) if config.fault else None
     )  # drawn last: no fault, same seeds
@@ -283,16 +292,15 @@ def check_arms(tree_ir: TreeIR, description: RobotDescription) -> None:
             )
 
 
-def _injector(task: Task, config: EpisodeConfig, rng: np.random.Generator) -> Injector:
-    """The interference of ``config`` for ``task``; its generator is the episode's next draw."""
+def _injector(task: Task, config: EpisodeConfig, placement: Placement, rng: np.random.Generator) -> Injector:
+    """The interference of ``config`` for ``task``'s trial at ``placement``; its generator is the
+    episode's next draw."""
     if not task.interference:
         capable = [name for name in task_names() if make_task(name).interference]
         raise NoInterferenceError(task.name, capable)
-    centres = task.trial_centres()
-    workspaces = {s.body: Workspace.around(centres[s.body], task.jitter_m) for s in task.interference}
-    return Injector(
-        task.interference, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces
-    )
+    specs, centres = task.interference_at(placement)
+    workspaces = {s.body: Workspace.around(centres[s.body], task.jitter_m) for s in specs}
+    return Injector(specs, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces)
 
 
 def _fault(
@@ -398,6 +406,7 @@ def _result(
         interference_log=tuple(ep.injector.events) if ep.injector else (),
         strikes_skipped=tuple(ep.injector.skipped) if ep.injector else (),
         fault_log=tuple(ep.fault.events) if ep.fault else (),
+        arm_choice=ep.ctx.arm_choice,
         mask_errors={k: v for k, v in sorted(ep.grounder.events.items()) if k != "boundary"},
     )
 

@@ -142,6 +142,12 @@ class Task(ABC):
         """Where trial placements are drawn around (the demo placement unless a task says otherwise)."""
         return self.demo_placement()
 
+    def interference_at(self, placement: Placement) -> tuple[tuple[InterferenceSpec, ...], Placement]:
+        """How each object of this trial's placement may be disturbed, and the centres of the
+        regions its strikes land in (:attr:`interference` and :meth:`trial_centres` unless a task
+        puts trials elsewhere, e.g. mirrored onto the other arm's side)."""
+        return self.interference, self.trial_centres()
+
 
 def jitter_placement(
     rng: np.random.Generator, base: ObjectPlacement, radius_m: float, yaw_range_rad: float

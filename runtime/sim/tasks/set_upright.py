@@ -47,8 +47,8 @@ bottle on its base, a mug with its opening up), its base at most :data:`MAX_BASE
 
 Simplifications: the object is released 2.5 cm above the table and dropped; the interference
 injector (``--interference``) still disturbs the object during the demo arm's approach and
-within the demo side's trial region (its task declaration is one side's), so on the mirrored
-side its strikes are skipped or mistimed; a novel object of
+within the trial region of the side the object lies on, on the approach of that side's arm
+(:meth:`UprightTask.interference_at`); a novel object of
 another height, grasped at its observed middle, is released higher or lower by half the height
 difference (a bottle 25 % shorter drops about 4.5 cm, one 27 % taller about 0.5 cm).
 """
@@ -65,7 +65,7 @@ from vlbc.compiler.geometry import Array, invert_transform, make_transform, tilt
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.rest_states import RestState, RoundShape, base_point_m
 from vlbc.runtime.sim.tasks import demo_steps as steps
-from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import UP, DemoStep
 from vlbc.runtime.sim.tasks.predicates import arms_touching
@@ -284,6 +284,17 @@ class UprightTask(DeclaredTask):
         if rng.uniform() < MIRRORED_SHARE:
             return {name: mirrored_placement(at) for name, at in placement.items()}
         return placement
+
+    def interference_at(self, placement: Placement) -> tuple[tuple[InterferenceSpec, ...], Placement]:
+        """A mirrored trial's strikes land in the mirrored trial region and fire on the other
+        arm's approach (the arm on the object's side)."""
+        name = self.setup.prop.name
+        specs, centres = self.interference, self.trial_centres()
+        if np.sign(placement[name].xy_m[1]) == np.sign(centres[name].xy_m[1]):
+            return specs, centres
+        other = {"left": "right", "right": "left"}
+        mirrored_specs = tuple(replace(spec, arm=other[spec.arm]) for spec in specs)
+        return mirrored_specs, {n: mirrored_placement(at) for n, at in centres.items()}
 
     def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
         """:func:`stands_upright` on the object's true pose, speed and contacts."""

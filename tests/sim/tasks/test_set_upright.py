@@ -205,6 +205,8 @@ def test_reorient_is_done_by_the_arm_on_the_bottles_side_mirrored_or_as_recorded
     result = run_episode(tree, EpisodeConfig(seed=seed), observers=[watcher])
     assert watcher.choice is not None and watcher.choice.arm == arm
     assert watcher.choice.mirrored == (arm != "right")
+    assert result.arm_choice == watcher.choice
+    assert result.summary()["arm_choice"]["arm"] == arm  # the eval JSON records it
     assert result.success, result.reason
 
 
@@ -231,3 +233,18 @@ def test_replaying_the_demo_on_the_farthest_placement_fails(tree: TreeIR) -> Non
     seed = _farthest_seed(tree.task, range(100, 106))
     result = run_episode(tree, EpisodeConfig(seed=seed, method="replay", perception="oracle"))
     assert not result.success, seed
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_a_mirrored_trials_strikes_land_on_its_side_on_that_sides_arms_approach(name: str) -> None:
+    task = _task(name)
+    body = task.setup.prop.name
+    as_demo = task.demo_placement()
+    mirrored = {n: mirrored_placement(at) for n, at in as_demo.items()}
+
+    specs, centres = task.interference_at(mirrored)
+    same_specs, same_centres = task.interference_at(as_demo)
+
+    assert same_specs == task.interference and same_centres == task.trial_centres()
+    assert centres[body].xy_m[1] == pytest.approx(-task.trial_centres()[body].xy_m[1])
+    assert {s.arm for s in specs} == {"left", "right"} - {s.arm for s in task.interference}
