@@ -363,11 +363,11 @@ def _play(ep: _Episode, wall0: float) -> EpisodeResult:
 
 
 def _diverged(ep: _Episode, exc: SimulationUnstableError, wall0: float) -> EpisodeResult:
-    """The result of an episode whose physics diverged: failed, in execution, nothing judged."""
+    """An episode whose physics diverged: failed as ``simulation/instability``, nothing judged."""
     failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
     reason = str(exc) if failure is None else f"{failure}; {exc}"
     status = ep.tree.root.status.name
-    return _result(ep, False, reason, "execution/grasp", status, str(exc), exc.time_s, wall0)
+    return _result(ep, False, reason, "simulation/instability", status, str(exc), exc.time_s, wall0)
 
 
 def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:

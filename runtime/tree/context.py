@@ -126,8 +126,17 @@ class ArmChoice:
         return f"{self.arm} arm ({how}): the object lies {where}; {self.reason}"
 
 
-FAILURE_CLASSES = ("perception", "planning/IK", "execution/grasp", "dual-arm coordination", "recovery")
-"""Why an episode failed (the rows of the failure table of ``vlbc eval``)."""
+FAILURE_CLASSES = (
+    "perception",
+    "planning/IK",
+    "execution/grasp",
+    "dual-arm coordination",
+    "recovery",
+    "simulation/instability",
+)
+"""Why an episode failed (the rows of the failure table of ``vlbc eval``); ``simulation/instability``:
+MuJoCo reset a NaN or huge state (``data.warning``), so the episode ends without a verdict on the
+task."""
 
 
 @dataclass(frozen=True)

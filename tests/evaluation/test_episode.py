@@ -181,5 +181,5 @@ def test_an_episode_whose_physics_diverges_ends_as_a_named_failure(
     monkeypatch.setattr(Simulation, "step", diverge_at_2_s)
     result = run_episode(pouring_tree, EpisodeConfig(perception="oracle", seed=100))
     assert not result.success
-    assert result.failure_class == "execution/grasp"
+    assert result.failure_class == "simulation/instability"
     assert "became unstable" in result.reason and result.sim_time_s == pytest.approx(2.0, abs=0.05)

@@ -57,8 +57,8 @@ def test_success_table_has_a_row_per_task_a_column_per_setting_and_the_average()
 
 def test_failure_table_counts_failed_episodes_by_class() -> None:
     lines = report.failure_table(RECORDS).splitlines()
-    assert lines[2] == "| pouring | 1 | 0 | 0 | 0 | 0 | 1 |"
-    assert lines[3] == "| handover | 0 | 3 | 3 | 0 | 0 | 6 |"
+    assert lines[2] == "| pouring | 1 | 0 | 0 | 0 | 0 | 0 | 1 |"
+    assert lines[3] == "| handover | 0 | 3 | 3 | 0 | 0 | 0 | 6 |"
 
 
 def test_csv_has_one_row_per_episode() -> None:
