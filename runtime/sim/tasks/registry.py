@@ -62,6 +62,8 @@ TASK_MODULES = (
     "upright",
     "flatting",
     "flipping",
+    "place_bottle_mug",
+    "place_fork_spoon",
 )
 
 PLUGIN_ENV_VAR = "VLBC_TASKS"
