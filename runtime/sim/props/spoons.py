@@ -15,7 +15,7 @@ HEAD_OVERLAP_M = 0.005
 SPOON_RGBA = (0.9, 0.75, 0.2, 1.0)
 FORK_RGBA = (0.55, 0.6, 0.7, 1.0)
 FORK_TINES = 4
-FORK_PALM_FRACTION = 0.4  # the palm's share of a fork head's length (the tines have the rest)
+FORK_PALM_FRACTION = 0.5  # the palm's share of a fork head's length (the tines have the rest)
 
 
 @dataclass(frozen=True)
@@ -155,24 +155,24 @@ def footprint_centre_x(shape: SpoonShape, resolution_m: float = 0.0005) -> float
 
 
 FORKS: Variants[SpoonShape] = Variants(
-    SpoonShape("fork", 0.055, 0.028, 0.008, 0.15, 0.016, 0.02),
+    SpoonShape("fork", 0.055, 0.034, 0.008, 0.15, 0.016, 0.02),
     long_handle=Novel(
-        SpoonShape("fork", 0.055, 0.028, 0.008, 0.20, 0.016, 0.02, handle_mass_kg=0.053),
+        SpoonShape("fork", 0.055, 0.034, 0.008, 0.20, 0.016, 0.02, handle_mass_kg=0.053),
         "handle_length_m",
         "+33 % handle length",
     ),
     short_handle=Novel(
-        SpoonShape("fork", 0.055, 0.028, 0.008, 0.11, 0.016, 0.02, handle_mass_kg=0.03),
+        SpoonShape("fork", 0.055, 0.034, 0.008, 0.11, 0.016, 0.02, handle_mass_kg=0.03),
         "handle_length_m",
         "-27 % handle length",
     ),
     wide_head=Novel(
-        SpoonShape("fork", 0.055, 0.038, 0.008, 0.15, 0.016, 0.02),
+        SpoonShape("fork", 0.055, 0.046, 0.008, 0.15, 0.016, 0.02),
         "head_width_m",
-        "+36 % head width",
+        "+35 % head width",
     ),
     thick_handle=Novel(
-        SpoonShape("fork", 0.055, 0.028, 0.008, 0.15, 0.024, 0.024, handle_mass_kg=0.06),
+        SpoonShape("fork", 0.055, 0.034, 0.008, 0.15, 0.024, 0.024, handle_mass_kg=0.06),
         "handle_width_m",
         "+50 % handle width",
     ),

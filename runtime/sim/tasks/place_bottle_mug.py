@@ -52,7 +52,7 @@ from vlbc.runtime.sim.props.variants import Novel, Variants
 from vlbc.runtime.sim.tasks import flatting
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Placement
 from vlbc.runtime.sim.tasks.declaration import Prop
-from vlbc.runtime.sim.tasks.place_pair import PairSetup, Role, pair_task, yaw_error_deg
+from vlbc.runtime.sim.tasks.place_pair import FootprintOf, PairSetup, Role, pair_task, yaw_error_deg
 
 INWARD_YAW_RAD = float(np.deg2rad(80.0))  # the right arm's approach, inwards of forward (flatting's)
 MUG_YAW_RAD = -INWARD_YAW_RAD  # the mug's handle: 80 deg to the right of forward
@@ -131,6 +131,16 @@ def base_point(T_world_object: Array, shape: Any) -> Array:
     return point
 
 
+def round_footprint(reach_m: float) -> FootprintOf:
+    """An upright container's footprint: a disc about its axis, ``reach_m`` wider than its radius."""
+
+    def footprint(T_world_object: Array, shape: Any) -> tuple[Array, Array, float]:
+        centre = T_world_object[:2, 3].copy()
+        return centre, centre, float(shape.radius_m) + reach_m
+
+    return footprint
+
+
 def handle_checks(
     T_right: Array, T_left: Array, placement: Placement
 ) -> tuple[dict[str, bool], dict[str, float]]:
@@ -152,7 +162,7 @@ SETUP = PairSetup(
         "right",
         bottle_grasp,
         base_point,
-        lambda s: s.radius_m,
+        round_footprint(0.0),
         (0.0, -GOAL_OFFSET_M),
         0.0,
         MAX_TILT_DEG,
@@ -162,7 +172,7 @@ SETUP = PairSetup(
         "left",
         mug_grasp,
         base_point,
-        lambda s: s.radius_m + HANDLE_REACH_M,
+        round_footprint(HANDLE_REACH_M),
         (0.0, GOAL_OFFSET_M),
         MUG_YAW_RAD,
         MAX_TILT_DEG,

@@ -67,7 +67,6 @@ SET_DOWN_CLEARANCE_M = 0.01  # the object's bottom stops this far above the mat 
 START_CLEARANCE_M = 0.03  # trial objects start at least this far outside the mat's outline
 PREGRASP_M = 0.10
 RETREAT_UP_M = 0.08
-RETREAT_BACK_M = 0.06
 SETTLE_S = 1.0
 TIME_LIMIT_S = 70.0
 
@@ -76,6 +75,16 @@ GraspOf = Callable[[Array, Any], Array]
 
 PointOf = Callable[[Array, Any], Array]
 """An object's reference point (3,) in the world (a base's middle, a footprint's centre) for its pose."""
+
+FootprintOf = Callable[[Array, Any], tuple[Array, Array, float]]
+"""An object's footprint for its pose (4, 4) and instance: a segment's ends (2,) and a radius about it."""
+
+
+def segment_distance_m(point: Array, a: Array, b: Array) -> float:
+    """The distance from ``point`` (2,) to the segment from ``a`` to ``b`` (2,)."""
+    ab = b - a
+    t = float(np.clip(np.dot(point - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(point - (a + t * ab)))
 
 
 @dataclass(frozen=True)
@@ -87,8 +96,8 @@ class Role:
         arm: the arm that places it.
         grasp: the teacher's grasp for its true pose and instance.
         point: its reference point (judged on the mat, measured for the spacing).
-        size_m: the radius of a disc about :attr:`point` that holds its footprint (for the
-            start clearance), for an instance.
+        footprint: its footprint seen from above, for its pose and instance, as a segment (its
+            two ends (2,)) and a radius about it (for the start clearance).
         goal_xy_m: where its reference point goes, from the mat's centre (m, world axes).
         goal_yaw_rad: its body's yaw once placed (world).
         max_tilt_deg: how far its z axis may lean from vertical once placed.
@@ -98,7 +107,7 @@ class Role:
     arm: str
     grasp: GraspOf
     point: PointOf
-    size_m: Callable[[Any], float]
+    footprint: FootprintOf
     goal_xy_m: tuple[float, float]
     goal_yaw_rad: float
     max_tilt_deg: float
@@ -120,6 +129,8 @@ class PairSetup:
         yaw_checks: the task's checks of the objects' directions.
         lift_m: how far each grasped object is lifted before it is carried.
         sequential: the left arm carries only after the right one withdrew.
+        retreat_back_m: how far each hand backs off horizontally (against its approach) as it
+            withdraws :data:`RETREAT_UP_M` upwards.
     """
 
     name: str
@@ -130,6 +141,7 @@ class PairSetup:
     yaw_checks: YawChecks
     lift_m: float = 0.08
     sequential: bool = False
+    retreat_back_m: float = 0.06
 
     @property
     def roles(self) -> tuple[Role, Role]:
@@ -247,11 +259,14 @@ def yaw_error_deg(T_world: Array, yaw_rad: float) -> float:
 # --------------------------------------------------------------------------- the teacher
 
 
-def goal_pose(role: Role, T_world_mat: Array, mat: MatShape, clearance_m: float) -> Array:
-    """The object's pose (4, 4) above its goal on ``mat``: its body origin (its bottom) ``clearance_m`` up."""
-    xy = T_world_mat[:2, 3] + np.asarray(role.goal_xy_m)
+def goal_pose(role: Role, shape: Any, T_world_mat: Array, mat: MatShape, clearance_m: float) -> Array:
+    """The object's pose (4, 4) above its goal on ``mat``: its reference point over the goal, its
+    body origin (its bottom) ``clearance_m`` above the mat, its yaw the goal's."""
     z = float(T_world_mat[2, 3]) + mat.thickness_m + clearance_m
-    return make_transform(np.array([*xy, z]), rot_z(role.goal_yaw_rad))
+    T = make_transform(np.array([0.0, 0.0, z]), rot_z(role.goal_yaw_rad))
+    goal_xy = T_world_mat[:2, 3] + np.asarray(role.goal_xy_m)
+    T[:2, 3] = goal_xy - role.point(T, shape)[:2]  # the point's offset from the body origin, removed
+    return T
 
 
 def carried_tcp(T_world_object: Array, T_world_tcp: Array, T_world_object_goal: Array) -> Array:
@@ -262,16 +277,15 @@ def carried_tcp(T_world_object: Array, T_world_tcp: Array, T_world_object_goal: 
 def arm_plan(setup: PairSetup, role: Role, poses: Mapping[str, Array]) -> dict[str, Array]:
     """One arm's teacher poses (4, 4): pregrasp, grasp, lifted, set_down, retreat."""
     T_object = poses[role.prop.name]
-    T_grasp = role.grasp(T_object, role.prop.variants.demo)
+    shape = role.prop.variants.demo  # the teacher works in the demo scene, with the demo's mat
+    T_grasp = role.grasp(T_object, shape)
     R = T_grasp[:3, :3]
-    T_goal = goal_pose(
-        role, poses[setup.mat.name], setup.mat.variants.demo, SET_DOWN_CLEARANCE_M
-    )  # the demo's mat
+    T_goal = goal_pose(role, shape, poses[setup.mat.name], setup.mat.variants.demo, SET_DOWN_CLEARANCE_M)
     set_down = carried_tcp(T_object, T_grasp, T_goal)
     back = set_down[:3, 2] * np.array([1.0, 1.0, 0.0])
     norm = float(np.linalg.norm(back))
     back_dir = back / norm if norm > 1e-6 else np.zeros(3)
-    retreat_pos = set_down[:3, 3] - RETREAT_BACK_M * back_dir + RETREAT_UP_M * UP
+    retreat_pos = set_down[:3, 3] - setup.retreat_back_m * back_dir + RETREAT_UP_M * UP
     return {
         "pregrasp": steps.backed_off(T_grasp[:3, 3], R, PREGRASP_M),
         "grasp": T_grasp,
@@ -332,14 +346,11 @@ class PairTask(DeclaredTask):
         T_mat = make_transform(np.array([*at.xy_m, 0.0]), rot_z(at.yaw_rad))
         outer_m = mat.radius_m * (1.0 if mat.sides == 0 else np.sqrt(2.0))
         for role in self.setup.roles:
-            shape = role.prop.shape(placement)
             o = placement[role.prop.name]
-            T = make_transform(np.array([*o.xy_m, 0.0]), rot_z(o.yaw_rad))
-            point = role.point(T, shape)
-            if (
-                float(np.linalg.norm(point[:2] - T_mat[:2, 3]))
-                < outer_m + role.size_m(shape) + START_CLEARANCE_M
-            ):
+            a, b, radius_m = role.footprint(
+                make_transform(np.array([*o.xy_m, 0.0]), rot_z(o.yaw_rad)), role.prop.shape(placement)
+            )
+            if segment_distance_m(T_mat[:2, 3], a, b) < outer_m + radius_m + START_CLEARANCE_M:
                 return False
         return True
 
