@@ -22,6 +22,9 @@ objects:
   - use: handover.spoon       # Alg. 1 likewise
   - use: bottle_mug.mat       # round: position only (the goal's yaw is the world's)
 skills:
+  # The right arm first rises 3 cm from its home, from where the mat lies: the mat is seen
+  # first while both arms are at home (its size, kept for the episode, is then clean).
+  - {name: ready_right, arm: right, type: state_conditioned, object: mat}
   # Until each arm holds its tool, its motions depend on where and how the tool lies.
   - {name: approach_fork, arm: right, type: state_conditioned, object: fork}
   - {use: handover.approach_spoon, arm: left}

@@ -9,9 +9,13 @@ arm (world +y); the target, place_bottle_mug's green placemat
 from above, as handover's right arm takes its spoon (the approach along the handle from its
 end, pitched 45 deg down, the fingers closing across the handle, 3 cm from the footprint's
 centre towards the handle's end); both lift theirs 8 cm at once; then the right arm lays the
-fork on the mat, 5 cm beyond its centre, and backs off, and the left arm lays the spoon 5 cm
-before the centre: the two lie side by side across the table, 10 cm apart, parallel, each
-handle still pointing at the arm that laid it (so the handles point opposite ways).
+fork on the mat, 5 cm before its centre (nearer the robot), and backs off, and the left arm
+lays the spoon 5 cm beyond the centre: the two lie side by side across the table, 10 cm apart,
+parallel, each handle still pointing at the arm that laid it (so the handles point opposite
+ways). (The other way round, the spoon's straight carry passed over the fork already laid and
+knocked a thick-handled fork onto its side: realistic OOD seed 103.) Before all this the right
+arm rises 3 cm from its home, a motion adapted to the mat, so that the runtime first sees the
+mat while both arms are at home (:func:`~vlbc.runtime.sim.tasks.place_pair.pair_demo_script`).
 
 Why so (found on P2's inverse kinematics, planned from the arms' homes): a handle grasp that
 reaches along the handle towards the table's centre line keeps every joint at least 0.2 rad
@@ -36,7 +40,7 @@ Success (:func:`~vlbc.runtime.sim.tasks.place_pair.judge_pair`), what a person w
 "placed side by side on the mat, parallel": both lie flat on the mat (the centre of each
 footprint over the mat, the bottom at most 1 cm above the mat's top, the up axis within 10 deg
 of vertical, at rest, released); their footprint centres 6-14 cm apart (the demo's 10 cm +-4)
-and side by side (the line between them within 45 deg of the demo's, the fork the farther from
+and side by side (the line between them within 45 deg of the demo's, the fork the nearer to
 the robot); their axes parallel within :data:`MAX_PARALLEL_DEG` = 15 deg (the handles pointing
 opposite ways), each handle within :data:`MAX_YAW_ERROR_DEG` = 30 deg of the demonstrated
 direction.
@@ -150,7 +154,7 @@ SETUP = PairSetup(
         handle_grasp(1.0),
         footprint_centre,
         tool_footprint,
-        (GOAL_OFFSET_M, 0.0),
+        (-GOAL_OFFSET_M, 0.0),
         FORK_YAW_RAD,
         MAX_TILT_DEG,
     ),
@@ -160,7 +164,7 @@ SETUP = PairSetup(
         handle_grasp(1.0),
         footprint_centre,
         tool_footprint,
-        (-GOAL_OFFSET_M, 0.0),
+        (GOAL_OFFSET_M, 0.0),
         SPOON_YAW_RAD,
         MAX_TILT_DEG,
     ),
@@ -168,6 +172,7 @@ SETUP = PairSetup(
     spacing_m=(0.06, 0.14),
     yaw_checks=parallel_checks,
     sequential=True,
+    ready_up_m=0.03,
 )
 PlaceForkSpoonTask = pair_task(SETUP, "A fork and a spoon placed side by side and parallel on a mat.")
 TASK = PlaceForkSpoonTask

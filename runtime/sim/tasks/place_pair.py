@@ -51,6 +51,8 @@ from typing import Any
 import numpy as np
 
 from vlbc.compiler.geometry import Array, invert_transform, make_transform, rot_z, tilt_rad
+from vlbc.robots.description import load_robot
+from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props.mats import MatShape, inset_m
 from vlbc.runtime.sim.tasks import demo_steps as steps
@@ -131,6 +133,9 @@ class PairSetup:
         sequential: the left arm carries only after the right one withdrew.
         retreat_back_m: how far each hand backs off horizontally (against its approach) as it
             withdraws :data:`RETREAT_UP_M` upwards.
+        ready_up_m: when positive, the right arm first rises this far from its home, a
+            motion the spec adapts to the mat (SC): so that the mat is first seen while both
+            arms are at home (see :func:`pair_demo_script`).
     """
 
     name: str
@@ -142,6 +147,7 @@ class PairSetup:
     lift_m: float = 0.08
     sequential: bool = False
     retreat_back_m: float = 0.06
+    ready_up_m: float = 0.0
 
     @property
     def roles(self) -> tuple[Role, Role]:
@@ -304,15 +310,35 @@ def _place(plans: Mapping[str, Mapping[str, Array]]) -> list[DemoStep]:
     ]
 
 
+def home_tcp(arm: str) -> Array:
+    """The TCP pose (4, 4) of P2's ``arm`` at its home posture."""
+    kin = ArmKinematics(load_robot("p2"), arm)
+    T: Array = kin.fk(kin.home_rad)
+    return T
+
+
 def pair_demo_script(setup: PairSetup, poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     """The teacher's steps: both arms approach, grasp and lift together, then place.
+
+    With :attr:`PairSetup.ready_up_m`, the right arm first rises from its home: the spec's
+    first skill, adapted to the mat, so the runtime sees the mat first while both arms are
+    at home. The runtime keeps a resting object's first-seen size for the episode
+    (:meth:`~vlbc.runtime.tree.leaves.Ground._first_size`); seen first at the fork's placing,
+    the mat measured 15 cm tall where stereo matched its pixels next to an arm (realistic
+    place_fork_spoon seed 102), and Eq. 7 then scaled the set-down heights by 16.
 
     Args:
         setup: the task.
         poses: the objects' true poses (4, 4) by body name.
     """
     plans = {role.arm: arm_plan(setup, role, poses) for role in setup.roles}
+    ready: list[DemoStep] = []
+    if setup.ready_up_m > 0.0:
+        T_home = home_tcp("right")
+        T_ready = make_transform(T_home[:3, 3] + setup.ready_up_m * UP, T_home[:3, :3])
+        ready = [Hold(0.5), *steps.move_and_hold({"right": T_ready}, 0.8)]
     head = [
+        *ready,
         *steps.approach_and_grasp(
             {arm: p["pregrasp"] for arm, p in plans.items()},
             {arm: p["grasp"] for arm, p in plans.items()},

@@ -228,8 +228,10 @@ def test_each_spec_grasps_and_lifts_by_its_objects_then_places_by_the_mat(tree: 
     assert spec.robot == "p2"
     assert {o.name for o in spec.objects} == {*BODIES[tree.task], "mat"}
     by_name = {s.name: s for s in tree.skills}
+    ready = [s for s in tree.skills if s.name == "ready_right"]  # fork_spoon's first look at the mat
+    assert all(s.object == "mat" and s.type == "SC" and not s.gripper_events for s in ready)
     for arm, body in zip(("right", "left"), BODIES[tree.task], strict=True):
-        mine = [s for s in tree.skills if s.arms == (arm,)]
+        mine = [s for s in tree.skills if s.arms == (arm,) and s.name != "ready_right"]
         assert [s.type for s in mine] == ["SC"] * 5
         assert [s.object for s in mine[:3]] == [body] * 3
         place = by_name[f"place_{body}"]
