@@ -21,11 +21,12 @@ objects:
     anchor: centroid          # round: position only (the goal's yaw is the world's)
 skills:
   # Until each arm holds its object, its motions depend on where the object stands.
-  - use: flatting.approach_bottle
+  # flatting's skills are `arm: either` there; here the bottle stands on the right arm's side.
+  - {use: flatting.approach_bottle, arm: right}
   - use: pouring.approach_mug
-  - use: flatting.grasp_bottle
+  - {use: flatting.grasp_bottle, arm: right}
   - use: pouring.grasp_mug
-  - use: flatting.lift_bottle
+  - {use: flatting.lift_bottle, arm: right}
   - use: pouring.lift_mug
   # Held with the demonstrated grasps: carried to the mat and set down there (one straight
   # move; the grippers open at its end): where the mat lies. Grounded once, while the mat is

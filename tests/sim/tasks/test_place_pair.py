@@ -244,9 +244,10 @@ def test_the_specs_reuse_the_grasps_of_the_tasks_they_include() -> None:
     flatting = load_spec(SPECS / "flatting.yaml").spec
     pouring = load_spec(SPECS / "pouring.yaml").spec
     skills = {s.name: s for s in bottle_mug.skills}
-    for source in (flatting, pouring):
-        for reused in source.skills[:3] if source is flatting else source.skills[1:6:2]:
-            assert skills[reused.name] == reused
+    for reused in flatting.skills[:3]:  # flatting's are `arm: either`; here the right arm's
+        assert skills[reused.name] == reused.model_copy(update={"arm": "right"})
+    for reused in pouring.skills[1:6:2]:
+        assert skills[reused.name] == reused
     fork_spoon = load_spec(SPECS / "place_fork_spoon.yaml").spec
     handover = {s.name: s for s in load_spec(SPECS / "handover.yaml").spec.skills}
     for name in ("approach_spoon", "grasp_spoon", "lift_spoon"):
