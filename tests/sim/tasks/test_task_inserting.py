@@ -113,22 +113,20 @@ def test_the_teachers_cup_pre_grasp_holds_the_open_fingers_around_the_cup(insert
     assert backoff_m - pad_reach_m < CUPS["demo"].radius_m  # the pad tips already reach past the near wall
 
 
-@pytest.mark.parametrize("compensation", [True, False])
-def test_only_compensation_keeps_a_new_placements_approach_off_the_cups_rim(
-    inserting_tree: TreeIR, compensation: bool
+def test_a_compensated_approach_takes_a_novel_tall_cup_without_touching_its_rim(
+    inserting_tree: TreeIR,
 ) -> None:
-    # seed 120 (OOD, a novel cup 115 mm tall): without Eq. 9 the approach sweeps the left fingers
-    # across its rim and tips it 36 deg. (Seed 129's wide cup was the case until the centroid's
-    # footprint had its holes filled: its centroid moved and its approach no longer touches it.)
-    # Without retries: the grasp retry would otherwise re-approach the knocked cup and hide Eq. 9's effect.
-    options = RunOptions(collision_compensation=compensation, grasp_retries=0)
+    # seed 120 (OOD, a novel cup 115 mm tall), no retries (a retry would hide a knocked cup).
+    # Without Eq. 9 this approach used to sweep the left fingers across the rim and tip the cup
+    # 36 deg; since Ground keeps a resting object's last clear view (the arm near the cup no
+    # longer moves its anchor), no seed in 120-148 shows that any more, so the ablation's effect
+    # is measured in docs/results.md (ablations), not asserted here on one seed.
+    options = RunOptions(collision_compensation=True, grasp_retries=0)
     result = run_episode(
         inserting_tree, EpisodeConfig(perception="oracle", seed=120, setting="ood", options=options)
     )
-    assert result.success == compensation, result.reason
-    if not compensation:
-        assert result.failure_class == "execution/grasp"
-        assert "cup tilted" in result.reason and "pen in the cup" not in result.reason
+    assert result.success, result.reason
+    assert result.metrics["cup_tilt_rad"] < np.deg2rad(5.0)
 
 
 def test_predicate_rejects_the_untouched_scene() -> None:
