@@ -32,6 +32,8 @@ if TYPE_CHECKING:
 
 EXIT_OK, EXIT_TASK_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 EXIT_INTERRUPTED = 130
+DEFAULT_TRIALS = 25
+"""``vlbc eval``'s episodes per cell without ``--trials``."""
 """Ctrl-C: the shell's 128 + SIGINT."""
 
 
@@ -228,7 +230,16 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     perceptions = _choices(args.perception, PERCEPTION_MODES, "--perception")
     methods = _choices(args.method, METHODS, "--method")
     settings = _choices(args.setting, SETTINGS, "--setting")
-    trees = [compile_spec(load_spec(p)) for p in _spec_files(args.spec)]
+    spec_files = _spec_files(args.spec)
+    if args.consecutive is not None:
+        return _cmd_eval_consecutive(
+            args, spec_files, len(perceptions) * len(methods) * len(settings), stream
+        )
+    if args.plot:
+        from vlbc.runtime.evaluation.consecutive import PlotWithoutConsecutiveError
+
+        raise PlotWithoutConsecutiveError(args.plot)
+    trees = [compile_spec(load_spec(p)) for p in spec_files]
     base = _config(args, args.seed)
     groups = [
         (tree, replace(base, setting=setting, method=method, perception=perception))
@@ -244,7 +255,12 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         reports = evaluate_many(
-            groups, args.trials, workers=args.workers, progress=progress, stream=stream, resume=args.resume
+            groups,
+            DEFAULT_TRIALS if args.trials is None else args.trials,
+            workers=args.workers,
+            progress=progress,
+            stream=stream,
+            resume=args.resume,
         )
     except EvalInterruptedError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -269,10 +285,61 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_eval_consecutive(args: argparse.Namespace, spec_files: list[Path], cells: int, stream: Path) -> int:
+    """``vlbc eval SPEC --consecutive N``: N trials in one scene (long-duration deployment)."""
+    from vlbc.compiler.compile import compile_spec
+    from vlbc.compiler.spec_loader import load_spec
+    from vlbc.runtime.evaluation.consecutive import (
+        check_consecutive_arguments,
+        run_consecutive,
+        soak_line,
+        trial_line,
+        trials_csv,
+    )
+    from vlbc.runtime.evaluation.evaluate import check_cell, eval_json
+
+    check_consecutive_arguments([str(p) for p in spec_files], cells, args.workers, args.resume, args.trials)
+    plot = Path(args.plot) if args.plot else Path(args.json).with_suffix(".png") if args.json else None
+    plot = plot or STATE_DIR / "consecutive.png"
+    check_output_path(str(plot))
+    tree = compile_spec(load_spec(spec_files[0]))
+    config = _config(args, args.seed)
+    check_cell(tree.task, config)
+    progress = "none" if args.quiet else "bar" if sys.stderr.isatty() else "lines"
+    print(f"streaming each finished trial to {stream}", flush=True)
+    t0 = time.perf_counter()
+    report = run_consecutive(tree, config, args.consecutive, progress=progress, stream=stream)
+    elapsed_s = time.perf_counter() - t0
+    if not args.quiet:
+        successes = 0
+        for trial in report.trials:
+            successes += trial.result.success
+            print(trial_line(trial, successes))
+    n = len(report.trials)
+    rate = 100.0 * report.successes / n
+    print(
+        f"{report.task} {config.setting} {config.method} interference={config.interference}"
+        f" consecutive={n}: {report.successes}/{n} succeeded ({rate:.1f} %)"
+    )
+    print(soak_line(report.soak()))
+    print(f"{n} trials in {elapsed_s:.0f} s wall")
+    cell = report.to_json()
+    _report([cell], args, eval_json([cell]), csv_text=trials_csv(cell))
+    from vlbc.runtime.evaluation.consecutive_plot import write_plot
+
+    write_plot(plot, cell)
+    print(f"wrote {plot}")
+    return EXIT_OK
+
+
 def _report(
-    records: list[dict[str, object]], args: argparse.Namespace, document: dict[str, object] | None = None
+    records: list[dict[str, object]],
+    args: argparse.Namespace,
+    document: dict[str, object] | None = None,
+    csv_text: str | None = None,
 ) -> None:
-    """Print the tables of ``records``; write ``document`` (the eval JSON) and the CSV/markdown asked for."""
+    """Print the tables of ``records``; write ``document`` (the eval JSON) and the CSV/markdown asked
+    for (the CSV ``csv_text``, else one row per episode)."""
     from vlbc.runtime.evaluation import report
 
     tables = f"{report.success_table(records)}\n\nFailures by class:\n\n{report.failure_table(records)}\n"
@@ -280,7 +347,7 @@ def _report(
     print(tables)
     if document is not None:
         _write(args.json, json.dumps(document, indent=1))
-    _write(args.csv, report.episodes_csv(records))
+    _write(args.csv, report.episodes_csv(records) if csv_text is None else csv_text)
     _write(args.markdown, tables)
 
 
@@ -471,7 +538,27 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("eval", help="evaluate specs over many seeded trials")
     p.add_argument("spec", nargs="+", help="spec files or folders of specs")
-    p.add_argument("--trials", type=_int_at_least(1), default=25, help="episodes per cell (>= 1)")
+    p.add_argument(
+        "--trials",
+        type=_int_at_least(1),
+        default=None,
+        help=f"episodes per cell (>= 1, default {DEFAULT_TRIALS})",
+    )
+    p.add_argument(
+        "--consecutive",
+        type=_int_at_least(1),
+        default=None,
+        metavar="N",
+        help="long-duration deployment: N trials of one spec in one scene without a reset (the objects put"
+        " back between trials, the robot starting where it ended); with --workers 1, one setting, method"
+        " and perception, no --trials or --resume",
+    )
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="with --consecutive: write the running success rate and memory/wall per trial"
+        " (default: beside --json as NAME.png, else .vlbc/consecutive.png)",
+    )
     p.add_argument(
         "--workers",
         type=_int_at_least(1),

@@ -91,6 +91,8 @@ class EpisodeResult:
     mask_errors: Mapping[str, int] = field(default_factory=dict)
     strikes_skipped: tuple[InterferenceEvent, ...] = ()
     metrics: Mapping[str, float] = field(default_factory=dict)
+    diverged: bool = False
+    """The physics diverged and MuJoCo reset the state: the scene is no longer the episode's."""
 
     @property
     def strikes(self) -> int:
@@ -199,6 +201,7 @@ class _Episode:
     placement: Placement
     observers: tuple[EpisodeObserver, ...]
     grounder: SimGrounder
+    t0_s: float = 0.0
 
 
 def _setup(
@@ -211,6 +214,36 @@ def _setup(
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
+    return bind_episode(tree_ir, config, demo, observers, task, sim, placement, rng)
+
+
+def bind_episode(
+    tree_ir: TreeIR,
+    config: EpisodeConfig,
+    demo: Demo,
+    observers: tuple[EpisodeObserver, ...],
+    task: Task,
+    sim: Simulation,
+    placement: Placement,
+    rng: np.random.Generator,
+) -> _Episode:
+    """An episode on a built simulation: the robot, the grounder, a fresh tree, the injector.
+
+    The episode's clock (its time limit, its simulated time) starts at the simulation's time
+    now, so a consecutive evaluation binds each trial to the one simulation its trials share.
+
+    Args:
+        tree_ir: the compiled tree (a fresh behaviour tree is built from it).
+        config: the episode's config.
+        demo: the tree's demo.
+        observers: watch the episode.
+        task: the task (its predicate judges ``placement``).
+        sim: the simulation, its objects at ``placement``.
+        placement: where the objects were set out.
+        rng: the episode's randomness, after the placement's draws (the grounder's and the
+            injector's generators are its next draws).
+    """
+    description = sim.description
     stereo = StereoParams() if config.perception == "realistic" else None
     robot = MujocoRobot(sim, stereo=stereo)
     sim_grounder = SimGrounder(
@@ -255,6 +288,7 @@ def _setup(
         placement,
         observers,
         sim_grounder,
+        sim.time_s,
     )
 
 
@@ -313,7 +347,7 @@ def run_episode(
         )
         for observer in ep.observers:
             observer.begin(start)
-        result = _play(ep, wall0)
+        result = play_episode(ep, wall0)
     except BaseException:
         for observer in ep.observers:
             observer.close()  # what was recorded stays readable, without a result line
@@ -325,8 +359,13 @@ def run_episode(
     return result
 
 
-def _play(ep: _Episode, wall0: float) -> EpisodeResult:
-    """Tick the tree to its end, let the scene settle, judge; a diverged simulation is a failure."""
+def play_episode(ep: _Episode, wall0: float) -> EpisodeResult:
+    """Tick the tree to its end, let the scene settle, judge; a diverged simulation is a failure.
+
+    Args:
+        ep: the bound episode (:func:`bind_episode`).
+        wall0: the wall clock (``time.perf_counter``) its wall time counts from.
+    """
     try:
         ep.sim.step(SETTLE_BEFORE_S)
         status = _tick_until_done(ep)
@@ -341,7 +380,8 @@ def _diverged(ep: _Episode, exc: SimulationUnstableError, wall0: float) -> Episo
     failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
     reason = str(exc) if failure is None else f"{failure}; {exc}"
     status = ep.tree.root.status.name
-    return _result(ep, False, reason, "execution/grasp", status, str(exc), exc.time_s, wall0)
+    result = _result(ep, False, reason, "execution/grasp", status, str(exc), exc.time_s - ep.t0_s, wall0)
+    return replace(result, diverged=True)
 
 
 def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
@@ -352,7 +392,8 @@ def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
     failure_class = None if outcome.success else classify_failure(ep, status)
     success = bool(outcome.success)
-    result = _result(ep, success, reason, failure_class, status.name, failure, ep.sim.time_s, wall0)
+    sim_time_s = ep.sim.time_s - ep.t0_s
+    result = _result(ep, success, reason, failure_class, status.name, failure, sim_time_s, wall0)
     return replace(result, metrics={name: float(value) for name, value in outcome.metrics.items()})
 
 
@@ -412,7 +453,7 @@ def classify_failure(ep: _Episode, status: Status) -> str:
 
 def _tick_until_done(ep: _Episode) -> Status:
     period = ep.description.control_period_s
-    while ep.sim.time_s < ep.task.time_limit_s:
+    while ep.sim.time_s - ep.t0_s < ep.task.time_limit_s:
         _sample(ep)
         ep.tree.tick()
         status = ep.tree.root.status

@@ -2,7 +2,8 @@
 
 Object state is private: :meth:`Simulation.object_pose` only answers inside a
 :meth:`Simulation.privileged` block, which only the success evaluator, the
-interference injector and the demo recorder open. The runtime (tree leaves,
+interference injector, the between-trial put-back of a consecutive evaluation
+(:mod:`vlbc.runtime.sim.put_back`) and the demo recorder open. The runtime (tree leaves,
 adaptation, planning) never holds a simulation: it gets a
 :class:`~vlbc.runtime.robot.io.RobotIO` over a :class:`~vlbc.runtime.sim.robot.MujocoRobot`,
 which forwards joint state, commands and camera images, nothing else.
@@ -27,7 +28,7 @@ from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.sim.mjcf import build_mjcf
 from vlbc.runtime.sim.scene import SceneSpec
 
-PRIVILEGED_ROLES = ("evaluator", "interference", "demo_recorder")
+PRIVILEGED_ROLES = ("evaluator", "interference", "put_back", "demo_recorder")
 
 
 DIVERGENCE_WARNINGS = (
@@ -57,8 +58,25 @@ class SimulationUnstableError(VlbcError):
         )
 
 
+class SceneLayoutError(VlbcError):
+    """:meth:`Simulation.place_objects` was given a scene whose joints are not the running scene's.
+
+    Args:
+        running: the running scene's object joints.
+        given: the given scene's object joints.
+    """
+
+    def __init__(self, running: Sequence[str], given: Sequence[str]) -> None:
+        self.running = tuple(running)
+        self.given = tuple(given)
+        super().__init__(
+            f"the objects cannot be put back: the given scene has the joints {list(self.given)}, the"
+            f" running scene {list(self.running)}; give the same objects (the same instances) at new poses"
+        )
+
+
 class PrivilegedAccessError(VlbcError):
-    """Object state was read outside the evaluator, the injector or the demo recorder."""
+    """Object state was read outside the evaluator, the injector, the put-back or the demo recorder."""
 
     def __init__(self, what: str) -> None:
         self.what = what
@@ -240,6 +258,45 @@ class Simulation:
             self.data.qvel[dof : dof + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
+    def place_objects(self, scene: SceneSpec) -> None:
+        """Put every object joint (free, hinge, slide) at the pose ``scene`` builds it in, at rest
+        (privileged: the between-trial put-back only).
+
+        ``scene`` must hold the running scene's objects (the same bodies and joints) at other
+        poses. The robot's joints, their commands and the clock are untouched; the scene's
+        equalities are switched back to how ``scene`` starts them (a thread engaged again).
+
+        Raises:
+            SceneLayoutError: ``scene`` has other object joints than the running scene.
+        """
+        self._require_privilege("place_objects")
+        model = mujoco.MjModel.from_xml_string(build_mjcf(self.description, scene))
+        running, given = _object_joints(self.model, self.scene), _object_joints(model, scene)
+        if [n for n, *_ in running] != [n for n, *_ in given]:
+            raise SceneLayoutError([n for n, *_ in running], [n for n, *_ in given])
+        for (_, qadr, dadr, nq, nv), (_, qadr0, _, _, _) in zip(running, given, strict=True):
+            self.data.qpos[qadr : qadr + nq] = model.qpos0[qadr0 : qadr0 + nq]
+            self.data.qvel[dadr : dadr + nv] = 0.0
+        if model.neq == self.model.neq:
+            self.data.eq_active[:] = model.eq_active0
+        self.scene = scene
+        mujoco.mj_forward(self.model, self.data)
+
+    def clearance_to_robot_m(self, name: str, limit_m: float) -> float:
+        """The least distance (m) from a free body's geoms to the robot's, capped at ``limit_m``
+        (privileged); negative when they interpenetrate."""
+        self._require_privilege(f"clearance_to_robot_m('{name}')")
+        root = self.model.body_rootid[self.model.geom_bodyid]
+        target = self.model.body(name).id
+        robot_roots = {self.model.body(f"{arm}/base").id for arm in self.description.arms}
+        mine = np.nonzero(root == target)[0]
+        robot = np.nonzero(np.isin(root, list(robot_roots)))[0]
+        best_m = limit_m
+        for g1 in mine:
+            for g2 in robot:
+                best_m = min(best_m, mujoco.mj_geomDistance(self.model, self.data, g1, g2, limit_m, None))
+        return float(best_m)
+
     def body_speed_m_s(self, name: str) -> float:
         """Linear speed of a body's centre of mass (privileged)."""
         self._require_privilege(f"body_speed_m_s('{name}')")
@@ -288,3 +345,20 @@ class Simulation:
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()
+
+
+def _object_joints(model: mujoco.MjModel, scene: SceneSpec) -> list[tuple[str, int, int, int, int]]:
+    """The joints of ``scene``'s bodies in ``model``: (name, qpos address, dof address, nq, nv) each."""
+    sizes = {
+        int(mujoco.mjtJoint.mjJNT_FREE): (7, 6),
+        int(mujoco.mjtJoint.mjJNT_BALL): (4, 3),
+        int(mujoco.mjtJoint.mjJNT_SLIDE): (1, 1),
+        int(mujoco.mjtJoint.mjJNT_HINGE): (1, 1),
+    }
+    roots = {model.body(element.name).id for element in scene.bodies}
+    joints = []
+    for j in range(model.njnt):
+        if model.body_rootid[model.jnt_bodyid[j]] in roots:
+            nq, nv = sizes[int(model.jnt_type[j])]
+            joints.append((model.joint(j).name, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]), nq, nv))
+    return joints
