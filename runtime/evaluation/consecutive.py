@@ -46,6 +46,7 @@ from vlbc.runtime.evaluation.episode import (
     play_episode,
 )
 from vlbc.runtime.evaluation.evaluate import STREAM_FORMAT, STREAM_VERSION, Progress, cell_of
+from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.put_back import PutBackEvent, put_back
 from vlbc.runtime.sim.tasks.base import Placement
@@ -268,6 +269,10 @@ def run_consecutive(
         stream.parent.mkdir(parents=True, exist_ok=True)
         out = stream.open("w", encoding="utf-8")
     cell = {**cell_of(tree_ir.task, config), "consecutive": trials}
+    ready_tcp_m = {  # the injector counts each approach from the ready posture the tree starts from
+        arm: ArmKinematics(description, arm).fk(np.array(mount.home_rad))[:3, 3]
+        for arm, mount in description.arms.items()
+    }
     done: list[Trial] = []
     sim: Simulation | None = None
     placement: Placement = {}
@@ -285,7 +290,8 @@ def run_consecutive(
             else:
                 placement, event = put_back(sim, task, placement, rng, config.setting)
             q_start = _joints(sim)
-            ep = bind_episode(tree_ir, trial_config, demo, (), task, sim, placement, rng)
+            approach_from_m = ready_tcp_m if event is not None else None  # a fresh scene: as a lone episode
+            ep = bind_episode(tree_ir, trial_config, demo, (), task, sim, placement, rng, approach_from_m)
             result = play_episode(ep, wall0)
             trial = Trial(number, result, resident_mb(), q_start, _joints(sim), event, restarted)
             if result.diverged:

@@ -22,6 +22,7 @@ import py_trees
 from py_trees.common import Status
 
 from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import RobotDescription, RobotDescriptionError, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
@@ -226,6 +227,7 @@ def bind_episode(
     sim: Simulation,
     placement: Placement,
     rng: np.random.Generator,
+    approach_from_m: Mapping[str, Array] | None = None,
 ) -> _Episode:
     """An episode on a built simulation: the robot, the grounder, a fresh tree, the injector.
 
@@ -242,6 +244,8 @@ def bind_episode(
         placement: where the objects were set out.
         rng: the episode's randomness, after the placement's draws (the grounder's and the
             injector's generators are its next draws).
+        approach_from_m: per arm, the TCP position (3,) the injector counts its approach from
+            (:class:`~vlbc.runtime.sim.interference.Injector`); None: the TCP at the start.
     """
     description = sim.description
     stereo = StereoParams() if config.perception == "realistic" else None
@@ -273,7 +277,7 @@ def bind_episode(
         tree = py_trees.trees.BehaviourTree(ReplayDemo(ctx, demo))
     else:
         tree = build_tree(ctx)
-    injector = _injector(task, config, rng) if config.interference > 0 else None
+    injector = _injector(task, config, rng, approach_from_m) if config.interference > 0 else None
     return _Episode(
         tree_ir,
         demo,
@@ -308,7 +312,12 @@ def check_arms(tree_ir: TreeIR, description: RobotDescription) -> None:
             )
 
 
-def _injector(task: Task, config: EpisodeConfig, rng: np.random.Generator) -> Injector:
+def _injector(
+    task: Task,
+    config: EpisodeConfig,
+    rng: np.random.Generator,
+    approach_from_m: Mapping[str, Array] | None = None,
+) -> Injector:
     """The interference of ``config`` for ``task``; its generator is the episode's next draw."""
     if not task.interference:
         capable = [name for name in task_names() if make_task(name).interference]
@@ -316,7 +325,11 @@ def _injector(task: Task, config: EpisodeConfig, rng: np.random.Generator) -> In
     centres = task.trial_centres()
     workspaces = {s.body: Workspace.around(centres[s.body], task.jitter_m) for s in task.interference}
     return Injector(
-        task.interference, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces
+        task.interference,
+        np.random.default_rng(rng.integers(2**32)),
+        config.interference,
+        workspaces,
+        approach_from_m,
     )
 
 

@@ -114,6 +114,11 @@ class Injector:
         rng: the episode's randomness for interference.
         count: K of ``--interference K``.
         workspaces: per object body, where it may be moved to.
+        approach_from_m: per arm, the TCP position (3,) its approach counts from; None (or an
+            arm not in it): where its TCP stands at the first update (the episode's start). A
+            trial of a consecutive run that starts with the arm away from its ready posture
+            gives the ready posture's TCP: the tree goes there first, then approaches as a
+            lone episode's does (:func:`~vlbc.runtime.tree.builder.start_from_ready`).
     """
 
     def __init__(
@@ -122,8 +127,10 @@ class Injector:
         rng: np.random.Generator,
         count: int,
         workspaces: Mapping[str, Workspace],
+        approach_from_m: Mapping[str, Array] | None = None,
     ) -> None:
         self.rng = rng
+        self.approach_from_m = dict(approach_from_m or {})
         self.events: list[InterferenceEvent] = []
         self.skipped: list[InterferenceEvent] = []
         self._targets = [
@@ -148,7 +155,9 @@ class Injector:
             return
         dist_m = float(np.linalg.norm(sim.tcp_pose(spec.arm)[:3, 3] - sim.object_pose(spec.body)[:3, 3]))
         if target.start_dist_m is None:
-            target.start_dist_m = dist_m
+            start_m = self.approach_from_m.get(spec.arm)
+            p_object = sim.object_pose(spec.body)[:3, 3]
+            target.start_dist_m = dist_m if start_m is None else float(np.linalg.norm(start_m - p_object))
         progress = 1.0 - dist_m / target.start_dist_m
         due = progress >= target.progress[0] and sim.time_s - target.last_strike_s >= MIN_GAP_S
         if due and sim.body_speed_m_s(spec.body) < REST_SPEED_M_S:

@@ -223,7 +223,56 @@ def _skill_subtrees(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
     return subtrees
 
 
+READY_TOL_RAD = 0.05
+"""An arm whose joints all lie this close to its ready (home) posture starts from it."""
+OPEN_FRACTION = 0.9
+"""A gripper whose fingers stand at least this fraction of its full opening apart starts open."""
+
+
 def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
-    """The whole runnable tree of ``ctx.tree``."""
+    """The whole runnable tree of ``ctx.tree``.
+
+    An arm that does not start from its ready posture with its gripper open (the start of a
+    trial of a long-duration run, ``vlbc eval --consecutive``: the arm stands where the last
+    task left it, over the table, in the camera's view of the objects) is first brought
+    back (:func:`start_from_ready`), as from the joint state alone; where every arm starts
+    ready (a lone episode) the tree is the compiled tree's alone.
+    """
     py_trees.blackboard.Blackboard.clear()
-    return py_trees.trees.BehaviourTree(build_behaviour(ctx.tree.root, ctx))
+    root = build_behaviour(ctx.tree.root, ctx)
+    prologue = start_from_ready(ctx)
+    if prologue:
+        root = py_trees.composites.Sequence(
+            "start from the ready posture", memory=True, children=[*prologue, root]
+        )
+    return py_trees.trees.BehaviourTree(root)
+
+
+def away_from_ready(ctx: RuntimeContext, arm: str) -> bool:
+    """Whether ``arm``'s measured joints are off its ready posture or its gripper is not open."""
+    q_rad, home_rad = ctx.io.arm_q(arm), ctx.kinematics[arm].home_rad
+    opening_m = float(sum(ctx.io.finger_positions_m(arm)))
+    is_open = opening_m >= OPEN_FRACTION * 2 * ctx.description.gripper.open_m
+    return bool(max(abs(q_rad - home_rad)) > READY_TOL_RAD) or not is_open
+
+
+def start_from_ready(ctx: RuntimeContext) -> list[Behaviour]:
+    """The steps that bring each arm the tree moves and that starts away from ready back to it.
+
+    Per such arm, in the namespace of the first skill that moves it: open its gripper, lift
+    the TCP straight up, go to the ready posture through joint space (the retry's retreat,
+    :class:`~vlbc.runtime.tree.leaves.PlanRetreat`), so that the first observation sees the
+    objects unhidden and the first approach plans from where the demo's did. Empty where
+    every arm starts ready.
+    """
+    firsts: dict[str, SkillIR] = {}
+    for arm in ctx.description.arms:
+        first = next((s for s in ctx.tree.skills if arm in s.arms), None)
+        if first is not None and away_from_ready(ctx, arm):
+            firsts[arm] = first
+    steps: list[Behaviour] = []
+    for name in dict.fromkeys(s.name for s in firsts.values()):
+        skill = ctx.tree.skill(name)
+        arms = [a for a in skill.arms if a in firsts]
+        steps += _release_and_retreat(ctx, skill, arms, skill)
+    return steps
