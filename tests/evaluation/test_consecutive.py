@@ -239,3 +239,20 @@ def test_put_back_gives_up_with_a_named_error_when_no_placement_is_clear_of_the_
             put_back_module.put_back(sim, task, placement, np.random.default_rng(106), "id")
     finally:
         sim.close()
+
+
+def test_a_tree_starts_from_the_ready_posture_only_when_an_arm_is_away_from_it(reorient_tree: TreeIR) -> None:
+    from vlbc.runtime.evaluation.episode import _setup
+    from vlbc.runtime.tree.builder import build_tree, start_from_ready
+
+    ep = _setup(reorient_tree, replace(CONFIG, seed=105), None, ())
+    try:
+        assert start_from_ready(ep.ctx) == []
+        assert ep.tree.root.name == reorient_tree.root.name  # a lone episode: the compiled tree alone
+        ep.sim.data.qpos[ep.sim._arm_qadr["right"][1]] += 0.3  # the right arm left where a trial ended
+        tree = build_tree(ep.ctx)
+        assert tree.root.name == "start from the ready posture"
+        names = [child.name for child in tree.root.children]
+        assert names[0] == "open right gripper" and names[1].startswith("plan lift")
+    finally:
+        ep.sim.close()
