@@ -10,18 +10,27 @@ placement first, then the grounder's generator, then the injector's):
   a new trial placement, the same instances, clear of the robot. The robot is not reset:
   it starts from the joint state, commands and clock where the last trial left it;
 - each trial builds a fresh behaviour tree from the same compiled tree (no object belief
-  carries over: the tree knows the new placement only from its camera), is disturbed by
-  ``--interference K`` as a lone episode is, and is judged by the task's predicate at its end.
+  carries over: the tree knows the new placement only from its camera); an arm that starts
+  away from its ready posture is first brought back to it by the tree itself, from its joint
+  state (:func:`~vlbc.runtime.tree.builder.start_from_ready`: open, lift, joint space to
+  ready), so the first observation sees the objects unhidden by the arm;
+- each trial is disturbed by ``--interference K`` as a lone episode is (the injector counts
+  each approach from the ready posture's TCP, where a lone episode's starts), and is judged
+  by the task's predicate at its end.
 
 A trial whose physics diverged (MuJoCo reset the state) is a failure like a lone episode's;
 the scene is then no longer the run's, so the next trial starts a new simulation (the robot
 at home), and its record says ``restarted``. Each trial's record also has the process's
-resident memory after it (``rss_mb``) and its wall time, for the soak. The same seed gives
-the same trials.
+resident memory after it (``rss_mb``, measured after :func:`release_freed_memory` returned the
+heap's freed pages to the OS) and its wall time, for the soak. The same seed gives the same
+trials.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 import json
 import sys
 import time
@@ -222,6 +231,24 @@ class ConsecutiveReport:
         }
 
 
+def release_freed_memory() -> None:
+    """Collect garbage and hand the heap's freed pages back to the OS (glibc's ``malloc_trim``;
+    nothing where the C library has none).
+
+    Without it the resident memory of a long run grows with the allocator's fragmentation
+    (images, trajectories and compiled scenes freed each trial), not with what is held: a
+    200-trial soak of reorient rose 421 -> 451 MB from trial 20 to 48 with Python's traced
+    heap flat at 13 MB; with it, the resident memory stays within 352-355 MB over 25 trials.
+    """
+    gc.collect()
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        trim = libc.malloc_trim
+    except (OSError, AttributeError):
+        return
+    trim(0)
+
+
 def resident_mb() -> float:
     """The process's resident memory now (MB), from ``/proc/self/statm``; the peak where it has none."""
     try:
@@ -293,6 +320,8 @@ def run_consecutive(
             approach_from_m = ready_tcp_m if event is not None else None  # a fresh scene: as a lone episode
             ep = bind_episode(tree_ir, trial_config, demo, (), task, sim, placement, rng, approach_from_m)
             result = play_episode(ep, wall0)
+            del ep
+            release_freed_memory()
             trial = Trial(number, result, resident_mb(), q_start, _joints(sim), event, restarted)
             if result.diverged:
                 sim.close()
