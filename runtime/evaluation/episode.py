@@ -22,6 +22,7 @@ import py_trees
 from py_trees.common import Status
 
 from vlbc.compiler.demo import Demo, load_demo
+from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import RobotDescription, RobotDescriptionError, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
@@ -102,6 +103,8 @@ class EpisodeResult:
     metrics: Mapping[str, float] = field(default_factory=dict)
     fault_log: tuple[FaultEvent, ...] = ()
     arm_choice: ArmChoice | None = None
+    diverged: bool = False
+    """The physics diverged and MuJoCo reset the state: the scene is no longer the episode's."""
 
     @property
     def strikes(self) -> int:
@@ -213,6 +216,7 @@ class _Episode:
     observers: tuple[EpisodeObserver, ...]
     grounder: SimGrounder
     fault: SlipFault | None = None
+    t0_s: float = 0.0
 
 
 def _setup(
@@ -225,6 +229,39 @@ def _setup(
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
     sim = Simulation(description, task.build_scene(placement))
+    return bind_episode(tree_ir, config, demo, observers, task, sim, placement, rng)
+
+
+def bind_episode(
+    tree_ir: TreeIR,
+    config: EpisodeConfig,
+    demo: Demo,
+    observers: tuple[EpisodeObserver, ...],
+    task: Task,
+    sim: Simulation,
+    placement: Placement,
+    rng: np.random.Generator,
+    approach_from_m: Mapping[str, Array] | None = None,
+) -> _Episode:
+    """An episode on a built simulation: the robot, the grounder, a fresh tree, the injector.
+
+    The episode's clock (its time limit, its simulated time) starts at the simulation's time
+    now, so a consecutive evaluation binds each trial to the one simulation its trials share.
+
+    Args:
+        tree_ir: the compiled tree (a fresh behaviour tree is built from it).
+        config: the episode's config.
+        demo: the tree's demo.
+        observers: watch the episode.
+        task: the task (its predicate judges ``placement``).
+        sim: the simulation, its objects at ``placement``.
+        placement: where the objects were set out.
+        rng: the episode's randomness, after the placement's draws (the grounder's and the
+            injector's generators are its next draws).
+        approach_from_m: per arm, the TCP position (3,) the injector counts its approach from
+            (:class:`~vlbc.runtime.sim.interference.Injector`); None: the TCP at the start.
+    """
+    description = sim.description
     stereo = StereoParams() if config.perception == "realistic" else None
     robot = MujocoRobot(sim, stereo=stereo)
     sim_grounder = SimGrounder(
@@ -254,7 +291,7 @@ def _setup(
         tree = py_trees.trees.BehaviourTree(ReplayDemo(ctx, demo))
     else:
         tree = build_tree(ctx)
-    injector = _injector(task, config, placement, rng) if config.interference > 0 else None
+    injector = _injector(task, config, placement, rng, approach_from_m) if config.interference > 0 else None
     fault = (
         _fault(task, config, description, rng) if config.fault else None
     )  # drawn last: no fault, same seeds
@@ -273,6 +310,7 @@ def _setup(
         observers,
         sim_grounder,
         fault,
+        sim.time_s,
     )
 
 
@@ -292,7 +330,13 @@ def check_arms(tree_ir: TreeIR, description: RobotDescription) -> None:
             )
 
 
-def _injector(task: Task, config: EpisodeConfig, placement: Placement, rng: np.random.Generator) -> Injector:
+def _injector(
+    task: Task,
+    config: EpisodeConfig,
+    placement: Placement,
+    rng: np.random.Generator,
+    approach_from_m: Mapping[str, Array] | None = None,
+) -> Injector:
     """The interference of ``config`` for ``task``'s trial at ``placement``; its generator is the
     episode's next draw."""
     if not task.interference:
@@ -300,7 +344,9 @@ def _injector(task: Task, config: EpisodeConfig, placement: Placement, rng: np.r
         raise NoInterferenceError(task.name, capable)
     specs, centres = task.interference_at(placement)
     workspaces = {s.body: Workspace.around(centres[s.body], task.jitter_m) for s in specs}
-    return Injector(specs, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces)
+    return Injector(
+        specs, np.random.default_rng(rng.integers(2**32)), config.interference, workspaces, approach_from_m
+    )
 
 
 def _fault(
@@ -339,7 +385,7 @@ def run_episode(
         )
         for observer in ep.observers:
             observer.begin(start)
-        result = _play(ep, wall0)
+        result = play_episode(ep, wall0)
     except BaseException:
         for observer in ep.observers:
             observer.close()  # what was recorded stays readable, without a result line
@@ -351,8 +397,13 @@ def run_episode(
     return result
 
 
-def _play(ep: _Episode, wall0: float) -> EpisodeResult:
-    """Tick the tree to its end, let the scene settle, judge; a diverged simulation is a failure."""
+def play_episode(ep: _Episode, wall0: float) -> EpisodeResult:
+    """Tick the tree to its end, let the scene settle, judge; a diverged simulation is a failure.
+
+    Args:
+        ep: the bound episode (:func:`bind_episode`).
+        wall0: the wall clock (``time.perf_counter``) its wall time counts from.
+    """
     try:
         ep.sim.step(SETTLE_BEFORE_S)
         status = _tick_until_done(ep)
@@ -367,7 +418,10 @@ def _diverged(ep: _Episode, exc: SimulationUnstableError, wall0: float) -> Episo
     failure = str(ep.ctx.failures[0]) if ep.ctx.failures else None
     reason = str(exc) if failure is None else f"{failure}; {exc}"
     status = ep.tree.root.status.name
-    return _result(ep, False, reason, "simulation/instability", status, str(exc), exc.time_s, wall0)
+    result = _result(
+        ep, False, reason, "simulation/instability", status, str(exc), exc.time_s - ep.t0_s, wall0
+    )
+    return replace(result, diverged=True)
 
 
 def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
@@ -378,7 +432,8 @@ def _judge(ep: _Episode, status: Status, wall0: float) -> EpisodeResult:
     reason = outcome.reason if failure is None else f"{failure}; {outcome.reason}"
     failure_class = None if outcome.success else classify_failure(ep, status)
     success = bool(outcome.success)
-    result = _result(ep, success, reason, failure_class, status.name, failure, ep.sim.time_s, wall0)
+    sim_time_s = ep.sim.time_s - ep.t0_s
+    result = _result(ep, success, reason, failure_class, status.name, failure, sim_time_s, wall0)
     return replace(result, metrics={name: float(value) for name, value in outcome.metrics.items()})
 
 
@@ -442,7 +497,7 @@ def classify_failure(ep: _Episode, status: Status) -> str:
 
 def _tick_until_done(ep: _Episode) -> Status:
     period = ep.description.control_period_s
-    while ep.sim.time_s < ep.task.time_limit_s:
+    while ep.sim.time_s - ep.t0_s < ep.task.time_limit_s:
         _sample(ep)
         ep.tree.tick()
         status = ep.tree.root.status

@@ -12,7 +12,7 @@ from vlbc.runtime.motion.mirror import MirrorPlane
 from vlbc.runtime.tree import leaves, sync
 from vlbc.runtime.tree.context import RuntimeContext
 from vlbc.runtime.tree.dropcheck import DropCheck
-from vlbc.runtime.tree.either import ChooseArm
+from vlbc.runtime.tree.either import ChooseArm, mirrored_skill
 from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, demo_rise_m
 from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
@@ -298,13 +298,31 @@ def _skill_subtrees(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
     return subtrees
 
 
+READY_TOL_RAD = 0.05
+"""An arm whose joints all lie this close to its ready (home) posture starts from it."""
+OPEN_FRACTION = 0.9
+"""A gripper whose fingers stand at least this fraction of its full opening apart starts open."""
+
+
 def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
-    """The whole runnable tree of ``ctx.tree`` (an ``either`` tree picks its arm first)."""
+    """The whole runnable tree of ``ctx.tree`` (an ``either`` tree picks its arm first).
+
+    An arm that does not start from its ready posture with its gripper open (the start of a
+    trial of a long-duration run, ``vlbc eval --consecutive``: the arm stands where the last
+    task left it, over the table, in the camera's view of the objects) is first brought
+    back (:func:`start_from_ready`), as from the joint state alone; where every arm starts
+    ready (a lone episode) the tree is the compiled tree's alone.
+    """
     py_trees.blackboard.Blackboard.clear()
     root = build_behaviour(ctx.tree.root, ctx)
     if ctx.tree.either is not None:
         assert isinstance(root, py_trees.composites.Sequence)
         _add_arm_choice(root, ctx)
+    prologue = start_from_ready(ctx)
+    if prologue:
+        root = py_trees.composites.Sequence(
+            "start from the ready posture", memory=True, children=[*prologue, root]
+        )
     return py_trees.trees.BehaviourTree(root)
 
 
@@ -322,3 +340,42 @@ def _add_arm_choice(root: py_trees.composites.Sequence, ctx: RuntimeContext, nod
     name = f"choose the arm for {either.object} (either; demo by the {either.demo_arm} arm)"
     leaf = ChooseArm(name, ctx, ctx.tree.skills[0], rebuild, MirrorPlane.between_arms(ctx.description))
     root.insert_child(_tag(leaf, node_id + ARM_SUFFIX), 0)
+
+
+def away_from_ready(ctx: RuntimeContext, arm: str) -> bool:
+    """Whether ``arm``'s measured joints are off its ready posture or its gripper is not open."""
+    q_rad, home_rad = ctx.io.arm_q(arm), ctx.kinematics[arm].home_rad
+    opening_m = float(sum(ctx.io.finger_positions_m(arm)))
+    is_open = opening_m >= OPEN_FRACTION * 2 * ctx.description.gripper.open_m
+    return bool(max(abs(q_rad - home_rad)) > READY_TOL_RAD) or not is_open
+
+
+def _first_skill_of(ctx: RuntimeContext, arm: str) -> SkillIR | None:
+    """The first skill that moves ``arm``; in an ``either`` tree, for the arm other than the
+    demo's, the demo arm's first skill mirrored for it (either arm may do the task)."""
+    first = next((s for s in ctx.tree.skills if arm in s.arms), None)
+    either = ctx.tree.either
+    if first is not None or either is None:
+        return first
+    demo_first = next((s for s in ctx.tree.skills if either.demo_arm in s.arms), None)
+    if demo_first is None:
+        return None
+    return mirrored_skill(demo_first, MirrorPlane.between_arms(ctx.description), either.demo_arm, arm)
+
+
+def start_from_ready(ctx: RuntimeContext) -> list[Behaviour]:
+    """The steps that bring each arm the tree may move and that starts away from ready back to it.
+
+    Per such arm, in the namespace of the first skill that moves it: open its gripper, lift
+    the TCP straight up, go to the ready posture through joint space (the retry's retreat,
+    :class:`~vlbc.runtime.tree.leaves.PlanRetreat`), so that the first observation sees the
+    objects unhidden and the first approach plans from where the demo's did. Empty where
+    every arm starts ready.
+    """
+    steps: list[Behaviour] = []
+    for arm in ctx.description.arms:
+        first = _first_skill_of(ctx, arm)
+        if first is not None and away_from_ready(ctx, arm):
+            alone = first if first.arms == (arm,) else first.model_copy(update={"arms": (arm,)})
+            steps += _release_and_retreat(ctx, alone, [arm], alone)
+    return steps
