@@ -68,6 +68,7 @@ with _deferred(("matplotlib", "matplotlib.pyplot")):
 logging.getLogger("toppra").setLevel(logging.ERROR)
 
 DUPLICATE_TOL_RAD = 1e-6  # consecutive waypoints closer than this (joint-space norm) are merged
+SHORT_PATH_RAD = 0.01  # a path shorter than this that TOPP-RA cannot time is a straight joint move
 _OVERSHOOT_FRACTION = 0.1  # a spline leaving a segment's box by more than this fraction of it overshoots
 _OVERSHOOT_MIN_RAD = 1e-3
 _LIMIT_MARGIN = 0.98  # limits handed to toppra, which enforces them at gridpoints only
@@ -512,7 +513,27 @@ def time_path(
         q[0], q[-1] = W[0], W[-1]
         qd[0], qd[-1] = 0.0, 0.0
         return TimedTrajectory(t_s=t_s, q_rad=q, qd_rad_s=qd)
+    if length_rad < SHORT_PATH_RAD:
+        return _short_move(W[0], W[-1], vmax, amax, dt_s)
     raise TimingError(W.shape[0], length_rad, "; ".join(reasons))
+
+
+def _short_move(q0: Array, q1: Array, vmax: Array, amax: Array, dt_s: float) -> TimedTrajectory:
+    """A rest-to-rest cubic from ``q0`` to ``q1`` (d,), for a path too short for TOPP-RA.
+
+    A few IK waypoints a millimetre apart (an approach that starts at its goal) leave TOPP-RA
+    no controllable parameterisation; the straight joint move between the ends is then timed
+    so that the cubic's peak velocity 1.5 |dq| / T and acceleration 6 |dq| / T^2 keep within the
+    limits on every joint.
+    """
+    dq = np.abs(q1 - q0)  # (d,)
+    duration_s = max(float(np.max(1.5 * dq / vmax)), float(np.sqrt(np.max(6.0 * dq / amax))), dt_s)
+    k = math.ceil(duration_s / dt_s - 1e-9) + 1
+    t_s = np.minimum(np.arange(k) * dt_s, duration_s)  # (k,)
+    u = t_s / duration_s
+    q = q0 + np.outer(3 * u**2 - 2 * u**3, q1 - q0)  # (k, d)
+    qd = np.outer((6 * u - 6 * u**2) / duration_s, q1 - q0)  # (k, d)
+    return TimedTrajectory(t_s=t_s, q_rad=q, qd_rad_s=qd)
 
 
 __all__ = ["DUPLICATE_TOL_RAD", "TimedTrajectory", "TimingError", "time_path"]

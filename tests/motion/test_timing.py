@@ -304,3 +304,15 @@ def test_a_stretched_trajectory_lasts_the_minimum_with_the_same_ends_and_slower_
     assert np.allclose(slow.q_rad[0], W[0]) and np.allclose(slow.q_rad[-1], W[-1])
     assert np.abs(slow.qd_rad_s).max() == pytest.approx(np.abs(fast.qd_rad_s).max() / 3.0, rel=0.05)
     assert fast.stretched(0.5 * fast.duration_s, 0.01) is fast  # already slow enough
+
+
+def test_a_millimetre_zigzag_toppra_cannot_time_is_a_straight_rest_to_rest_move_within_the_limits() -> None:
+    # seven IK waypoints of an approach that starts at its goal, 0.001 rad of zigzag in all
+    W = np.zeros((7, 6))
+    W[1::2, 0] = 2e-4
+    W[-1] = [1e-4, 1e-4, 0.0, 0.0, 0.0, 0.0]
+    vlim, alim = np.full(6, 2.0), np.full(6, 6.0)
+    traj = time_path(W, vlim, alim, 0.02)
+    assert np.allclose(traj.q_rad[0], W[0]) and np.allclose(traj.q_rad[-1], W[-1])
+    assert np.all(np.abs(traj.qd_rad_s) <= vlim + 1e-9)
+    assert traj.qd_rad_s[0] == pytest.approx(np.zeros(6)) and traj.qd_rad_s[-1] == pytest.approx(np.zeros(6))
