@@ -194,14 +194,7 @@ def _hold_check(node: NodeIR, grasp: SkillIR, ctx: RuntimeContext, node_id: str)
     approach = _approach_of(grasp, ctx)
 
     def regrasp(attempt: int) -> list[Behaviour]:
-        for key in ("anchor", "trajectory"):  # the grasp plans afresh
-            py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
-        steps = _release_and_retreat(ctx, grasp, [arm], skill)
-        for taken in (approach, grasp):
-            if taken is not None:
-                taken_node, taken_id = subtrees[taken.name]
-                steps.append(build_behaviour(taken_node, ctx, taken_id))
-        return steps
+        return _take_again(ctx, grasp, arm, skill, (approach, grasp), subtrees)
 
     def rebuild() -> Behaviour:
         return _build_plain(node, ctx, node_id)
@@ -210,6 +203,27 @@ def _hold_check(node: NodeIR, grasp: SkillIR, ctx: RuntimeContext, node_id: str)
     _tag(holder, check_id + PLAN_SUFFIX)
     check = HoldCheck(f"check that {skill.object} came up", holder, ctx, skill, regrasp, rebuild)
     return _tag(check, check_id)
+
+
+def _take_again(
+    ctx: RuntimeContext,
+    grasp: SkillIR,
+    arm: str,
+    retreat: SkillIR,
+    taken: tuple[SkillIR | None, ...],
+    subtrees: dict[str, tuple[NodeIR, str]],
+) -> list[Behaviour]:
+    """The steps that take an arm's object again: release and retreat (planned in ``retreat``'s
+    namespace), then the subtrees of ``taken`` (its approach, grasp and maybe lift), the grasp
+    planning afresh."""
+    for key in ("anchor", "trajectory"):
+        py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
+    steps = _release_and_retreat(ctx, grasp, [arm], retreat)
+    for skill in taken:
+        if skill is not None:
+            taken_node, taken_id = subtrees[skill.name]
+            steps.append(build_behaviour(taken_node, ctx, taken_id))
+    return steps
 
 
 def _carried_after_lift(node: NodeIR, ctx: RuntimeContext) -> dict[str, str]:
@@ -259,15 +273,8 @@ def _drop_check(node: NodeIR, carried: dict[str, str], ctx: RuntimeContext, node
     def regrasp(arm: str, attempt: int) -> list[Behaviour]:
         taking = _taking_of(skill, arm, ctx)
         assert taking is not None
-        approach, grasp, lift = taking
-        for key in ("anchor", "trajectory"):  # the grasp plans afresh
-            py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
-        steps = _release_and_retreat(ctx, grasp, [arm], lift)
-        for taken in (approach, grasp, lift):
-            if taken is not None:
-                taken_node, taken_id = subtrees[taken.name]
-                steps.append(build_behaviour(taken_node, ctx, taken_id))
-        return steps
+        _, grasp, lift = taking
+        return _take_again(ctx, grasp, arm, lift, taking, subtrees)
 
     def rebuild() -> Behaviour:
         return _build_plain(node, ctx, node_id)

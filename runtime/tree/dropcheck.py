@@ -28,6 +28,7 @@ from py_trees.common import Status
 
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
+from vlbc.runtime.tree.holdcheck import Note
 from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
 
 log = logging.getLogger(__name__)
@@ -103,24 +104,20 @@ class DropCheck(py_trees.decorators.Decorator):
 
     def _swap_in_retry(self, arm: str) -> None:
         """Take the object again and lift it, then watch again and run the skill anew."""
-        steps = [*self.regrasp(arm, self.attempts), _Watch("watch the fingers again", self), self.rebuild()]
+        steps = [
+            *self.regrasp(arm, self.attempts),
+            Note("watch the fingers again", self._watch),
+            self.rebuild(),
+        ]
         name = f"take {self.carried[arm]} again, then {self.skill.name} (attempt {self.attempts + 1})"
         self.holder.stop(Status.INVALID)
         self.holder.replace_child(self.holder.children[0], py_trees.composites.Sequence(name, True, steps))
         self.watching = False
 
+    def _watch(self) -> None:
+        """In a retry, once the object is held and lifted again: watch the fingers again."""
+        self.watching = True
+
     def _can_retry(self) -> bool:
         options = self.ctx.options
         return options.closed_loop and options.repair and self.attempts < options.grasp_retries
-
-
-class _Watch(py_trees.behaviour.Behaviour):
-    """In a retry, once the object is held and lifted again: the check watches the fingers again."""
-
-    def __init__(self, name: str, check: DropCheck) -> None:
-        super().__init__(name)
-        self.check = check
-
-    def update(self) -> Status:
-        self.check.watching = True
-        return Status.SUCCESS

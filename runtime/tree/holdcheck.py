@@ -148,7 +148,7 @@ class HoldCheck(py_trees.decorators.Decorator):
         """Open, lift clear, approach and grasp again, then measure the start again and lift again."""
         steps = [
             *self.regrasp(self.attempts),
-            _MarkLiftStart("note where the lift begins", self),
+            Note("note where the lift begins", self.mark_start),
             self.rebuild(),
         ]
         name = f"take {self.skill.object} again and lift (attempt {self.attempts + 1})"
@@ -161,13 +161,14 @@ class HoldCheck(py_trees.decorators.Decorator):
         return options.closed_loop and options.repair and self.attempts < options.grasp_retries
 
 
-class _MarkLiftStart(py_trees.behaviour.Behaviour):
-    """In a retry, right before the lift again: the check measures its start heights."""
+class Note(py_trees.behaviour.Behaviour):
+    """A step of a retry that tells its check where the retry stands (``action``), then succeeds:
+    the hold check measures the lift's start heights, the drop check watches the fingers again."""
 
-    def __init__(self, name: str, check: HoldCheck) -> None:
+    def __init__(self, name: str, action: Callable[[], None]) -> None:
         super().__init__(name)
-        self.check = check
+        self.action = action
 
     def update(self) -> Status:
-        self.check.mark_start()
+        self.action()
         return Status.SUCCESS
