@@ -60,7 +60,7 @@ class SkillCase:
     n: int
     sim: Simulation
     time_coarse: Callable[[Any, int], Any]
-    """TOPP-RA of the IK stage's output with ``min_gridpoints`` (the off-by-default option)."""
+    """TOPP-RA of the IK stage's output with another ``min_gridpoints`` than the default."""
 
 
 def skill_case(seed: int) -> SkillCase:

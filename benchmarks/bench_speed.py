@@ -149,8 +149,8 @@ def section_skill(quick: bool) -> Figures:
     case = skill_case(seed=101)
     times, out = time_skill(case, repeats)
     figures = {f"{name}_ms": statistics.median(t) for name, t in times.items()}
-    try:  # the off-by-default coarser TOPP-RA grid, where the checkout has it
-        for min_grid in (30,):
+    try:  # the finer TOPP-RA grid of results before stop 21 (a checkout before it: the coarser one)
+        for min_grid in (100,):
             coarse = case.time_coarse(out["ik"], min_grid)
             runs = []
             for _ in range(repeats):

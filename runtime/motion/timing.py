@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import PchipInterpolator, PPoly
 
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
@@ -72,7 +72,7 @@ SHORT_PATH_RAD = 0.01  # a path shorter than this that TOPP-RA cannot time is a 
 _OVERSHOOT_FRACTION = 0.1  # a spline leaving a segment's box by more than this fraction of it overshoots
 _OVERSHOOT_MIN_RAD = 1e-3
 _LIMIT_MARGIN = 0.98  # limits handed to toppra, which enforces them at gridpoints only
-_MIN_GRIDPOINTS = 100
+_MIN_GRIDPOINTS = 30
 """Grid intervals over the whole path at the least (see :func:`time_path`'s ``min_gridpoints``)."""
 _MAX_GRIDPOINTS = 1000
 _MAX_REFINEMENTS = 3
@@ -181,6 +181,87 @@ class _PchipPath(toppra.interpolator.AbstractGeometricPath):
     @property
     def waypoints(self) -> tuple[Array, Array]:
         return self._ss, self._waypoints
+
+
+class _CubicPath(toppra.interpolator.AbstractGeometricPath):
+    """The not-a-knot cubic spline through the waypoints (scipy's ``CubicSpline`` default), for toppra.
+
+    The same interpolant as ``toppra.interpolator.SplineInterpolator``, equal to it within
+    floating-point rounding, built for less: the knot slopes come from one dense solve (scipy's
+    ``CubicSpline`` builds the banded system through its array-API layer and checks its input,
+    and toppra derives two more splines from it, which together cost more than a short path's
+    whole parameterisation); the derivatives' coefficients are the spline's, scaled.
+    """
+
+    def __init__(self, ss: Array, waypoints: Array) -> None:
+        self._ss = ss
+        self._waypoints = waypoints
+        c = _not_a_knot_coefficients(ss, waypoints)  # (4, m-1, d), highest power first
+        cd = c[:3] * np.array([3.0, 2.0, 1.0])[:, None, None]  # (3, m-1, d)
+        cdd = cd[:2] * np.array([2.0, 1.0])[:, None, None]  # (2, m-1, d)
+        self._orders = tuple(PPoly.construct_fast(k, ss) for k in (c, cd, cdd))
+
+    def __call__(self, path_positions: float | Array, order: int = 0) -> Array:
+        if order not in (0, 1, 2):
+            raise ValueError(f"invalid order {order}")
+        return np.asarray(self._orders[order](path_positions))
+
+    @property
+    def dof(self) -> int:
+        return int(self._waypoints.shape[1])
+
+    @property
+    def path_interval(self) -> Array:
+        return np.array([self._ss[0], self._ss[-1]])
+
+    @property
+    def waypoints(self) -> tuple[Array, Array]:
+        return self._ss, self._waypoints
+
+
+def _not_a_knot_slopes(ss: Array, W: Array) -> Array:
+    """Knot slopes dq/ds (m, d) of the not-a-knot cubic spline through ``W`` (m, d) at ``ss`` (m,), m >= 3.
+
+    The linear system of scipy's ``CubicSpline(bc_type="not-a-knot")``, solved densely.
+    """
+    m = len(ss)
+    dx = np.diff(ss)  # (m-1,)
+    slope = np.diff(W, axis=0) / dx[:, None]  # (m-1, d)
+    A = np.zeros((m, m))
+    b = np.empty_like(W)
+    if m == 3:  # a parabola: both end conditions tie all three slopes
+        A[0, :2] = 1.0
+        A[1] = dx[1], 2.0 * (dx[0] + dx[1]), dx[0]
+        A[2, 1:] = 1.0
+        b[0], b[2] = 2.0 * slope[0], 2.0 * slope[1]
+        b[1] = 3.0 * (dx[0] * slope[1] + dx[1] * slope[0])
+        return np.linalg.solve(A, b)
+    rows = np.arange(1, m - 1)
+    A[rows, rows] = 2.0 * (dx[:-1] + dx[1:])
+    A[rows, rows + 1] = dx[:-1]
+    A[rows, rows - 1] = dx[1:]
+    b[1:-1] = 3.0 * (dx[1:, None] * slope[:-1] + dx[:-1, None] * slope[1:])
+    d0, d1 = ss[2] - ss[0], ss[-1] - ss[-3]
+    A[0, :2] = dx[1], d0
+    A[-1, -2:] = d1, dx[-2]
+    b[0] = ((dx[0] + 2.0 * d0) * dx[1] * slope[0] + dx[0] ** 2 * slope[1]) / d0
+    b[-1] = (dx[-1] ** 2 * slope[-2] + (2.0 * d1 + dx[-1]) * dx[-2] * slope[-1]) / d1
+    return np.linalg.solve(A, b)
+
+
+def _not_a_knot_coefficients(ss: Array, W: Array) -> Array:
+    """Per-segment cubic coefficients (4, m-1, d) in powers of (s - ss[i]), highest first.
+
+    Two waypoints give the straight line (scipy's not-a-knot spline of two points).
+    """
+    dx = np.diff(ss)[:, None]  # (m-1, 1)
+    slope = np.diff(W, axis=0) / dx  # (m-1, d)
+    if len(ss) == 2:
+        zeros = np.zeros_like(slope)
+        return np.stack([zeros, zeros, slope, W[:-1]])
+    dq = _not_a_knot_slopes(ss, W)  # (m, d)
+    t = (dq[:-1] + dq[1:] - 2.0 * slope) / dx
+    return np.stack([t / dx, (slope - dq[:-1]) / dx - t, dq[:-1], W[:-1]])
 
 
 def _dedupe(waypoints_rad: Array) -> Array:
@@ -440,7 +521,7 @@ def _interpolants(ss: Array, W: Array) -> Iterator[toppra.interpolator.AbstractG
 
     Each is built only when the one before it could not be timed.
     """
-    spline = toppra.interpolator.SplineInterpolator(ss, W)
+    spline = _CubicPath(ss, W)
     if not _overshoots(spline, ss, W):
         yield spline
     yield _PchipPath(ss, W)
@@ -467,9 +548,11 @@ def time_path(
         accel_limits: per-joint acceleration limits (d,), rad/s^2.
         dt_s: sample period, e.g. the control period.
         min_gridpoints: grid intervals of TOPP-RA over the whole path at the least (each
-            segment also gets as many as its curvature needs). The default, 100, is what
-            every shipped result used; fewer make a short path's timing faster, with a
-            slightly different velocity profile (``benchmarks/bench_speed.py`` measures it).
+            segment also gets as many as its curvature needs, and at least four). The
+            default, 30, times a six-waypoint approach in about half the time of the 100
+            that results before stop 21 used; the limits hold either way (intervals whose
+            continuous profile exceeds them are refined) and the duration changes by
+            0.2 % in the median (``benchmarks/bench_speed.py`` measures both).
 
     Returns:
         The trajectory; its first and last samples are exactly the first and last

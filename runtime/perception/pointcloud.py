@@ -69,7 +69,8 @@ def lift_mask(mask: NDArray[np.bool_], observation: CameraObservation) -> Array:
     """
     _check_mask(mask, observation)
     r0, r1, c0, c1 = _bounding_box(mask)
-    window = mask[r0:r1, c0:c1] & observation.valid_depth[r0:r1, c0:c1]  # the mask's box only
+    depth_m = observation.depth_m[r0:r1, c0:c1]  # the mask's box only
+    window = mask[r0:r1, c0:c1] & np.isfinite(depth_m) & (depth_m > 0)  # valid depth, as valid_depth
     rows, cols = np.nonzero(window)  # (N,), (N,)
     rows, cols = rows + r0, cols + c0
     uv_px = np.column_stack([cols, rows]).astype(np.float64)  # (N, 2)

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 import toppra.algorithm
+import toppra.interpolator
 
 import vlbc.runtime.motion.timing as timing
 from vlbc.compiler.errors import VlbcError
@@ -199,7 +200,7 @@ def test_time_path_with_fewer_gridpoints_stays_within_limits_and_about_as_fast(
 
 def test_time_path_default_grid_is_the_shipped_one(vlim: Array, alim: Array) -> None:
     W = _random_path(np.random.default_rng(102), 7, 6, 0.2)
-    default, explicit = time_path(W, vlim, alim, DT_S), time_path(W, vlim, alim, DT_S, min_gridpoints=100)
+    default, explicit = time_path(W, vlim, alim, DT_S), time_path(W, vlim, alim, DT_S, min_gridpoints=30)
     assert np.array_equal(default.q_rad, explicit.q_rad) and np.array_equal(default.t_s, explicit.t_s)
 
 
@@ -316,3 +317,18 @@ def test_a_millimetre_zigzag_toppra_cannot_time_is_a_straight_rest_to_rest_move_
     assert np.allclose(traj.q_rad[0], W[0]) and np.allclose(traj.q_rad[-1], W[-1])
     assert np.all(np.abs(traj.qd_rad_s) <= vlim + 1e-9)
     assert traj.qd_rad_s[0] == pytest.approx(np.zeros(6)) and traj.qd_rad_s[-1] == pytest.approx(np.zeros(6))
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 7, 25])
+def test_the_cubic_path_is_toppras_spline_within_rounding(m: int) -> None:
+    rng = np.random.default_rng(100 + m)
+    W = _random_path(rng, m, 6, 0.2)
+    seg = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    ss = np.concatenate([[0.0], np.cumsum(seg)]) / seg.sum()
+    ss[-1] = 1.0
+    ours, theirs = timing._CubicPath(ss, W), toppra.interpolator.SplineInterpolator(ss, W)
+    s = np.concatenate([np.linspace(0.0, 1.0, 57), [0.37]])  # (58,)
+    for order, tol in ((0, 1e-12), (1, 1e-10), (2, 1e-8)):
+        np.testing.assert_allclose(ours(s, order), theirs(s, order), rtol=0, atol=tol)
+    np.testing.assert_allclose(ours(0.37), theirs(0.37), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours(1.0), W[-1], rtol=0, atol=1e-12)
