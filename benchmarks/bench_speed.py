@@ -54,7 +54,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 POURING = REPO / "specs" / "pouring.yaml"
 PLUGPEN = REPO / "specs" / "plugpen.yaml"
-SECTIONS = ("skill", "first_tick", "episode", "physics", "eval")
+SECTIONS = ("skill", "first_tick", "episode", "physics", "eval", "protocol")
 Figures = dict[str, float]
 MODEL_OPT: dict[str, float] = {}
 """``--opt NAME=VALUE``: MuJoCo options (``model.opt``) the episode and physics sections override."""
@@ -149,8 +149,8 @@ def section_skill(quick: bool) -> Figures:
     case = skill_case(seed=101)
     times, out = time_skill(case, repeats)
     figures = {f"{name}_ms": statistics.median(t) for name, t in times.items()}
-    try:  # the finer TOPP-RA grid of results before stop 21 (a checkout before it: the coarser one)
-        for min_grid in (100,):
+    try:  # the off-by-default coarser TOPP-RA grid, where the checkout has it
+        for min_grid in (30,):
             coarse = case.time_coarse(out["ik"], min_grid)
             runs = []
             for _ in range(repeats):
@@ -366,7 +366,7 @@ def section_physics(quick: bool) -> Figures:
 
 def section_eval(quick: bool) -> Figures:
     """Wall seconds of ``vlbc eval`` of plugpen (oracle) with 1 and 2 workers, and the speed-up."""
-    trials = 2 if quick else 4
+    trials = 4 if quick else 8
     figures: Figures = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:
@@ -380,12 +380,110 @@ def section_eval(quick: bool) -> Figures:
     return figures
 
 
+P1_TASKS = [
+    "pouring",
+    "handover",
+    "inserting",
+    "pressing",
+    "unscrew",
+    "plugpen",
+    "tool-use-funnel",
+    "reorient+unscrew",
+    "unscrew+pouring",
+    "tool-use-scoop",
+]
+PRIMARY_TASKS = ["pouring", "handover", "inserting", "pressing", "unscrew", "plugpen"]
+P2_TASKS = ["reorient", "upright", "flatting", "flipping", "place_bottle_mug", "place_fork_spoon"]
+PROTOCOL: tuple[tuple[str, tuple[str, ...], int, int, int, str], ...] = (
+    # (table, tasks, vlbiman cells and replay cells per task, trials per cell, perception)
+    ("Table B, oracle (ID/OOD x vlbiman/replay)", tuple(P1_TASKS), 2, 2, 25, "oracle"),
+    ("Table B, realistic (ID/OOD, vlbiman)", tuple(P1_TASKS), 2, 0, 25, "realistic"),
+    ("interference K = 1..5 and 4 ablation rows", tuple(PRIMARY_TASKS), 9, 0, 10, "realistic"),
+    ("ablations (benchmarks/ablations.sh)", tuple(PRIMARY_TASKS), 11, 0, 10, "realistic"),
+    (
+        "Table C rearrangement (ID/OOD x vlbiman/replay, +interference 1)",
+        tuple(P2_TASKS),
+        4,
+        2,
+        25,
+        "realistic",
+    ),
+    ("long-duration: 20 trials and the 200-trial soak", ("reorient",), 1, 0, 220, "realistic"),
+    ("--fault slip with and without recovery", tuple(PRIMARY_TASKS), 2, 0, 25, "realistic"),
+)
+"""The protocol of docs/results.md's tables, as episode counts (the tables' own commands)."""
+
+
+def section_protocol(quick: bool) -> Figures:
+    """Episodes of the whole protocol and its estimated wall time on 2 workers, from published timings.
+
+    Running the protocol takes hours, so this section does not run it: it multiplies each
+    table's episode count by the median wall time of that task's published episodes of that
+    method under that perception (every eval JSON under docs/results; they ran 2 workers on a
+    shared machine, so each episode's wall time includes its share of the contention) and
+    divides by 2 workers (perfect scaling).
+    """
+    del quick
+    walls = _published_walls(REPO / "docs" / "results")
+    figures: Figures = {}
+    total_s = 0.0
+    for i, (_, tasks, full, replay, trials, perception) in enumerate(PROTOCOL):
+        table_s = sum(
+            trials * (full * _median_wall(walls, task, perception, "vlbiman") + replay * _replay(walls, task))
+            for task in tasks
+        )
+        figures[f"table_{i}_episodes"] = float(len(tasks) * (full + replay) * trials)
+        figures[f"table_{i}_min_on_2_workers"] = table_s / 2.0 / 60.0
+        total_s += table_s
+    figures["protocol_episodes"] = sum(v for k, v in figures.items() if k.endswith("_episodes"))
+    figures["protocol_min_on_2_workers"] = total_s / 2.0 / 60.0
+    figures["goal_min"] = 60.0
+    return figures
+
+
+def _published_walls(root: Path) -> dict[tuple[str, str, str], list[float]]:
+    """Wall seconds of every published episode by (task, perception, method)."""
+    walls: dict[tuple[str, str, str], list[float]] = {}
+    for path in sorted(root.rglob("*.json")):
+        try:
+            cells = json.loads(path.read_text()).get("cells", [])
+        except (json.JSONDecodeError, AttributeError):
+            continue
+        for cell in cells if isinstance(cells, list) else []:
+            if not isinstance(cell, dict):
+                continue
+            key = (str(cell.get("task")), str(cell.get("perception", "oracle")), str(cell.get("method")))
+            for episode in cell.get("episodes", []):
+                if isinstance(episode, dict) and "wall_s" in episode:
+                    walls.setdefault(key, []).append(float(episode["wall_s"]))
+    return walls
+
+
+def _median_wall(
+    walls: dict[tuple[str, str, str], list[float]], task: str, perception: str, method: str
+) -> float:
+    """The median published wall time of a task's episodes (the other perception's if none)."""
+    for other in (perception, "realistic", "oracle"):
+        if walls.get((task, other, method)):
+            return statistics.median(walls[(task, other, method)])
+    raise KeyError(f"no published {method} episode of {task}")
+
+
+def _replay(walls: dict[tuple[str, str, str], list[float]], task: str) -> float:
+    """A replay episode's published median wall time; a vlbiman one's where no replay was published."""
+    try:
+        return _median_wall(walls, task, "realistic", "replay")
+    except KeyError:
+        return _median_wall(walls, task, "oracle", "vlbiman")
+
+
 RUNNERS: dict[str, Callable[[bool], Figures]] = {
     "skill": section_skill,
     "first_tick": section_first_tick,
     "episode": section_episode,
     "physics": section_physics,
     "eval": section_eval,
+    "protocol": section_protocol,
 }
 
 

@@ -72,7 +72,7 @@ SHORT_PATH_RAD = 0.01  # a path shorter than this that TOPP-RA cannot time is a 
 _OVERSHOOT_FRACTION = 0.1  # a spline leaving a segment's box by more than this fraction of it overshoots
 _OVERSHOOT_MIN_RAD = 1e-3
 _LIMIT_MARGIN = 0.98  # limits handed to toppra, which enforces them at gridpoints only
-_MIN_GRIDPOINTS = 30
+_MIN_GRIDPOINTS = 100
 """Grid intervals over the whole path at the least (see :func:`time_path`'s ``min_gridpoints``)."""
 _MAX_GRIDPOINTS = 1000
 _MAX_REFINEMENTS = 3
@@ -549,10 +549,12 @@ def time_path(
         dt_s: sample period, e.g. the control period.
         min_gridpoints: grid intervals of TOPP-RA over the whole path at the least (each
             segment also gets as many as its curvature needs, and at least four). The
-            default, 30, times a six-waypoint approach in about half the time of the 100
-            that results before stop 21 used; the limits hold either way (intervals whose
-            continuous profile exceeds them are refined) and the duration changes by
-            0.2 % in the median (``benchmarks/bench_speed.py`` measures both).
+            default, 100, is what every shipped result used. 30 times a six-waypoint approach
+            in about 60 % of the time within the same limits (intervals whose continuous
+            profile exceeds them are refined), durations +0.2 % in the median, but the
+            slightly different profile turns marginal episodes (inserting OOD seed 120's
+            compensated approach knocks the tall cup), so it stays opt-in
+            (``benchmarks/bench_speed.py`` measures both).
 
     Returns:
         The trajectory; its first and last samples are exactly the first and last

@@ -26,6 +26,7 @@ from vlbc.compiler.geometry import Array, make_transform
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.sim.mjcf import build_mjcf
+from vlbc.runtime.sim.rendering import OffscreenRenderer
 from vlbc.runtime.sim.scene import SceneSpec
 
 PRIVILEGED_ROLES = ("evaluator", "interference", "put_back", "demo_recorder")
@@ -100,7 +101,7 @@ class Simulation:
         self.model = mujoco.MjModel.from_xml_string(build_mjcf(description, scene))
         self.data = mujoco.MjData(self.model)
         self._role: str | None = None
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._renderers: dict[tuple[int, int], OffscreenRenderer] = {}
         self._arm_qadr = {a: self._qpos_adr(description.arm_joint_names(a)) for a in description.arms}
         self._arm_act = {a: self._actuator_ids(description.arm_joint_names(a)) for a in description.arms}
         self._finger_qadr = {a: self._qpos_adr([f"{a}/finger_a", f"{a}/finger_b"]) for a in description.arms}
@@ -169,37 +170,31 @@ class Simulation:
         return self.data.qvel[dof].copy()
 
     # --- cameras ----------------------------------------------------------------
-    def _renderer(self, width: int, height: int) -> mujoco.Renderer:
-        key = (width, height)
+    def _renderer(self, camera: str) -> tuple[OffscreenRenderer, int]:
+        """The renderer of a camera's image size and the camera's model id."""
+        cam = self.description.camera(camera)
+        camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if camera_id == -1:
+            raise ValueError(f'The camera "{camera}" does not exist.')
+        key = (cam.width, cam.height)
         if key not in self._renderers:
-            self._renderers[key] = mujoco.Renderer(self.model, height, width)
-        return self._renderers[key]
+            self._renderers[key] = OffscreenRenderer(self.model, cam.width, cam.height)
+        return self._renderers[key], camera_id
 
     def render_rgb(self, camera: str) -> NDArray[np.uint8]:
         """RGB image (H, W, 3) of a named camera."""
-        cam = self.description.camera(camera)
-        renderer = self._renderer(cam.width, cam.height)
-        renderer.update_scene(self.data, camera)
-        return renderer.render().copy()
+        renderer, camera_id = self._renderer(camera)
+        return renderer.rgb(self.data, camera_id)
 
     def render_depth(self, camera: str) -> NDArray[np.float32]:
         """Z-depth image (H, W) in metres."""
-        cam = self.description.camera(camera)
-        renderer = self._renderer(cam.width, cam.height)
-        renderer.enable_depth_rendering()
-        renderer.update_scene(self.data, camera)
-        depth = renderer.render().astype(np.float32)
-        renderer.disable_depth_rendering()
-        return depth
+        renderer, camera_id = self._renderer(camera)
+        return renderer.depth_m(self.data, camera_id)
 
     def render_body_ids(self, camera: str) -> NDArray[np.int32]:
         """Per-pixel root-body id (H, W) (-1 for background) from the segmentation render."""
-        cam = self.description.camera(camera)
-        renderer = self._renderer(cam.width, cam.height)
-        renderer.enable_segmentation_rendering()
-        renderer.update_scene(self.data, camera)
-        seg = renderer.render()
-        renderer.disable_segmentation_rendering()
+        renderer, camera_id = self._renderer(camera)
+        seg = renderer.segmentation(self.data, camera_id)
         geom_ids, obj_types = seg[..., 0], seg[..., 1]
         is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom_ids >= 0)
         body_of_geom = self.model.body_rootid[self.model.geom_bodyid]

@@ -200,7 +200,7 @@ def test_time_path_with_fewer_gridpoints_stays_within_limits_and_about_as_fast(
 
 def test_time_path_default_grid_is_the_shipped_one(vlim: Array, alim: Array) -> None:
     W = _random_path(np.random.default_rng(102), 7, 6, 0.2)
-    default, explicit = time_path(W, vlim, alim, DT_S), time_path(W, vlim, alim, DT_S, min_gridpoints=30)
+    default, explicit = time_path(W, vlim, alim, DT_S), time_path(W, vlim, alim, DT_S, min_gridpoints=100)
     assert np.array_equal(default.q_rad, explicit.q_rad) and np.array_equal(default.t_s, explicit.t_s)
 
 
