@@ -288,6 +288,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     methods = _choices(args.method, METHODS, "--method")
     settings = _choices(args.setting, SETTINGS, "--setting")
     spec_files = _spec_files(args.spec)
+    _check_cluster_arguments(args)
     if args.consecutive is not None:
         return _cmd_eval_consecutive(
             args, spec_files, len(perceptions) * len(methods) * len(settings), stream
@@ -318,6 +319,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             progress=progress,
             stream=stream,
             resume=args.resume,
+            cluster=args.cluster,
         )
     except EvalInterruptedError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -337,9 +339,30 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         )
     records = [r.to_json() for r in reports]
     n_episodes = sum(len(r.episodes) for r in reports)
-    print(f"{n_episodes} episodes in {elapsed_s:.0f} s wall with {args.workers} worker(s)")
+    cluster = reports[0].cluster if reports else None
+    ran_on = f"{args.workers} worker(s)"
+    if cluster is not None:
+        ran_on = f"{cluster.workers} worker(s) of the cluster at {cluster.address}"
+    print(f"{n_episodes} episodes in {elapsed_s:.0f} s wall with {ran_on}")
     _report(records, args, eval_json(records))
     return EXIT_OK
+
+
+def _check_cluster_arguments(args: argparse.Namespace) -> None:
+    """Refuse ``--cluster`` with ``--workers`` > 1 or ``--consecutive``, before any work."""
+    if args.cluster is None:
+        return
+    from vlbc.runtime.evaluation.cluster import ClusterArgumentError
+
+    if args.workers != 1:
+        raise ClusterArgumentError(
+            f"--workers {args.workers}",
+            "the cluster's workers run the episodes; start more with `dask worker ... --nworkers N`",
+        )
+    if args.consecutive is not None:
+        raise ClusterArgumentError(
+            "--consecutive", "a long-duration deployment runs its trials in one scene, in this process"
+        )
 
 
 def _cmd_eval_consecutive(args: argparse.Namespace, spec_files: list[Path], cells: int, stream: Path) -> int:
@@ -632,6 +655,13 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         type=_int_at_least(1),
         default=1,
         help="parallel processes, >= 1 (results do not depend on it)",
+    )
+    p.add_argument(
+        "--cluster",
+        metavar="ADDRESS",
+        help="run the episodes on the Dask cluster whose scheduler is at ADDRESS (tcp://HOST:8786;"
+        " optional extra: pip install -c constraints.txt -e '.[cluster]'; docs/cluster.md); the same"
+        " per-seed results, progress and outputs as the local pool",
     )
     p.add_argument("--json", help="write the per-episode results as JSON")
     p.add_argument(

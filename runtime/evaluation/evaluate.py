@@ -4,8 +4,8 @@ Every finished episode is appended, as it completes, to a JSON Lines stream (one
 ``{"cell": ..., "episode": ...}`` object a line, flushed at once), so an interrupted or
 crashed evaluation keeps every episode it finished; a later evaluation with ``resume``
 reads the stream back and runs only the seeds it lacks. Each episode depends only on
-its own seed, so the results are the same for any number of workers and any split
-into resumed runs.
+its own seed, so the results are the same for any number of workers, on this machine
+or on a Dask cluster (``cluster``, :mod:`.cluster`), and any split into resumed runs.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import IO, Any, Literal
+from typing import IO, TYPE_CHECKING, Any, Literal
 
 from tqdm import tqdm
 
@@ -26,6 +26,9 @@ from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.evaluation.environment import environment
 from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult, run_episode
 from vlbc.runtime.evaluation.report import EVAL_SCHEMA_VERSION
+
+if TYPE_CHECKING:
+    from vlbc.runtime.evaluation.cluster import ClusterInfo, ClusterSession
 
 Progress = Literal["bar", "lines", "none"]
 """How :func:`evaluate_many` shows progress on stderr: a tqdm bar, one line per episode, or nothing."""
@@ -129,11 +132,19 @@ class EpisodeRecord:
 
 @dataclass(frozen=True)
 class EvalReport:
-    """All episodes of one task × setting × method."""
+    """All episodes of one task × setting × method.
+
+    Attributes:
+        task: the task.
+        config: the base config (its seed is the first seed).
+        episodes: the records in seed order.
+        cluster: the Dask cluster the evaluation ran its episodes on (None: this machine).
+    """
 
     task: str
     config: EpisodeConfig
     episodes: tuple[EpisodeRecord, ...]
+    cluster: ClusterInfo | None = None
 
     @property
     def successes(self) -> int:
@@ -143,12 +154,14 @@ class EvalReport:
     def to_json(self) -> dict[str, object]:
         """One cell of the eval JSON (:func:`eval_json`): ``{task, setting, method, interference,
         perception, options, trials, successes, environment, episodes}``; ``environment`` is
-        :func:`.environment.environment`'s object, each episode :meth:`EpisodeRecord.summary`."""
+        :func:`.environment.environment`'s object (with ``cluster``: ``{address, workers}`` when the
+        episodes ran on a Dask cluster), each episode :meth:`EpisodeRecord.summary`."""
+        ran_on = {"cluster": self.cluster.to_json()} if self.cluster is not None else {}
         return {
             **cell_of(self.task, self.config),
             "trials": len(self.episodes),
             "successes": self.successes,
-            "environment": environment(),
+            "environment": {**environment(), **ran_on},
             "episodes": [e.summary() for e in self.episodes],
         }
 
@@ -265,14 +278,19 @@ def _run(args: tuple[TreeIR, EpisodeConfig]) -> EpisodeResult:
 
 
 def evaluate(
-    tree: TreeIR, base: EpisodeConfig, trials: int, workers: int = 1, progress: bool | Progress = True
+    tree: TreeIR,
+    base: EpisodeConfig,
+    trials: int,
+    workers: int = 1,
+    progress: bool | Progress = True,
+    cluster: str | None = None,
 ) -> EvalReport:
     """Run ``trials`` episodes with seeds ``base.seed, base.seed + 1, ...``.
 
     Each episode depends only on its own seed, so results are identical for any
-    number of workers.
+    number of workers and on a cluster (``cluster``: a Dask scheduler's address).
     """
-    return evaluate_many([(tree, base)], trials, workers, progress)[0]
+    return evaluate_many([(tree, base)], trials, workers, progress, cluster=cluster)[0]
 
 
 def evaluate_many(
@@ -282,19 +300,26 @@ def evaluate_many(
     progress: bool | Progress = True,
     stream: Path | None = None,
     resume: bool = False,
+    cluster: str | None = None,
 ) -> list[EvalReport]:
-    """Evaluate several task × setting × method groups on one process pool.
+    """Evaluate several task × setting × method groups on one process pool or one Dask cluster.
 
     Args:
         groups: per group, the tree and the base config (its seed is the first seed).
         trials: episodes per group.
-        workers: processes (1: in this process).
+        workers: processes (1: in this process); unused with ``cluster``.
         progress: ``bar``/True (tqdm), ``lines`` (one line per episode) or ``none``/False, on stderr.
         stream: JSON Lines file each finished episode is appended to as it completes.
         resume: read ``stream`` first and run only the seeds it lacks (otherwise it is started anew).
+        cluster: a Dask scheduler's address (``tcp://HOST:8786``): run the episodes on its
+            workers (the optional extra ``cluster``); connected to and checked before ``stream``
+            is touched. The results are the same as on this machine, seed for seed.
 
     Raises:
         EvalInterruptedError: Ctrl-C; the finished episodes are in ``stream``.
+        ClusterExtraMissingError, ClusterUnreachableError, ClusterNoWorkersError,
+            ClusterThreadsError, ClusterVersionMismatchError: ``cluster`` cannot be used
+            (:func:`.cluster.connect_cluster`).
     """
     cells = [_cell_key(cell_of(tree.task, base)) for tree, base in groups]
     done = read_stream(stream) if (stream is not None and resume) else {}
@@ -302,10 +327,11 @@ def evaluate_many(
     records = {(g, seed): done[(cells[g], seed)] for g, seed in wanted if (cells[g], seed) in done}
     todo = [(g, seed) for g, seed in wanted if (g, seed) not in records]
     jobs = [(groups[g][0], replace(groups[g][1], seed=seed)) for g, seed in todo]
+    session = _connect(cluster)
     show = _progress(progress, len(wanted), len(records))
     out = _open_stream(stream, append=resume)
     try:
-        for (g, seed), result in zip(todo, _results(jobs, workers), strict=False):
+        for (g, seed), result in zip(todo, episode_results(jobs, workers, session), strict=False):
             record = EpisodeRecord.of(result)
             records[(g, seed)] = record
             if out is not None:
@@ -323,10 +349,21 @@ def evaluate_many(
         if out is not None:
             out.close()
         show.close()
+        if session is not None:
+            session.close()
+    ran_on = session.info if session is not None else None
     return [
-        EvalReport(tree.task, base, tuple(records[(g, base.seed + i)] for i in range(trials)))
+        EvalReport(tree.task, base, tuple(records[(g, base.seed + i)] for i in range(trials)), ran_on)
         for g, (tree, base) in enumerate(groups)
     ]
+
+
+def _connect(cluster: str | None) -> ClusterSession | None:
+    if cluster is None:
+        return None
+    from vlbc.runtime.evaluation.cluster import connect_cluster
+
+    return connect_cluster(cluster)
 
 
 def _open_stream(stream: Path | None, append: bool) -> IO[str] | None:
@@ -370,7 +407,19 @@ def _progress(progress: bool | Progress, total: int, resumed: int) -> _Progress:
     return _Progress(mode, total, resumed)
 
 
-def _results(jobs: Sequence[tuple[TreeIR, EpisodeConfig]], workers: int) -> Iterator[EpisodeResult]:
+def episode_results(
+    jobs: Sequence[tuple[TreeIR, EpisodeConfig]], workers: int = 1, cluster: ClusterSession | None = None
+) -> Iterator[EpisodeResult]:
+    """Run the jobs and yield their results in the jobs' order, whatever order they finish in.
+
+    Args:
+        jobs: each episode's tree and config.
+        workers: local processes (1: in this process); unused with ``cluster``.
+        cluster: a connected Dask cluster (:func:`.cluster.connect_cluster`) to run them on instead.
+    """
+    if cluster is not None:
+        yield from cluster.results(jobs)
+        return
     if workers <= 1:
         yield from map(_run, jobs)
         return
