@@ -15,6 +15,7 @@ cluster is asked for: ``import vlbc`` never needs it.
 
 from __future__ import annotations
 
+import asyncio
 import os
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -278,6 +279,8 @@ def connect_cluster(address: str, timeout_s: float | None = None) -> ClusterSess
         raise ClusterExtraMissingError(str(exc)) from None
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
     try:
+        # probe first: a Client whose start failed leaves a thread that prints a traceback at exit
+        asyncio.run(_probe(address, timeout_s))
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise ClusterUnreachableError(address, timeout_s, _one_line(exc)) from None
@@ -286,6 +289,13 @@ def connect_cluster(address: str, timeout_s: float | None = None) -> ClusterSess
     except BaseException:
         client.close()
         raise
+
+
+async def _probe(address: str, timeout_s: float) -> None:
+    from distributed.comm import connect
+
+    comm = await connect(address, timeout=timeout_s)
+    await comm.close()
 
 
 def _checked(client: Any, address: str, timeout_s: float) -> ClusterSession:
