@@ -1,6 +1,7 @@
 """`vlbc eval --cluster`: the episodes on a Dask cluster equal the local pool's, seed for seed.
 
-Every cluster here is a ``distributed.LocalCluster`` on 127.0.0.1, started by the test.
+Every cluster here is a ``distributed.LocalCluster`` on 127.0.0.1, started by the test;
+the tests that need ``distributed`` (the extra ``cluster``) skip without it.
 """
 
 from __future__ import annotations
@@ -33,7 +34,6 @@ from vlbc.runtime.evaluation.cluster import (
 from vlbc.runtime.evaluation.episode import EpisodeConfig
 from vlbc.runtime.evaluation.evaluate import EvalReport, evaluate_many
 
-distributed = pytest.importorskip("distributed")
 # two clusters at once: the second scheduler's HTTP server takes another loopback port than 8787
 pytestmark = pytest.mark.filterwarnings("ignore:Port 8787 is already in use:UserWarning")
 
@@ -44,6 +44,7 @@ COMPARED = ("seed", "success", "reason", "failure_class", "repairs", "sim_time_s
 @pytest.fixture(scope="module")
 def address() -> Iterator[str]:
     """A two-worker LocalCluster on the loopback interface, one thread per worker process."""
+    distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
     ) as local:
@@ -160,6 +161,7 @@ def test_the_cli_exits_2_without_the_extra_before_touching_the_stream(
 
 
 def test_an_unreachable_scheduler_is_named_with_its_address_and_timeout() -> None:
+    pytest.importorskip("distributed")
     where = f"tcp://127.0.0.1:{_free_port()}"
 
     with pytest.raises(ClusterUnreachableError) as error:
@@ -172,6 +174,7 @@ def test_an_unreachable_scheduler_is_named_with_its_address_and_timeout() -> Non
 def test_the_cli_exits_2_on_an_unreachable_scheduler_without_a_traceback(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    pytest.importorskip("distributed")
     monkeypatch.setattr(cluster_module, "CONNECT_TIMEOUT_S", 1.0)
     where = f"tcp://127.0.0.1:{_free_port()}"
 
@@ -184,6 +187,7 @@ def test_the_cli_exits_2_on_an_unreachable_scheduler_without_a_traceback(
 
 
 def test_a_scheduler_without_workers_is_named() -> None:
+    distributed = pytest.importorskip("distributed")
     with (
         distributed.LocalCluster(
             n_workers=0, processes=True, host="127.0.0.1", dashboard_address=None
@@ -196,6 +200,7 @@ def test_a_scheduler_without_workers_is_named() -> None:
 
 
 def test_workers_with_several_threads_are_refused() -> None:
+    distributed = pytest.importorskip("distributed")
     with (
         distributed.LocalCluster(
             n_workers=1, threads_per_worker=2, processes=True, host="127.0.0.1", dashboard_address=None
