@@ -29,6 +29,7 @@ from vlbc.runtime.evaluation.cluster import (
     Mismatch,
     connect_cluster,
     mismatches,
+    run_checked,
     worker_identity,
 )
 from vlbc.runtime.evaluation.episode import EpisodeConfig
@@ -222,3 +223,13 @@ def test_the_cli_refuses_cluster_with_options_it_cannot_go_with(
 
     assert cli.main(args) == cli.EXIT_BAD_INPUT
     assert f"--cluster with {named}" in capsys.readouterr().err
+
+
+def test_an_episode_on_a_worker_that_differs_from_the_client_is_refused(plugpen_tree: TreeIR) -> None:
+    pytest.importorskip("distributed")
+    client = {**worker_identity(), "numpy": "0.0"}
+
+    with pytest.raises(ClusterVersionMismatchError) as error:
+        run_checked(plugpen_tree, EpisodeConfig(perception="oracle", seed=100), client, "tcp://127.0.0.1:1")
+
+    assert [(m.key, m.client_value) for m in error.value.mismatches] == [("numpy", "0.0")]
