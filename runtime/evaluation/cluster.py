@@ -204,14 +204,21 @@ def _this_worker() -> str:
 
 @dataclass(frozen=True)
 class ClusterInfo:
-    """What an eval JSON records of the cluster that ran it (``environment.cluster``)."""
+    """What an eval JSON records of the cluster that ran it (``environment.cluster``).
+
+    Attributes:
+        address: the scheduler's address as given.
+        workers: the worker processes connected when the evaluation started.
+        hosts: the machines they ran on (their hosts, sorted, each once).
+    """
 
     address: str
     workers: int
+    hosts: tuple[str, ...]
 
     def to_json(self) -> dict[str, object]:
-        """``{"address": ..., "workers": N}``."""
-        return {"address": self.address, "workers": self.workers}
+        """``{"address": ..., "workers": N, "hosts": [...]}``."""
+        return {"address": self.address, "workers": self.workers, "hosts": list(self.hosts)}
 
 
 class ClusterSession:
@@ -279,8 +286,9 @@ def connect_cluster(address: str, timeout_s: float | None = None) -> ClusterSess
         raise ClusterExtraMissingError(str(exc)) from None
     timeout_s = CONNECT_TIMEOUT_S if timeout_s is None else timeout_s
     try:
-        # probe first: a Client whose start failed leaves a thread that prints a traceback at exit
-        asyncio.run(_probe(address, timeout_s))
+        if not _in_event_loop():  # (a notebook's: the Client itself then says what is wrong)
+            # probe first: a Client whose start failed leaves a thread that prints a traceback at exit
+            asyncio.run(_probe(address, timeout_s))
         client = distributed.Client(address, timeout=f"{timeout_s}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise ClusterUnreachableError(address, timeout_s, _one_line(exc)) from None
@@ -289,6 +297,14 @@ def connect_cluster(address: str, timeout_s: float | None = None) -> ClusterSess
     except BaseException:
         client.close()
         raise
+
+
+def _in_event_loop() -> bool:
+    try:
+        asyncio.get_running_loop()
+    except RuntimeError:
+        return False
+    return True
 
 
 async def _probe(address: str, timeout_s: float) -> None:
@@ -317,7 +333,10 @@ def _checked(client: Any, address: str, timeout_s: float) -> ClusterSession:
             differing += mismatches(str(worker), theirs, identity)
     if differing:
         raise ClusterVersionMismatchError(address, differing)
-    return ClusterSession(client, ClusterInfo(address, len(threads)), identity)
+    from distributed.comm import get_address_host
+
+    hosts = tuple(sorted({str(get_address_host(worker)) for worker in threads}))
+    return ClusterSession(client, ClusterInfo(address, len(threads), hosts), identity)
 
 
 def _one_line(exc: BaseException) -> str:

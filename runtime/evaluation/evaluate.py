@@ -154,8 +154,8 @@ class EvalReport:
     def to_json(self) -> dict[str, object]:
         """One cell of the eval JSON (:func:`eval_json`): ``{task, setting, method, interference,
         perception, options, trials, successes, environment, episodes}``; ``environment`` is
-        :func:`.environment.environment`'s object (with ``cluster``: ``{address, workers}`` when the
-        episodes ran on a Dask cluster), each episode :meth:`EpisodeRecord.summary`."""
+        :func:`.environment.environment`'s object (with ``cluster``: ``{address, workers, hosts}``
+        when the episodes ran on a Dask cluster), each episode :meth:`EpisodeRecord.summary`."""
         ran_on = {"cluster": self.cluster.to_json()} if self.cluster is not None else {}
         return {
             **cell_of(self.task, self.config),

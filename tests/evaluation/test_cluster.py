@@ -80,7 +80,8 @@ def test_a_cluster_run_equals_the_local_run_seed_for_seed(
     assert [e.seed for e in remote[0].episodes] == [100, 101]
     streamed = [json.loads(line)["episode"]["seed"] for line in stream.read_text().splitlines()]
     assert streamed == [100, 101]
-    assert remote[0].to_json()["environment"]["cluster"] == {"address": address, "workers": 2}  # type: ignore[index]
+    ran_on = {"address": address, "workers": 2, "hosts": ["127.0.0.1"]}
+    assert remote[0].to_json()["environment"]["cluster"] == ran_on  # type: ignore[index]
     assert "cluster" not in local[0].to_json()["environment"]  # type: ignore[operator]
 
 
@@ -100,7 +101,7 @@ def test_the_cli_evaluates_on_the_cluster_and_resumes_a_local_run(
     assert code == cli.EXIT_OK
     assert "2 episodes in" in printed and f"with 2 worker(s) of the cluster at {address}" in printed
     assert [e["seed"] for e in cell["episodes"]] == [100, 101]
-    assert cell["environment"]["cluster"] == {"address": address, "workers": 2}
+    assert cell["environment"]["cluster"] == {"address": address, "workers": 2, "hosts": ["127.0.0.1"]}
     assert len((tmp_path / "eval.episodes.jsonl").read_text().splitlines()) == 2
     assert len(csv.read_text().splitlines()) == 3  # header + 2 episodes
 
