@@ -9,17 +9,20 @@ from __future__ import annotations
 import json
 import socket
 import sys
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
+from episode_fakes import FakeEpisodes
 
 from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime import cli
 from vlbc.runtime.evaluation import cluster as cluster_module
+from vlbc.runtime.evaluation import episode
 from vlbc.runtime.evaluation.cluster import (
     ClusterExtraMissingError,
     ClusterNoWorkersError,
@@ -32,7 +35,7 @@ from vlbc.runtime.evaluation.cluster import (
     run_checked,
     worker_identity,
 )
-from vlbc.runtime.evaluation.episode import EpisodeConfig
+from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult
 from vlbc.runtime.evaluation.evaluate import EvalReport, evaluate_many
 
 # two clusters at once: the second scheduler's HTTP server takes another loopback port than 8787
@@ -234,3 +237,37 @@ def test_an_episode_on_a_worker_that_differs_from_the_client_is_refused(plugpen_
         run_checked(plugpen_tree, EpisodeConfig(perception="oracle", seed=100), client, "tcp://127.0.0.1:1")
 
     assert [(m.key, m.client_value) for m in error.value.mismatches] == [("numpy", "0.0")]
+
+
+def test_records_come_in_seed_order_when_a_later_seed_finishes_first(
+    monkeypatch: pytest.MonkeyPatch, plugpen_tree: TreeIR, tmp_path: Path
+) -> None:
+    distributed = pytest.importorskip("distributed")
+    fake = FakeEpisodes()
+
+    def first_seed_slow(tree: TreeIR, config: EpisodeConfig, **kwargs: object) -> EpisodeResult:
+        if config.seed == 100:
+            time.sleep(1.0)  # seed 101 finishes first, on the other worker
+        return fake(tree, config, **kwargs)
+
+    monkeypatch.setattr(episode, "run_episode", first_seed_slow)  # the in-process workers see it
+    stream = tmp_path / "out.episodes.jsonl"
+    with distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as local:
+        report = evaluate_many(
+            [(plugpen_tree, EpisodeConfig(seed=100))],
+            2,
+            progress=False,
+            stream=stream,
+            cluster=str(local.scheduler_address),
+        )
+
+    assert fake.seeds_run == [101, 100]
+    assert [e.seed for e in report[0].episodes] == [100, 101]
+    assert [json.loads(line)["episode"]["seed"] for line in stream.read_text().splitlines()] == [100, 101]
