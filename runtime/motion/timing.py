@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg
 from scipy.interpolate import PchipInterpolator, PPoly
 
 from vlbc.compiler.errors import VlbcError
@@ -186,11 +187,11 @@ class _PchipPath(toppra.interpolator.AbstractGeometricPath):
 class _CubicPath(toppra.interpolator.AbstractGeometricPath):
     """The not-a-knot cubic spline through the waypoints (scipy's ``CubicSpline`` default), for toppra.
 
-    The same interpolant as ``toppra.interpolator.SplineInterpolator``, equal to it within
-    floating-point rounding, built for less: the knot slopes come from one dense solve (scipy's
-    ``CubicSpline`` builds the banded system through its array-API layer and checks its input,
-    and toppra derives two more splines from it, which together cost more than a short path's
-    whole parameterisation); the derivatives' coefficients are the spline's, scaled.
+    The same interpolant as ``toppra.interpolator.SplineInterpolator``, equal to it bit for
+    bit, built for less: scipy's ``CubicSpline`` goes through its array-API layer and checks
+    its input, and toppra derives two more splines from it, which together cost more than a
+    short path's whole parameterisation. Here the same system is solved directly and the
+    derivatives' coefficients are the spline's, scaled as ``PPoly.derivative`` scales them.
     """
 
     def __init__(self, ss: Array, waypoints: Array) -> None:
@@ -222,31 +223,31 @@ class _CubicPath(toppra.interpolator.AbstractGeometricPath):
 def _not_a_knot_slopes(ss: Array, W: Array) -> Array:
     """Knot slopes dq/ds (m, d) of the not-a-knot cubic spline through ``W`` (m, d) at ``ss`` (m,), m >= 3.
 
-    The linear system of scipy's ``CubicSpline(bc_type="not-a-knot")``, solved densely.
+    scipy's ``CubicSpline(bc_type="not-a-knot")`` system, solved by the same LAPACK routines
+    (banded for m > 3, a parabola's dense 3 x 3 for m = 3), so that the slopes are equal to
+    scipy's to the last bit and the timed trajectories to toppra's spline path.
     """
     m = len(ss)
     dx = np.diff(ss)  # (m-1,)
     slope = np.diff(W, axis=0) / dx[:, None]  # (m-1, d)
-    A = np.zeros((m, m))
-    b = np.empty_like(W)
     if m == 3:  # a parabola: both end conditions tie all three slopes
-        A[0, :2] = 1.0
-        A[1] = dx[1], 2.0 * (dx[0] + dx[1]), dx[0]
-        A[2, 1:] = 1.0
-        b[0], b[2] = 2.0 * slope[0], 2.0 * slope[1]
-        b[1] = 3.0 * (dx[0] * slope[1] + dx[1] * slope[0])
-        return np.linalg.solve(A, b)
-    rows = np.arange(1, m - 1)
-    A[rows, rows] = 2.0 * (dx[:-1] + dx[1:])
-    A[rows, rows + 1] = dx[:-1]
-    A[rows, rows - 1] = dx[1:]
+        A = np.array([[1.0, 1.0, 0.0], [dx[1], 2.0 * (dx[0] + dx[1]), dx[0]], [0.0, 1.0, 1.0]])
+        b = np.stack([2.0 * slope[0], 3.0 * (dx[0] * slope[1] + dx[1] * slope[0]), 2.0 * slope[1]])
+        return np.asarray(scipy.linalg.solve(A, b, overwrite_a=True, overwrite_b=True, check_finite=False))
+    ab = np.zeros((3, m))  # banded: upper diagonal, diagonal, lower diagonal
+    ab[1, 1:-1] = 2.0 * (dx[:-1] + dx[1:])
+    ab[0, 2:] = dx[:-1]
+    ab[-1, :-2] = dx[1:]
+    b = np.empty_like(W)
     b[1:-1] = 3.0 * (dx[1:, None] * slope[:-1] + dx[:-1, None] * slope[1:])
     d0, d1 = ss[2] - ss[0], ss[-1] - ss[-3]
-    A[0, :2] = dx[1], d0
-    A[-1, -2:] = d1, dx[-2]
+    ab[1, 0], ab[0, 1] = dx[1], d0
+    ab[1, -1], ab[-1, -2] = dx[-2], d1
     b[0] = ((dx[0] + 2.0 * d0) * dx[1] * slope[0] + dx[0] ** 2 * slope[1]) / d0
     b[-1] = (dx[-1] ** 2 * slope[-2] + (2.0 * d1 + dx[-1]) * dx[-2] * slope[-1]) / d1
-    return np.linalg.solve(A, b)
+    return np.asarray(
+        scipy.linalg.solve_banded((1, 1), ab, b, overwrite_ab=True, overwrite_b=True, check_finite=False)
+    )
 
 
 def _not_a_knot_coefficients(ss: Array, W: Array) -> Array:

@@ -320,7 +320,7 @@ def test_a_millimetre_zigzag_toppra_cannot_time_is_a_straight_rest_to_rest_move_
 
 
 @pytest.mark.parametrize("m", [2, 3, 4, 7, 25])
-def test_the_cubic_path_is_toppras_spline_within_rounding(m: int) -> None:
+def test_the_cubic_path_is_toppras_spline_bit_for_bit(m: int) -> None:
     rng = np.random.default_rng(100 + m)
     W = _random_path(rng, m, 6, 0.2)
     seg = np.linalg.norm(np.diff(W, axis=0), axis=1)
@@ -328,7 +328,7 @@ def test_the_cubic_path_is_toppras_spline_within_rounding(m: int) -> None:
     ss[-1] = 1.0
     ours, theirs = timing._CubicPath(ss, W), toppra.interpolator.SplineInterpolator(ss, W)
     s = np.concatenate([np.linspace(0.0, 1.0, 57), [0.37]])  # (58,)
-    for order, tol in ((0, 1e-12), (1, 1e-10), (2, 1e-8)):
-        np.testing.assert_allclose(ours(s, order), theirs(s, order), rtol=0, atol=tol)
-    np.testing.assert_allclose(ours(0.37), theirs(0.37), rtol=0, atol=1e-12)
+    for order in (0, 1, 2):
+        np.testing.assert_array_equal(ours(s, order), theirs(s, order))
+    np.testing.assert_array_equal(ours(0.37), theirs(0.37))
     np.testing.assert_allclose(ours(1.0), W[-1], rtol=0, atol=1e-12)
