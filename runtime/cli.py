@@ -128,7 +128,21 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
         perception=args.perception,
         robot=_robot(args),
         fault=_fault(args),
+        lighting=_lighting(args),
     )
+
+
+def _lighting(args: argparse.Namespace) -> str:
+    """The ``--lighting`` of ``vlbc run|eval``, checked to be a known condition.
+
+    Raises:
+        UnknownLightingError: not one of the lighting conditions (naming them).
+    """
+    from vlbc.runtime.sim.lighting import LIGHTINGS, UnknownLightingError
+
+    if args.lighting not in LIGHTINGS:
+        raise UnknownLightingError(args.lighting)
+    return str(args.lighting)
 
 
 def _fault(args: argparse.Namespace) -> str | None:
@@ -168,6 +182,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     observers: list[EpisodeObserver] = [o for o in (trace, video, arms) if o is not None]
     config = _config(args, args.seed)
     on_robot = f" on robot {config.robot}" if config.robot else ""
+    on_robot += f", {config.lighting} lighting" if config.lighting != "normal" else ""
     print(
         f"running {tree.task}{on_robot} (seed {args.seed}, setting {args.setting}, method {args.method}) ...",
         flush=True,
@@ -544,6 +559,13 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         default="realistic",
         help="realistic (the default: stereo SGBM depth, segmenter errors) or oracle (ablation: exact"
         " depth and masks); eval takes a comma list",
+    )
+    p.add_argument(
+        "--lighting",
+        default="normal",
+        metavar="LIGHT",
+        help="scene illumination, seeded per episode: normal (the default), uneven (spot lights with hard"
+        " shadows, a colour temperature), dim (a quarter of the light, sensor noise) or bright (overexposed)",
     )
 
 

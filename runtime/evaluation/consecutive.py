@@ -56,6 +56,7 @@ from vlbc.runtime.evaluation.episode import (
 )
 from vlbc.runtime.evaluation.evaluate import STREAM_FORMAT, STREAM_VERSION, Progress, cell_of
 from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.sim.lighting import lighting_for
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.put_back import PutBackEvent, put_back
 from vlbc.runtime.sim.tasks.base import Placement
@@ -313,7 +314,8 @@ def run_consecutive(
             restarted = sim is None and number > 1
             if sim is None:
                 placement = task.sample_placement(rng, config.setting)
-                sim = Simulation(description, task.build_scene(placement))
+                lighting = lighting_for(config.lighting, trial_config.seed)
+                sim = Simulation(description, task.build_scene(placement), lighting)
             else:
                 placement, event = put_back(sim, task, placement, rng, config.setting)
             q_start = _joints(sim)

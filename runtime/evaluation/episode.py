@@ -34,6 +34,7 @@ from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.faults import FaultEvent, SlipFault, make_fault
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent, NoInterferenceError, Workspace
+from vlbc.runtime.sim.lighting import lighting_for, noise_rng
 from vlbc.runtime.sim.mask_errors import MaskErrorModel
 from vlbc.runtime.sim.physics import Simulation, SimulationUnstableError
 from vlbc.runtime.sim.robot import MujocoRobot
@@ -76,6 +77,8 @@ class EpisodeConfig:
     perception: str = "realistic"
     robot: str | None = None
     fault: str | None = None
+    lighting: str = "normal"
+    """The scene's illumination (:data:`~vlbc.runtime.sim.lighting.LIGHTINGS`), drawn from the seed."""
 
 
 @dataclass(frozen=True)
@@ -228,7 +231,7 @@ def _setup(
     demo = demo if demo is not None else load_demo(Path(tree_ir.demo_path))
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
-    sim = Simulation(description, task.build_scene(placement))
+    sim = Simulation(description, task.build_scene(placement), lighting_for(config.lighting, config.seed))
     return bind_episode(tree_ir, config, demo, observers, task, sim, placement, rng)
 
 
@@ -263,7 +266,7 @@ def bind_episode(
     """
     description = sim.description
     stereo = StereoParams() if config.perception == "realistic" else None
-    robot = MujocoRobot(sim, stereo=stereo)
+    robot = MujocoRobot(sim, stereo=stereo, noise=sim.lighting.noise, noise_rng=noise_rng(config.seed))
     sim_grounder = SimGrounder(
         sim,
         task.labels,

@@ -136,6 +136,8 @@ def column(record: Record) -> str:
         parts.append(f"{record['perception']} perception")
     if record.get("robot"):
         parts.append(f"on {record['robot']}")
+    if record.get("lighting", "normal") != "normal":
+        parts.append(f"{record['lighting']} lighting")
     if record.get("consecutive"):
         parts.append(f"{record['consecutive']} consecutive")
     return f"{', '.join(parts)} · {record['setting'].upper()}"

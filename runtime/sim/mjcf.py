@@ -13,6 +13,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from vlbc.robots.description import Camera, JawBoxSpec, RobotDescription
+from vlbc.runtime.sim.lighting import NORMAL, Lighting
 from vlbc.runtime.sim.scene import WORLD_CONTACT, SceneSpec, _quat_attr, _vec
 
 # Collision classes: robot links never touch each other; everything else collides.
@@ -132,13 +133,19 @@ def _camera_xml(cam: Camera) -> str:
     )
 
 
-def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] | None = None) -> str:
+def build_mjcf(
+    desc: RobotDescription,
+    scene: SceneSpec,
+    arms: Sequence[str] | None = None,
+    lighting: Lighting = NORMAL,
+) -> str:
     """The complete MJCF document of robot + table + scene bodies.
 
     Args:
         desc: the robot description.
         scene: the bodies on the table.
         arms: which arms to include (all of the description's by default).
+        lighting: the scene's lights and headlight (:mod:`vlbc.runtime.sim.lighting`).
 
     Returns:
         The MJCF XML text.
@@ -151,14 +158,13 @@ def build_mjcf(desc: RobotDescription, scene: SceneSpec, arms: Sequence[str] | N
 <compiler angle="radian" autolimits="true"/>
 <option timestep="{scene.timestep_s}" integrator="implicitfast" cone="elliptic" impratio="10" solver="CG" iterations="60" tolerance="1e-7"/>
 <size memory="64M"/>
-<visual><global offwidth="{width}" offheight="{height}"/><quality shadowsize="2048"/></visual>
+<visual><global offwidth="{width}" offheight="{height}"/><quality shadowsize="2048"/>{lighting.headlight.xml()}</visual>
 <asset>
 <texture name="grid" type="2d" builtin="checker" rgb1="0.55 0.45 0.35" rgb2="0.5 0.4 0.3" width="256" height="256"/>
 <material name="table" texture="grid" texrepeat="6 6"/>
 </asset>
 <worldbody>
-<light pos="0 -0.5 2.0" dir="0 0.3 -1" diffuse="0.8 0.8 0.8" castshadow="false"/>
-<light pos="0 0.8 2.0" dir="0 -0.3 -1" diffuse="0.4 0.4 0.4" castshadow="false"/>
+{lighting.lights_xml()}
 <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" rgba="0.3 0.3 0.3 1" {WORLD_CONTACT}/>
 <geom name="table" type="box" size="{_vec((*TABLE_HALF_XY_M, TABLE_HALF_THICKNESS_M))}" pos="0 0 -0.02" material="table" friction="0.8 0.01 0.001" {WORLD_CONTACT}/>
 {chr(10).join(_camera_xml(c) for c in desc.cameras)}

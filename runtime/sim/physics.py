@@ -25,6 +25,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array, make_transform
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.sim.lighting import NORMAL, Lighting
 from vlbc.runtime.sim.mjcf import build_mjcf
 from vlbc.runtime.sim.scene import SceneSpec
 
@@ -92,12 +93,15 @@ class Simulation:
     Args:
         description: the robot description.
         scene: the bodies on the table.
+        lighting: the scene's illumination (:mod:`vlbc.runtime.sim.lighting`; the fixed
+            ``normal`` lighting by default).
     """
 
-    def __init__(self, description: RobotDescription, scene: SceneSpec) -> None:
+    def __init__(self, description: RobotDescription, scene: SceneSpec, lighting: Lighting = NORMAL) -> None:
         self.description = description
         self.scene = scene
-        self.model = mujoco.MjModel.from_xml_string(build_mjcf(description, scene))
+        self.lighting = lighting
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(description, scene, lighting=lighting))
         self.data = mujoco.MjData(self.model)
         self._role: str | None = None
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}

@@ -11,11 +11,17 @@ P1, from stereo matching of the rig's left and right colour images
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.perception.stereo import StereoMatcher, StereoParams, StereoRig
 from vlbc.runtime.robot.protocol import CameraCalibration
+from vlbc.runtime.sim.lighting import SensorNoise
 from vlbc.runtime.sim.physics import Simulation
 
 __all__ = ["MujocoRobot", "NoStereoPairError"]
@@ -46,11 +52,21 @@ class MujocoRobot:
     Args:
         sim: the simulation; its physics is stepped by whoever runs the world (the episode).
         stereo: depth by stereo matching with these parameters; None: the renderer's exact depth.
+        noise: the cameras' sensor noise, added to every colour frame (None: none).
+        noise_rng: the noise's generator (required with ``noise``).
     """
 
-    def __init__(self, sim: Simulation, stereo: StereoParams | None = None) -> None:
+    def __init__(
+        self,
+        sim: Simulation,
+        stereo: StereoParams | None = None,
+        noise: SensorNoise | None = None,
+        noise_rng: np.random.Generator | None = None,
+    ) -> None:
         self._sim = sim
         self._stereo = stereo
+        self._noise = noise
+        self._noise_rng = noise_rng if noise_rng is not None else np.random.default_rng(0)
         self._matchers: dict[str, tuple[str, StereoMatcher]] = {}
         description = sim.description
         self._arms = tuple(description.arms)
@@ -108,9 +124,13 @@ class MujocoRobot:
             NoStereoPairError: stereo depth is on and ``camera`` is not a stereo pair's left camera.
         """
         if self._stereo is None:
-            return self._sim.observe(camera, with_rgb=with_rgb)
+            observation = self._sim.observe(camera, with_rgb=with_rgb)
+            if observation.rgb is None or self._noise is None:
+                return observation
+            return replace(observation, rgb=self._sensed(observation.rgb))
         right, matcher = self._matcher(camera, self._stereo)
-        left_rgb, right_rgb = self._sim.render_rgb(camera), self._sim.render_rgb(right)
+        left_rgb = self._sensed(self._sim.render_rgb(camera))
+        right_rgb = self._sensed(self._sim.render_rgb(right))
         calibration = self.calibration(camera)
         return CameraObservation(
             depth_m=matcher.depth_m(left_rgb, right_rgb),
@@ -120,6 +140,10 @@ class MujocoRobot:
             rgb=left_rgb if with_rgb else None,
             stereo_errors=matcher.depth_errors,
         )
+
+    def _sensed(self, rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """A rendered frame as the sensor records it (with its noise, if it has any)."""
+        return rgb if self._noise is None else self._noise.apply(rgb, self._noise_rng)
 
     def _matcher(self, camera: str, params: StereoParams) -> tuple[str, StereoMatcher]:
         """The right camera's name and the matcher of the pair whose left camera is ``camera``."""
