@@ -9,7 +9,9 @@ settle, and for each lighting condition prints, from the scene camera:
 - ``table_p95/p5``: the ratio of the 95th to the 5th percentile of the grey level of the
   table's pixels (how uneven the light on the table is);
 - ``valid``: per task object, the fraction of its visible pixels with a valid SGBM depth;
-- ``err_mm``: the median absolute error of those depths against the renderer's exact depth.
+- ``err_mm``: the median absolute error of those depths against the renderer's exact depth;
+- ``anchor_mm``: how far the centroid anchor from the stereo depth lies from the one the same
+  (exact) mask gives with the renderer's exact depth: what the depth alone moves the anchor by.
 
 With ``--images DIR`` it writes ``<task>_<lighting>_rgb.png`` and ``<task>_<lighting>_depth.png``
 (the stereo depth, 0.5 to 1.5 m as grey, black where invalid) of the first seed, halved in size.
@@ -23,6 +25,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -30,6 +33,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vlbc.robots.description import load_robot
+from vlbc.runtime.perception.anchors import compute_anchor
+from vlbc.runtime.perception.errors import ObjectLostError
+from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.sim.lighting import LIGHTINGS, lighting_for, noise_rng
 from vlbc.runtime.sim.physics import Simulation
@@ -59,6 +65,8 @@ def measure(task_name: str, seed: int, lighting: str, images: Path | None) -> di
         p5, p95 = np.percentile(grey[table], [5, 95]) if table.any() else (np.nan, np.nan)
         valid: dict[str, float] = {}
         err_mm: dict[str, float] = {}
+        anchor_mm: dict[str, float] = {}
+        exact = replace(obs, depth_m=truth_m, stereo_errors=None)
         for body in task.build_scene(placement).bodies:
             pixels = body_ids == sim.body_id(body.name)
             if not pixels.any():
@@ -68,6 +76,7 @@ def measure(task_name: str, seed: int, lighting: str, images: Path | None) -> di
             err_mm[body.name] = (
                 float(np.median(np.abs(obs.depth_m[ok] - truth_m[ok])) * 1000) if ok.any() else np.nan
             )
+            anchor_mm[body.name] = _anchor_shift_mm(pixels, obs, exact)
         if images is not None:
             _write_images(images, task_name, lighting, obs.rgb, obs.depth_m)
         return {
@@ -75,11 +84,22 @@ def measure(task_name: str, seed: int, lighting: str, images: Path | None) -> di
             "table_ratio": float(p95 / max(p5, 1.0)),
             "valid": valid,
             "err_mm": err_mm,
+            "anchor_mm": anchor_mm,
             "kelvin": light.kelvin,
             "shadow_lights": sum(lt.castshadow for lt in light.lights),
         }
     finally:
         sim.close()
+
+
+def _anchor_shift_mm(pixels: NDArray[np.bool_], stereo: CameraObservation, exact: CameraObservation) -> float:
+    """The distance (mm) between the centroid anchors of one mask in the stereo and the exact depth."""
+    try:
+        a = compute_anchor(pixels, stereo, "centroid", False).position_m
+        b = compute_anchor(pixels, exact, "centroid", False).position_m
+    except ObjectLostError:
+        return float("nan")
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) * 1000)
 
 
 def _write_images(
@@ -113,11 +133,13 @@ def main() -> None:
             assert isinstance(base, float) and isinstance(m["mean_rgb"], float)
             valid = " ".join(f"{k}={v:.2f}" for k, v in m["valid"].items())  # type: ignore[attr-defined]
             err = " ".join(f"{k}={v:.1f}" for k, v in m["err_mm"].items())  # type: ignore[attr-defined]
+            shift = " ".join(f"{k}={v:.1f}" for k, v in m["anchor_mm"].items())  # type: ignore[attr-defined]
             kelvin = f" {m['kelvin']:.0f} K" if m["kelvin"] else ""
             print(
                 f"{args.task} seed {seed} {lighting:7s} mean_rgb={m['mean_rgb']:6.1f}"
                 f" (x{m['mean_rgb'] / base:.2f}) table_p95/p5={m['table_ratio']:.1f}"
-                f" shadow_lights={m['shadow_lights']}{kelvin} | valid {valid} | err_mm {err}",
+                f" shadow_lights={m['shadow_lights']}{kelvin} | valid {valid} | err_mm {err}"
+                f" | anchor_mm {shift}",
                 flush=True,
             )
 
