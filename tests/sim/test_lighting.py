@@ -8,10 +8,12 @@ import mujoco
 import numpy as np
 import pytest
 
+from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import load_robot
 from vlbc.runtime.cli import main
-from vlbc.runtime.evaluation.episode import EpisodeConfig
+from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeObserver, run_episode
 from vlbc.runtime.evaluation.evaluate import cell_of
+from vlbc.runtime.robot.protocol import Robot
 from vlbc.runtime.sim.lighting import (
     LIGHTINGS,
     NORMAL,
@@ -144,3 +146,19 @@ def test_cli_rejects_an_unknown_lighting_with_exit_2_listing_the_choices(
     assert main([command, str(pouring_spec_path), "--seed", "100", "--lighting", "sunset"]) == 2
     err = capsys.readouterr().err
     assert "unknown lighting 'sunset'" in err and "normal, uneven, dim, bright" in err
+
+
+def test_a_realistic_pour_under_uneven_light_succeeds(pouring_tree: TreeIR) -> None:
+    """Seed 100: one hard-shadowed spot light at 5508 K (about 30 s of wall time)."""
+    frames: list[float] = []
+
+    class Brightness(EpisodeObserver):
+        def on_sample(self, robot: Robot) -> None:
+            if not frames:
+                rgb = robot.observe("scene", with_rgb=True).rgb
+                assert rgb is not None
+                frames.append(float(rgb.mean()))
+
+    result = run_episode(pouring_tree, EpisodeConfig(seed=SEED, lighting="uneven"), observers=[Brightness()])
+    assert result.success, result.reason
+    assert frames[0] == pytest.approx(50.3, abs=1.0)  # the uneven frame (normal: 79.9), bench_lighting
