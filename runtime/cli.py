@@ -128,7 +128,40 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
         perception=args.perception,
         robot=_robot(args),
         fault=_fault(args),
+        grounder=_grounder(args),
+        weights=str(Path(args.weights).resolve()) if args.weights else None,
     )
+
+
+def _grounder(args: argparse.Namespace) -> str:
+    """The ``--grounder`` of ``vlbc run|eval``; for ``florence2-sam2`` its models, loaded now.
+
+    A missing extra or weights folder is reported before any episode runs.
+
+    Raises:
+        UsageError: no such grounder.
+        MissingToolError: the ``grounder`` extra is not installed (naming the pip command).
+        GrounderWeightsError: no ``--weights`` folder, or one missing a file the models need.
+    """
+    from vlbc.compiler.errors import UsageError
+    from vlbc.runtime.evaluation.episode import GROUNDERS
+
+    name = str(args.grounder)
+    if name not in GROUNDERS:
+        raise UsageError("--grounder", name, GROUNDERS)
+    if name == "sim":
+        return name
+    from vlbc.runtime.perception.florence_sam import (
+        GrounderWeightsError,
+        load_cached_grounder,
+        require_grounder_extra,
+    )
+
+    require_grounder_extra()
+    if args.weights is None:
+        raise GrounderWeightsError("", "--grounder florence2-sam2 needs --weights DIR")
+    load_cached_grounder(str(Path(args.weights).resolve()))
+    return name
 
 
 def _fault(args: argparse.Namespace) -> str | None:
@@ -538,6 +571,17 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="run on this platform (a file in robots/, e.g. p2) with the tree's demo, recorded on the"
         " spec's robot (default: the spec's robot)",
+    )
+    p.add_argument(
+        "--grounder",
+        default="sim",
+        help="sim (the default: the renderer's segmentation) or florence2-sam2 (Florence-2 + SAM2 on the"
+        " camera's RGB, weights from --weights; needs pip install -c constraints.txt -e '.[grounder]')",
+    )
+    p.add_argument(
+        "--weights",
+        metavar="DIR",
+        help="with --grounder florence2-sam2: the folder with florence2/ and sam2/ (docs/grounder.md)",
     )
     p.add_argument(
         "--perception",

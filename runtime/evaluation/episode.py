@@ -55,6 +55,9 @@ METHODS = ("vlbiman", "replay")
 PERCEPTION_MODES = ("oracle", "realistic")
 """``oracle``: the renderer's exact depth and segmentation; ``realistic``: depth by stereo
 matching of the rig's pair and masks degraded by a real segmenter's error model."""
+GROUNDERS = ("sim", "florence2-sam2")
+"""``sim``: the renderer's segmentation (with ``realistic`` perception's error model);
+``florence2-sam2``: Florence-2 + SAM2 on the scene camera's RGB, weights from ``weights``."""
 CAMERA = "scene"
 SETTLE_BEFORE_S = 0.3
 
@@ -76,6 +79,9 @@ class EpisodeConfig:
     perception: str = "realistic"
     robot: str | None = None
     fault: str | None = None
+    grounder: str = "sim"
+    weights: str | None = None
+    """The ``florence2-sam2`` grounder's weights folder (a path: the config stays picklable)."""
 
 
 @dataclass(frozen=True)
@@ -272,13 +278,13 @@ def bind_episode(
         np.random.default_rng(rng.integers(2**32)),
         errors=MaskErrorModel() if stereo is not None else None,
     )
-    grounder: Grounder = sim_grounder
+    grounder: Grounder = sim_grounder if config.grounder == "sim" else _model_grounder(config)
     for observer in observers:
         grounder = observer.wrap_grounder(grounder, tree_ir)
     demo_view = demo_observation(demo.frame0, stereo, tree_ir.demo_path)
     footprint_from = demo_footprint_modes(tree_ir, demo, demo_view)
     ctx = RuntimeContext(
-        io=RobotIO(robot, grounder, CAMERA),
+        io=RobotIO(robot, grounder, CAMERA, with_rgb=config.grounder != "sim"),
         tree=tree_ir,
         description=description,
         kinematics={a: ArmKinematics(description, a) for a in description.arms},
@@ -312,6 +318,20 @@ def bind_episode(
         fault,
         sim.time_s,
     )
+
+
+def _model_grounder(config: EpisodeConfig) -> Grounder:
+    """The ``florence2-sam2`` grounder of ``config.weights`` (loaded once per process and folder).
+
+    Raises:
+        MissingToolError: the ``grounder`` extra is not installed.
+        GrounderWeightsError: no weights folder, or one the models cannot load.
+    """
+    from vlbc.runtime.perception.florence_sam import GrounderWeightsError, load_cached_grounder
+
+    if config.weights is None:
+        raise GrounderWeightsError("", "--grounder florence2-sam2 needs --weights DIR")
+    return load_cached_grounder(config.weights)
 
 
 def check_arms(tree_ir: TreeIR, description: RobotDescription) -> None:

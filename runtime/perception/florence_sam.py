@@ -21,6 +21,7 @@ rather than by ``Sam2Processor``, whose image processor needs ``torchvision``; t
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import re
@@ -46,6 +47,7 @@ __all__ = [
     "FlorenceSamGrounder",
     "GrounderWeightsError",
     "SamInput",
+    "load_cached_grounder",
     "load_florence_sam_grounder",
     "mask_from_logits",
     "parse_detections",
@@ -427,6 +429,15 @@ def require_grounder_extra(purpose: str = "--grounder florence2-sam2") -> None:
             raise MissingToolError(
                 f"transformers with {name} (installed: {transformers.__version__})", purpose, [INSTALL_HINT]
             )
+
+
+@functools.lru_cache(maxsize=2)
+def load_cached_grounder(weights_dir: str) -> FlorenceSamGrounder:
+    """:func:`load_florence_sam_grounder` with the defaults, loaded once per process and folder.
+
+    The episodes of one ``vlbc eval`` worker share the models (loading them takes seconds).
+    """
+    return load_florence_sam_grounder(Path(weights_dir))
 
 
 def load_florence_sam_grounder(

@@ -25,12 +25,15 @@ class RobotIO:
         robot: the platform (a simulated or a real backend).
         grounder: the vision-language grounder.
         camera: name of the calibrated third-person camera.
+        with_rgb: whether the observations carry the RGB image (a grounder that looks at
+            colour, e.g. Florence-2 + SAM2, needs it).
     """
 
-    def __init__(self, robot: Robot, grounder: Grounder, camera: str) -> None:
+    def __init__(self, robot: Robot, grounder: Grounder, camera: str, with_rgb: bool = False) -> None:
         self._robot = robot
         self._grounder = grounder
         self.camera = camera
+        self.with_rgb = with_rgb
         self._cached: CameraObservation | None = None
 
     @property
@@ -61,7 +64,7 @@ class RobotIO:
     def observe(self) -> CameraObservation:
         """The current depth frame (one render per robot clock instant)."""
         if self._cached is None or self._cached.time_s != self.time_s:
-            self._cached = self._robot.observe(self.camera)
+            self._cached = self._robot.observe(self.camera, with_rgb=self.with_rgb)
         return self._cached
 
     def ground(self, prompt: str, observation: CameraObservation) -> NDArray[np.bool_]:
