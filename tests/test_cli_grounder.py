@@ -1,4 +1,4 @@
-"""`vlbc run|eval --grounder florence2-sam2 --weights DIR`: exit 2 naming the fix, and the episode's grounder."""
+"""`vlbc run|eval --grounder florence2-sam2 --weights DIR`: exit 2 naming the fix; the episode's grounder."""
 
 from __future__ import annotations
 
@@ -30,7 +30,9 @@ def test_the_model_grounder_without_its_extra_exits_2_naming_the_install(
     assert "pip install -c constraints.txt -e '.[grounder]'" in capsys.readouterr().err
 
 
-def test_the_model_grounder_without_weights_exits_2_naming_the_flag(capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_model_grounder_without_weights_exits_2_naming_the_flag(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     pytest.importorskip("transformers")
     assert main(["eval", str(SPEC), "--grounder", "florence2-sam2", "--trials", "1"]) == 2
     assert "needs --weights DIR" in capsys.readouterr().err
