@@ -289,9 +289,9 @@ class FlorenceSamGrounder:
     ) -> None:
         if task not in DETECTION_TASKS:
             raise ValueError(f"task {task!r}: valid tasks: {', '.join(DETECTION_TASKS)}")
-        self._florence = florence
-        self._processor = processor
-        self._sam = sam
+        self.florence = florence
+        self.processor = processor
+        self.sam = sam
         self.sam_input = sam_input
         self.task = task
         self.max_new_tokens = max_new_tokens
@@ -304,9 +304,9 @@ class FlorenceSamGrounder:
 
         height_px, width_px = rgb.shape[:2]
         text = self.task if self.task == "<OD>" else f"{self.task}{prompt}"
-        inputs = self._processor(text=text, images=Image.fromarray(rgb), return_tensors="pt")
+        inputs = self.processor(text=text, images=Image.fromarray(rgb), return_tensors="pt")
         with torch.inference_mode():
-            out = self._florence.generate(
+            out = self.florence.generate(
                 input_ids=inputs["input_ids"],
                 pixel_values=inputs["pixel_values"],
                 max_new_tokens=self.max_new_tokens,
@@ -315,14 +315,14 @@ class FlorenceSamGrounder:
                 output_scores=True,
                 return_dict_in_generate=True,
             )
-            logprobs = self._florence.compute_transition_scores(
+            logprobs = self.florence.compute_transition_scores(
                 out.sequences,
                 out.scores,
                 beam_indices=getattr(out, "beam_indices", None),
                 normalize_logits=True,
             )[0]
         generated = out.sequences[0, -logprobs.shape[0] :].tolist()
-        tokenizer = self._processor.tokenizer
+        tokenizer = self.processor.tokenizer
         pieces = [tokenizer.decode([token_id], skip_special_tokens=False) for token_id in generated]
         return parse_detections(pieces, width_px, height_px, logprobs.tolist())
 
@@ -334,7 +334,7 @@ class FlorenceSamGrounder:
         pixel_values = torch.from_numpy(sam_pixel_values(rgb, self.sam_input))[None]
         box = sam_box_px(box_xyxy_px, width_px, height_px, self.sam_input.size_px)
         with torch.inference_mode():
-            out = self._sam(
+            out = self.sam(
                 pixel_values=pixel_values,
                 input_boxes=torch.from_numpy(box)[None, None],
                 multimask_output=False,
@@ -371,16 +371,20 @@ def _require(weights_dir: Path, sub: str, groups: Sequence[Sequence[str]]) -> Pa
     return folder
 
 
-def _load_model(model_class: Any, folder: Path, model_type: str, weights_dir: Path, torch: Any) -> Any:
+def _load_model(
+    model_class: Any, folder: Path, model_types: tuple[str, ...], weights_dir: Path, torch: Any
+) -> Any:
     """``model_class`` from ``folder`` in eval mode, every weight from the checkpoint.
 
     ``from_pretrained`` only warns when the config names another model or a weight is
-    missing or of another shape (it initialises those at random): here that is an error.
+    missing (it initialises those at random): here that is an error. ``model_types`` are the
+    configs the class loads (SAM2's video checkpoints, ``sam2_video``, hold the image model).
     """
     found = json.loads((folder / "config.json").read_text()).get("model_type")
-    if found != model_type:
+    if found not in model_types:
+        wanted = " or ".join(repr(t) for t in model_types)
         raise GrounderWeightsError(
-            str(weights_dir), f"{folder.name}/config.json has model_type {found!r}, not {model_type!r}"
+            str(weights_dir), f"{folder.name}/config.json has model_type {found!r}, not {wanted}"
         )
     try:
         model, info = model_class.from_pretrained(
@@ -464,10 +468,10 @@ def load_florence_sam_grounder(
     sam_dir = _require(weights_dir, SAM_SUBDIR, [("config.json",), _WEIGHT_FILES])
     try:
         florence = _load_model(
-            Florence2ForConditionalGeneration, florence_dir, "florence2", weights_dir, torch
+            Florence2ForConditionalGeneration, florence_dir, ("florence2",), weights_dir, torch
         )
         processor = Florence2Processor.from_pretrained(florence_dir, local_files_only=True)
-        sam = _load_model(Sam2Model, sam_dir, "sam2", weights_dir, torch)
+        sam = _load_model(Sam2Model, sam_dir, ("sam2", "sam2_video"), weights_dir, torch)
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise GrounderWeightsError(str(weights_dir), f"cannot load: {exc}") from exc
     return FlorenceSamGrounder(

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from vlbc.runtime.perception.florence_sam import FLORENCE_SUBDIR, SAM_SUBDIR, require_grounder_extra
 
-__all__ = ["TinySizes", "write_tiny_weights"]
+__all__ = ["TinySizes", "byte_tokenizer", "write_tiny_weights"]
 
 _SPECIAL_TOKENS = ("<s>", "<pad>", "</s>", "<unk>")
 _TASK_TOKENS = ("<od>", "</od>", "<poly>", "</poly>", "<sep>")
@@ -36,7 +37,7 @@ class TinySizes:
     hidden: int = 32
 
 
-def _tokenizer() -> object:
+def byte_tokenizer() -> Any:
     """A byte-level BART tokenizer: every byte its own token, plus Florence-2's special tokens."""
     from tokenizers import pre_tokenizers
     from transformers import BartTokenizer
@@ -57,7 +58,7 @@ def _write_florence(folder: Path, sizes: TinySizes) -> None:
     )
     from transformers.models.clip import CLIPImageProcessorPil
 
-    tokenizer = _tokenizer()
+    tokenizer = byte_tokenizer()
     side = sizes.florence_image_px
     image_processor = CLIPImageProcessorPil(
         size={"height": side, "width": side},
@@ -66,13 +67,13 @@ def _write_florence(folder: Path, sizes: TinySizes) -> None:
         image_seq_length=(side // VISION_STRIDE) ** 2 + 1,  # the patch grid and one pooled token
     )
     ids = {
-        "bos_token_id": tokenizer.bos_token_id,  # type: ignore[attr-defined]
-        "eos_token_id": tokenizer.eos_token_id,  # type: ignore[attr-defined]
-        "pad_token_id": tokenizer.pad_token_id,  # type: ignore[attr-defined]
+        "bos_token_id": tokenizer.bos_token_id,
+        "eos_token_id": tokenizer.eos_token_id,
+        "pad_token_id": tokenizer.pad_token_id,
     }
     h = sizes.hidden
     text = BartConfig(
-        vocab_size=len(tokenizer),  # type: ignore[arg-type]
+        vocab_size=len(tokenizer),
         d_model=h,
         encoder_layers=1,
         decoder_layers=1,
@@ -97,7 +98,7 @@ def _write_florence(folder: Path, sizes: TinySizes) -> None:
     config = Florence2Config(
         vision_config=vision,
         text_config=text.to_dict(),
-        image_token_id=tokenizer.image_token_id,  # type: ignore[attr-defined]
+        image_token_id=tokenizer.image_token_id,
     )
     Florence2ForConditionalGeneration(config).save_pretrained(folder)
     Florence2Processor(image_processor=image_processor, tokenizer=tokenizer).save_pretrained(folder)

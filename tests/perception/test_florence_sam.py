@@ -188,7 +188,8 @@ def test_a_corrupt_config_is_a_weights_error_not_a_traceback(tiny_weights: Path,
     shutil.copytree(tiny_weights, broken)
     (broken / "sam2" / "config.json").write_text(json.dumps({"model_type": "no_such_model"}))
     with pytest.raises(
-        GrounderWeightsError, match=re.escape("sam2/config.json has model_type 'no_such_model', not 'sam2'")
+        GrounderWeightsError,
+        match=re.escape("sam2/config.json has model_type 'no_such_model', not 'sam2' or 'sam2_video'"),
     ):
         load_florence_sam_grounder(broken)
 
