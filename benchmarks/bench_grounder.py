@@ -13,6 +13,9 @@ stage of one grounding of the pouring scene camera's frame (640 x 480):
 - ``sam2``: SAM2's image encoder and mask decoder for one box, upsampling and thresholding;
 - ``total``: the sum, what one ``ground`` call costs.
 
+``--flops`` also prints each stage's floating-point operations for one frame (PyTorch's
+FLOP counter), which carry the figures to another CPU: latency ~ GFLOP / sustained GFLOP/s.
+
 Default: the tiny random models of the tests (``tiny_grounder``). ``--full-size``: random
 models of the real architectures (Florence-2-base: DaViT-B at 768 px and a 6+6-layer BART
 of width 768, 0.23 B parameters; SAM2.1-hiera-tiny at 1024 px, 39 M), which cost what the
@@ -137,8 +140,8 @@ def _params_m(model: Any) -> float:
     return sum(p.numel() for p in model.parameters()) / 1e6
 
 
-def bench(frames: int, tokens: int, full_size: bool) -> None:
-    """Print the machine and the median ms of each stage over ``frames`` frames."""
+def bench(frames: int, tokens: int, full_size: bool, flops: bool = False) -> None:
+    """Print the machine, the GFLOP of each stage (``flops``) and its median ms over ``frames`` frames."""
     import torch
     import transformers
 
@@ -177,6 +180,15 @@ def bench(frames: int, tokens: int, full_size: bool) -> None:
                 times[name].append(dt_ms)
         if frame > 0:
             times["total"].append(total)
+    if flops:
+        from torch.utils.flop_counter import FlopCounterMode
+
+        print("GFLOP per frame (torch.utils.flop_counter: matmuls and convolutions):")
+        for name, fn in stages.items():
+            counter = FlopCounterMode(display=False)
+            with counter:
+                fn()
+            print(f"  {name:20s} {counter.get_total_flops() / 1e9:10.2f}")
     print(f"median over {frames} frames (ms):")
     for name, values in times.items():
         print(
@@ -189,8 +201,9 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=10, help="timed frames (after one warm-up)")
     parser.add_argument("--tokens", type=int, default=8, help="generated tokens per frame")
     parser.add_argument("--full-size", action="store_true", help="the real architectures, random weights")
+    parser.add_argument("--flops", action="store_true", help="also count each stage's GFLOP")
     args = parser.parse_args()
-    bench(args.frames, args.tokens, args.full_size)
+    bench(args.frames, args.tokens, args.full_size, args.flops)
 
 
 if __name__ == "__main__":
