@@ -30,11 +30,15 @@ class TinySizes:
         florence_image_px: Florence-2's square input side (a multiple of 32; 768 for real weights).
         sam_image_px: SAM2's square input side (a multiple of 16; 1024 for real weights).
         hidden: the text model's width.
+        answer_boxes: bias the random Florence-2 towards location tokens, so that it answers
+            with boxes (random ones) and the path past the detection runs; False: purely
+            random weights, which mostly answer with no box.
     """
 
     florence_image_px: int = 64
     sam_image_px: int = 64
     hidden: int = 32
+    answer_boxes: bool = True
 
 
 def byte_tokenizer() -> Any:
@@ -100,8 +104,34 @@ def _write_florence(folder: Path, sizes: TinySizes) -> None:
         text_config=text.to_dict(),
         image_token_id=tokenizer.image_token_id,
     )
-    Florence2ForConditionalGeneration(config).save_pretrained(folder)
+    model = Florence2ForConditionalGeneration(config)
+    if sizes.answer_boxes:
+        _answer_with_locations(model, tokenizer)
+    model.save_pretrained(folder)
     Florence2Processor(image_processor=image_processor, tokenizer=tokenizer).save_pretrained(folder)
+
+
+def _answer_with_locations(model: Any, tokenizer: Any) -> None:
+    """Make the random decoder answer in location tokens, as a trained one does for a box.
+
+    Every <loc_k> embedding (tied to the output layer) gets a shared direction ``v`` and the
+    last decoder layer's output norm a bias along ``v``: each step's logits then favour the
+    location tokens by a wide margin, while which bin wins still depends on the image and the
+    position (the embeddings' random part is scaled up to matter). The answer is a run of
+    random boxes with no label.
+    """
+    import torch
+
+    weight = model.get_input_embeddings().weight
+    loc_ids = tokenizer.convert_tokens_to_ids([f"<loc_{k}>" for k in range(1000)])
+    direction = torch.randn(weight.shape[1])
+    direction /= direction.norm()
+    norm = model.model.language_model.decoder.layers[-1].final_layer_norm
+    positions = model.model.language_model.decoder.embed_positions.weight
+    with torch.no_grad():
+        weight[loc_ids] = 10.0 * weight[loc_ids] + 2.0 * direction
+        norm.bias.copy_(5.0 * direction)
+        positions.mul_(50.0)  # each step's state, so its bin, set mostly by its position
 
 
 def _write_sam(folder: Path, sizes: TinySizes) -> None:

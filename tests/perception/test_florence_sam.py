@@ -208,31 +208,40 @@ def test_a_checkpoint_of_another_size_is_a_weights_error_not_random_weights(
         load_florence_sam_grounder(broken)
 
 
-def test_the_tiny_grounder_returns_a_mask_of_the_frame_or_loses_the_named_object(
-    tiny_weights: Path, scene: tuple[CameraObservation, SimGrounder]
-) -> None:
-    observation, _ = scene
-    grounder = load_florence_sam_grounder(tiny_weights, max_new_tokens=12)
-    try:
-        mask = grounder.ground("the mug", observation)
-    except ObjectLostError as lost:
-        assert lost.prompt == "the mug"
-        assert "Florence-2" in lost.reason or "SAM2" in lost.reason
-    else:
-        assert mask.shape == (observation.height, observation.width)
-        assert mask.dtype == np.bool_
-
-
-def test_the_tiny_florence_answers_with_boxes_inside_the_frame(
+def test_the_tiny_grounder_grounds_a_prompt_in_a_rendered_frame_into_a_mask_and_an_anchor(
     tiny_weights: Path, scene: tuple[CameraObservation, SimGrounder]
 ) -> None:
     observation, _ = scene
     assert observation.rgb is not None
     grounder = load_florence_sam_grounder(tiny_weights, max_new_tokens=12)
-    for detection in grounder.detect("the mug", observation.rgb):
+    detections = grounder.detect("the mug", observation.rgb)
+    assert detections, "seed 100's tiny Florence-2 answers this frame with a box; another seed may not"
+    for detection in detections:
         x0, y0, x1, y1 = detection.box_xyxy_px
         assert 0 <= x0 < x1 <= observation.width and 0 <= y0 < y1 <= observation.height
-        assert 0.0 <= detection.score <= 1.0
+        assert 0.0 < detection.score <= 1.0
+    mask = grounder.ground("the mug", observation)
+    assert mask.shape == (observation.height, observation.width)
+    assert mask.dtype == np.bool_ and mask.any()
+    anchor = compute_anchor(mask, observation, "centroid", False, prompt="the mug")
+    assert np.all(np.isfinite(anchor.position_m)) and anchor.n_points >= 30
+
+
+def test_purely_random_weights_return_a_mask_or_lose_the_named_object(
+    tmp_path: Path, scene: tuple[CameraObservation, SimGrounder]
+) -> None:
+    pytest.importorskip("transformers")
+    from vlbc.runtime.perception.tiny_grounder import TinySizes, write_tiny_weights
+
+    weights = write_tiny_weights(tmp_path, seed=101, sizes=TinySizes(answer_boxes=False))
+    observation, _ = scene
+    try:
+        mask = load_florence_sam_grounder(weights, max_new_tokens=12).ground("the mug", observation)
+    except ObjectLostError as lost:
+        assert lost.prompt == "the mug" and "'the mug' lost" in str(lost)
+        assert "Florence-2" in lost.reason or "SAM2" in lost.reason
+    else:
+        assert mask.shape == (observation.height, observation.width) and mask.dtype == np.bool_
 
 
 def test_a_box_goes_through_tiny_sam2_to_a_mask_and_an_anchor(
