@@ -188,7 +188,7 @@ def bench(frames: int, tokens: int, full_size: bool, flops: bool = False) -> Non
             counter = FlopCounterMode(display=False)
             with counter:
                 fn()
-            print(f"  {name:20s} {counter.get_total_flops() / 1e9:10.2f}")
+            print(f"  {name:20s} {counter.get_total_flops() / 1e9:10.3f}")
     print(f"median over {frames} frames (ms):")
     for name, values in times.items():
         print(
