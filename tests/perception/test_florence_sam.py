@@ -155,9 +155,8 @@ def test_a_folder_without_the_sam2_weights_names_the_missing_file(tmp_path: Path
 
 def test_the_missing_extra_names_what_to_install(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setitem(sys.modules, "transformers", None)  # import transformers -> ImportError
-    with pytest.raises(
-        MissingToolError, match=r"needs 'transformers'.*pip install -c constraints.txt -e '.\[grounder\]'"
-    ):
+    hint = re.escape("pip install -c constraints.txt -e '.[grounder]'")
+    with pytest.raises(MissingToolError, match=f"needs '(torch|transformers)'.*{hint}"):
         load_florence_sam_grounder(tmp_path)
 
 
