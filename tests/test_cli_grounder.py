@@ -70,3 +70,11 @@ def test_the_episode_grounds_with_the_model_on_the_cameras_rgb(tmp_path: Path) -
             assert mask.shape == observation.depth_m.shape and mask.dtype == np.bool_
     finally:
         ep.sim.close()
+
+
+def test_an_eval_cell_of_the_model_grounder_is_not_one_of_the_sims() -> None:
+    from vlbc.runtime.evaluation.evaluate import cell_of
+
+    model = replace(EpisodeConfig(), grounder="florence2-sam2", weights="/w")
+    assert cell_of("pouring", model)["grounder"] == "florence2-sam2"
+    assert "grounder" not in cell_of("pouring", EpisodeConfig())  # the sim's records are unchanged
