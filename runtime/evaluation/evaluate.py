@@ -190,6 +190,7 @@ def cell_of(task: str, config: EpisodeConfig) -> dict[str, Any]:
         **({"robot": config.robot} if config.robot else {}),  # another platform than the spec's
         **({"fault": config.fault} if config.fault else {}),  # an injected execution fault
         **({"lighting": config.lighting} if config.lighting != "normal" else {}),  # --lighting
+        **({"grounder": config.grounder} if config.grounder != "sim" else {}),  # a model grounder
     }
 
 
