@@ -128,7 +128,19 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
         perception=args.perception,
         robot=_robot(args),
         fault=_fault(args),
+        clutter=_clutter(args),
     )
+
+
+def _clutter(args: argparse.Namespace) -> int:
+    """The ``--clutter`` of ``vlbc run|eval``, checked to be 0..8.
+
+    Raises:
+        ClutterError: out of range (naming the range).
+    """
+    from vlbc.runtime.sim.clutter import check_count
+
+    return check_count(int(args.clutter))
 
 
 def _fault(args: argparse.Namespace) -> str | None:
@@ -332,7 +344,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
     for r in reports:
         print(
-            f"{r.task} {r.config.setting} {r.config.method} interference={r.config.interference}: "
+            f"{r.task} {r.config.setting} {r.config.method} interference={r.config.interference}"
+            f"{f' clutter={r.config.clutter}' if r.config.clutter else ''}: "
             f"{r.successes}/{len(r.episodes)} succeeded"
         )
     records = [r.to_json() for r in reports]
@@ -356,6 +369,12 @@ def _cmd_eval_consecutive(args: argparse.Namespace, spec_files: list[Path], cell
     from vlbc.runtime.evaluation.evaluate import check_cell, eval_json
 
     check_consecutive_arguments([str(p) for p in spec_files], cells, args.workers, args.resume, args.trials)
+    if args.clutter:
+        from vlbc.runtime.sim.clutter import ClutterError
+
+        raise ClutterError(
+            f"{args.clutter} distractors with --consecutive", "no --clutter with --consecutive"
+        )
     plot = Path(args.plot) if args.plot else Path(args.json).with_suffix(".png") if args.json else None
     plot = plot or STATE_DIR / "consecutive.png"
     check_output_path(str(plot))
@@ -538,6 +557,14 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         metavar="NAME",
         help="run on this platform (a file in robots/, e.g. p2) with the tree's demo, recorded on the"
         " spec's robot (default: the spec's robot)",
+    )
+    p.add_argument(
+        "--clutter",
+        type=int,
+        default=0,
+        metavar="N",
+        help="set out N seeded distractors (0-8): a look-alike of each target in another colour, one"
+        " partly hiding a target, some in the arms' paths, other props (default 0)",
     )
     p.add_argument(
         "--perception",

@@ -31,6 +31,7 @@ from vlbc.runtime.perception.grounder import Grounder
 from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.robot.protocol import CameraCalibration, Robot
+from vlbc.runtime.sim.clutter import Clutter, clutter_rng, place_clutter
 from vlbc.runtime.sim.faults import FaultEvent, SlipFault, make_fault
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent, NoInterferenceError, Workspace
@@ -76,6 +77,8 @@ class EpisodeConfig:
     perception: str = "realistic"
     robot: str | None = None
     fault: str | None = None
+    clutter: int = 0
+    """Distractors set out around the task (``--clutter N``, :mod:`vlbc.runtime.sim.clutter`)."""
 
 
 @dataclass(frozen=True)
@@ -228,8 +231,13 @@ def _setup(
     demo = demo if demo is not None else load_demo(Path(tree_ir.demo_path))
     rng = np.random.default_rng(config.seed)
     placement = task.sample_placement(rng, config.setting)
-    sim = Simulation(description, task.build_scene(placement))
-    return bind_episode(tree_ir, config, demo, observers, task, sim, placement, rng)
+    clutter = (
+        place_clutter(task, placement, description, config.clutter, clutter_rng(config.seed))
+        if config.clutter
+        else Clutter()
+    )  # its own stream: the episode's draws stay those of an uncluttered episode
+    sim = Simulation(description, clutter.scene(task.build_scene(placement)))
+    return bind_episode(tree_ir, config, demo, observers, task, sim, placement, rng, clutter=clutter)
 
 
 def bind_episode(
@@ -242,6 +250,7 @@ def bind_episode(
     placement: Placement,
     rng: np.random.Generator,
     approach_from_m: Mapping[str, Array] | None = None,
+    clutter: Clutter | None = None,
 ) -> _Episode:
     """An episode on a built simulation: the robot, the grounder, a fresh tree, the injector.
 
@@ -260,6 +269,7 @@ def bind_episode(
             injector's generators are its next draws).
         approach_from_m: per arm, the TCP position (3,) the injector counts its approach from
             (:class:`~vlbc.runtime.sim.interference.Injector`); None: the TCP at the start.
+        clutter: the distractors in ``sim`` (the grounder's look-alike candidates); None: none.
     """
     description = sim.description
     stereo = StereoParams() if config.perception == "realistic" else None
@@ -271,6 +281,8 @@ def bind_episode(
         config.options.mask_noise_px,
         np.random.default_rng(rng.integers(2**32)),
         errors=MaskErrorModel() if stereo is not None else None,
+        distractors=clutter.labels if clutter is not None else (),
+        pick_rng=np.random.default_rng(clutter.pick_seed) if clutter is not None else None,
     )
     grounder: Grounder = sim_grounder
     for observer in observers:
@@ -472,8 +484,11 @@ def classify_failure(ep: _Episode, status: Status) -> str:
     A leaf failure gives its own class (a both-arm skill's execution failure counts as
     dual-arm coordination); after an interference or a fault the failure is one of recovery; a
     tree that ran to the end but missed the goal failed in execution (coordination when
-    its last skill moves both arms).
+    its last skill moves both arms). A failed episode in which the grounder returned a
+    look-alike's segment (``wrong_pick``, ``--clutter``) failed in perception.
     """
+    if ep.grounder.events.get("wrong_pick", 0) > 0:
+        return "perception"  # the grounder returned a look-alike's segment (``--clutter``)
     disturbed = (ep.injector is not None and bool(ep.injector.events)) or (
         ep.fault is not None and bool(ep.fault.events)
     )

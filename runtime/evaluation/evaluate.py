@@ -176,6 +176,7 @@ def cell_of(task: str, config: EpisodeConfig) -> dict[str, Any]:
         "options": dict(config.options.__dict__),
         **({"robot": config.robot} if config.robot else {}),  # another platform than the spec's
         **({"fault": config.fault} if config.fault else {}),  # an injected execution fault
+        **({"clutter": config.clutter} if config.clutter else {}),  # distractors (``--clutter N``)
     }
 
 

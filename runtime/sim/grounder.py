@@ -5,6 +5,15 @@ prompt (open-vocabulary matching by words) and returns that object's visible
 pixels: exactly (the oracle), perturbed by a uniform erosion/dilation (``--mask-noise``),
 or degraded like a real segmenter's mask by a
 :class:`~vlbc.runtime.sim.mask_errors.MaskErrorModel` (realistic perception).
+
+In a cluttered scene (``--clutter N``, :mod:`vlbc.runtime.sim.clutter`) it is a detector, not an
+oracle: the label words are a category, every visible body whose label shares the prompt's
+category word is a candidate segment (the segmentation render only splits the image into
+segments, as SAM would), and the prompt's attributes, judged from the frame's colour image and
+depth (:mod:`vlbc.runtime.perception.attributes`), pick one of them; candidates the prompt
+cannot tell apart are drawn among by a seeded generator. A segment that is not the prompt's
+object is counted as ``wrong_pick`` in :attr:`SimGrounder.events` (bookkeeping only: the
+pick never reads which body is the target).
 """
 
 from __future__ import annotations
@@ -16,12 +25,16 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from vlbc.runtime.perception.attributes import pick_by_attributes, prompt_attributes
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.grounder import perturb_mask
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.sim.mask_errors import MaskErrorModel, MaskScene, Rgb, degrade
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.base import GroundingLabel
+
+MIN_SEGMENT_PX = 20
+"""A body with fewer visible pixels is no detection (with distractors)."""
 
 
 class SimGrounder:
@@ -34,9 +47,16 @@ class SimGrounder:
         noise_px: maximum mask erosion/dilation in pixels (0: exact masks).
         rng: randomness for the mask noise and the error model.
         errors: a real segmenter's errors to play (None: none beyond ``noise_px``).
+        distractors: the labels of the clutter's bodies (look-alikes carry their target's category
+            words); none: the prompt's object is the first label its words match, as without clutter.
+        pick_rng: the draws among candidates the prompt cannot tell apart (its own stream, so that
+            the mask errors' draws do not shift).
 
     Attributes:
-        events: how often each error of the model happened (``missed``, ``merged``, ...).
+        events: how often each error of the model happened (``missed``, ``merged``, ...), and with
+            distractors ``wrong_pick`` (a frame whose returned segment was a look-alike's),
+            ``lookalike_rejected`` (one with several candidates, the right one picked) and
+            ``ambiguous`` (one whose pick was drawn).
     """
 
     def __init__(
@@ -47,6 +67,8 @@ class SimGrounder:
         noise_px: int = 0,
         rng: np.random.Generator | None = None,
         errors: MaskErrorModel | None = None,
+        distractors: Sequence[GroundingLabel] = (),
+        pick_rng: np.random.Generator | None = None,
     ) -> None:
         self._sim = sim
         self._labels = tuple(labels)
@@ -57,6 +79,9 @@ class SimGrounder:
         self._objects = tuple(sim.body_id(b.name) for b in sim.scene.bodies)
         self._colours = {i: _mean_colour(sim, i) for i in self._objects} if errors is not None else {}
         self._largest_px: dict[int, int] = {}
+        self._distractors = tuple(distractors)
+        self._pick_rng = pick_rng if pick_rng is not None else np.random.default_rng(1)
+        self._drawn: dict[str, int] = {}  # prompt -> the segment drawn when the prompt was ambiguous
         self.events: Counter[str] = Counter()
 
     def _match(self, prompt: str) -> GroundingLabel:
@@ -75,6 +100,8 @@ class SimGrounder:
         """
         label = self._match(prompt)
         body_ids = self._sim.render_body_ids(self._camera)
+        if self._distractors:
+            label = self._detect(prompt, label, body_ids, observation)
         target = self._sim.body_id(label.body)
         mask = body_ids == target if self._errors is None else self._degraded(body_ids, target, self._errors)
         mask = mask | _touching_parts(
@@ -85,6 +112,49 @@ class SimGrounder:
         if not mask.any():
             raise ObjectLostError(prompt, "the object is not visible from the camera")
         return mask
+
+    def _detect(
+        self, prompt: str, named: GroundingLabel, body_ids: NDArray[np.int32], observation: CameraObservation
+    ) -> GroundingLabel:
+        """The candidate segment the prompt's attributes pick (``named``: the prompt's object, only
+        to count a wrong pick).
+
+        The candidates are the visible bodies whose labels share the prompt's category word;
+        their segments are judged by :func:`~vlbc.runtime.perception.attributes.pick_by_attributes`
+        on the frame's colour image (``observation.rgb``, else the camera's render of this instant)
+        and depth. None visible: ``named`` (its mask is then empty and the object is lost).
+        """
+        category = set(re.findall(r"[a-z]+", prompt.lower())) & set(named.words)
+        labels = [lab for lab in (*self._labels, *self._distractors) if category & set(lab.words)]
+        visible = [
+            lab for lab in labels if int((body_ids == self._sim.body_id(lab.body)).sum()) >= MIN_SEGMENT_PX
+        ]
+        if not visible:
+            return named
+        if len(visible) == 1:
+            picked = visible[0]
+        else:
+            segments = [body_ids == self._sim.body_id(lab.body) for lab in visible]
+            attributes = prompt_attributes(prompt)
+            rgb = observation.rgb
+            if rgb is None and attributes.colour is not None:
+                rgb = self._sim.render_rgb(self._camera)
+            best = pick_by_attributes(attributes, segments, observation, rgb).best
+            picked = visible[best[0]] if len(best) == 1 else self._draw(prompt, [visible[i] for i in best])
+        if picked.body != named.body:
+            self.events["wrong_pick"] += 1
+        elif len(visible) > 1:
+            self.events["lookalike_rejected"] += 1
+        return picked
+
+    def _draw(self, prompt: str, tied: Sequence[GroundingLabel]) -> GroundingLabel:
+        """One of the candidates the prompt cannot tell apart: the one drawn before for this prompt
+        while it stays among them (the segmenter tracks it), else a fresh seeded draw."""
+        self.events["ambiguous"] += 1
+        ids = [self._sim.body_id(lab.body) for lab in tied]
+        if self._drawn.get(prompt) not in ids:
+            self._drawn[prompt] = ids[int(self._pick_rng.integers(len(ids)))]
+        return tied[ids.index(self._drawn[prompt])]
 
     def _degraded(
         self, body_ids: NDArray[np.int32], target: int, errors: MaskErrorModel
