@@ -6,7 +6,8 @@ is meant, judged from the observation only:
 
 - a **colour word** (``red``, ``blue``, ...; :data:`COLOURS`): the candidate whose segment's mean
   RGB in the camera image is nearest the named colour (hue for chromatic names, saturation and
-  value for white, grey and black);
+  value for white, grey and black); a candidate scoring :data:`MAX_COLOUR_SCORE` or worse is no
+  match at all (a red bottle is not "the white bottle", even when it is the only bottle in view);
 - a **size word** (``tall``/``short``: the segment's height above the table from the depth;
   ``large``/``big``/``small``: its visible area in m²; ``long``: its longest horizontal extent):
   the extreme candidate;
@@ -65,6 +66,9 @@ SIZE_WORDS: Mapping[str, tuple[str, int]] = {
 }
 """Size words: the measured quantity and whether the largest (+1) or smallest (-1) is meant."""
 
+MAX_COLOUR_SCORE = 0.5
+"""A segment whose colour scores this or worse for the prompt's colour word does not match it
+(a hue 90 deg off, or a saturated colour for white, grey or black)."""
 TIE_COLOUR = 0.05
 """Colour scores closer than this cannot be told apart."""
 TIE_SIZE_FRACTION = 0.1
@@ -89,7 +93,8 @@ class AttributePick:
     """The candidates (indices into the given segments) that best fit the prompt's attributes.
 
     Attributes:
-        best: the indices of the best-fitting candidates (one unless tied).
+        best: the indices of the best-fitting candidates (one unless tied; none when no candidate
+            has the prompt's colour).
         ambiguous: more than one candidate fits equally (or the prompt names no attribute).
     """
 
@@ -175,10 +180,12 @@ def pick_by_attributes(
         rgb: the frame's colour image (H, W, 3) (needed for a colour word).
     """
     best = tuple(range(len(segments)))
-    if attributes.colour is not None and rgb is not None and len(best) > 1:
+    if attributes.colour is not None and rgb is not None and best:
         scores = [colour_score(mean_rgb(rgb, segments[i]), attributes.colour) for i in best]
         low = min(scores)
-        best = tuple(i for i, s in zip(best, scores, strict=True) if s - low < TIE_COLOUR)
+        best = tuple(
+            i for i, s in zip(best, scores, strict=True) if s - low < TIE_COLOUR and s < MAX_COLOUR_SCORE
+        )
     if attributes.size is not None and len(best) > 1:
         quantity, sign = SIZE_WORDS[attributes.size]
         sizes = [sign * size_of(observation, segments[i], quantity) for i in best]

@@ -48,9 +48,11 @@ CAMERA = "scene"
 TARGET_MARGIN_M = 0.04
 GAP_M = 0.015
 OCCLUDER_GAP_M = 0.01
-TALL_CLEARANCE_M = 0.06
-TALL_M = 0.05
+TALL_CLEARANCE_M = 0.12
+TALL_M = 0.055
 """A distractor higher than this counts as tall (kept out of the arms' and targets' paths)."""
+OCCLUDER_MAX_M = 0.05
+"""The occluder is at most this high (and 45 % of the target's height): it hides a target's lower part."""
 TABLE_EDGE_M = 0.03
 TRIES = 300
 
@@ -425,7 +427,7 @@ def _occluder(
     ]
     target = tall[int(rng.integers(len(tall)))]
     colour = _colour_for(rng, WORDS["block"], targets)
-    height_m = float(np.clip(0.45 * target.footprint.top_m, 0.03, TALL_M))
+    height_m = float(np.clip(0.45 * target.footprint.top_m, 0.03, OCCLUDER_MAX_M))
     half = (0.015, 0.055, height_m / 2)
     body = _block(name, half, PALETTE[colour])
     centre = np.array(target.footprint.xy_m)

@@ -56,7 +56,8 @@ class SimGrounder:
         events: how often each error of the model happened (``missed``, ``merged``, ...), and with
             distractors ``wrong_pick`` (a frame whose returned segment was a look-alike's),
             ``lookalike_rejected`` (one with several candidates, the right one picked) and
-            ``ambiguous`` (one whose pick was drawn).
+            ``ambiguous`` (one whose pick was drawn), ``no_match`` (one whose candidates all lacked
+            the prompt's colour: the object is lost).
     """
 
     def __init__(
@@ -122,7 +123,10 @@ class SimGrounder:
         The candidates are the visible bodies whose labels share the prompt's category word;
         their segments are judged by :func:`~vlbc.runtime.perception.attributes.pick_by_attributes`
         on the frame's colour image (``observation.rgb``, else the camera's render of this instant)
-        and depth. None visible: ``named`` (its mask is then empty and the object is lost).
+        and depth.
+
+        Raises:
+            ObjectLostError: no candidate is in view, or none has the prompt's colour.
         """
         category = set(re.findall(r"[a-z]+", prompt.lower())) & set(named.words)
         labels = [lab for lab in (*self._labels, *self._distractors) if category & set(lab.words)]
@@ -130,17 +134,17 @@ class SimGrounder:
             lab for lab in labels if int((body_ids == self._sim.body_id(lab.body)).sum()) >= MIN_SEGMENT_PX
         ]
         if not visible:
-            return named
-        if len(visible) == 1:
-            picked = visible[0]
-        else:
-            segments = [body_ids == self._sim.body_id(lab.body) for lab in visible]
-            attributes = prompt_attributes(prompt)
-            rgb = observation.rgb
-            if rgb is None and attributes.colour is not None:
-                rgb = self._sim.render_rgb(self._camera)
-            best = pick_by_attributes(attributes, segments, observation, rgb).best
-            picked = visible[best[0]] if len(best) == 1 else self._draw(prompt, [visible[i] for i in best])
+            raise ObjectLostError(prompt, "the object is not visible from the camera")
+        segments = [body_ids == self._sim.body_id(lab.body) for lab in visible]
+        attributes = prompt_attributes(prompt)
+        rgb = observation.rgb
+        if rgb is None and attributes.colour is not None:
+            rgb = self._sim.render_rgb(self._camera)
+        best = pick_by_attributes(attributes, segments, observation, rgb).best
+        if not best:
+            self.events["no_match"] += 1
+            raise ObjectLostError(prompt, f"no {'/'.join(sorted(category))} in view is {attributes.colour}")
+        picked = visible[best[0]] if len(best) == 1 else self._draw(prompt, [visible[i] for i in best])
         if picked.body != named.body:
             self.events["wrong_pick"] += 1
         elif len(visible) > 1:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from vlbc.robots.description import load_robot
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.sim.clutter import PALETTE, Clutter, Distractor, footprint, recoloured
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.mask_errors import MaskErrorModel
@@ -96,3 +97,10 @@ def test_without_distractors_the_grounder_is_unchanged(two_mugs: Simulation) -> 
         assert np.array_equal(old.ground(prompt, obs), new.ground(prompt, obs))
     assert old.events == new.events
     assert "wrong_pick" not in new.events
+
+
+def test_no_candidate_of_the_prompts_colour_is_a_lost_object(two_mugs: Simulation) -> None:
+    grounder = _grounder(two_mugs)
+    with pytest.raises(ObjectLostError, match="no mug in view is green"):
+        grounder.ground("the green mug", two_mugs.observe(CAMERA))
+    assert grounder.events["no_match"] == 1
