@@ -6,8 +6,9 @@ physics like every object (no welds). They come in roles, in this order of prior
 1. **look-alike**, one per target: the target's own prop (its instance in this trial) in another
    colour (a blue mug beside the red one, a green bottle, a red pen), labelled with the target's
    category words, so the grounder sees two detections of the category;
-2. **occluder**: a low, wide block just in front of a tall enough target along the camera's ray,
-   hiding the lower part of it (low enough that the grasp height stays visible);
+2. **occluder**: a wide block in front of a tall enough target along the camera's ray, hiding the
+   lower part of it (low enough that the grasp height stays visible), clear of the open fingers'
+   sweep;
 3. **path**: a low prop (a spoon, a pen of another colour, a flat block) between a target and the
    base of the arm nearest it, under that arm's approach;
 4. **filler**: other props (a bowl, a glass, a block, a spoon, a pen) anywhere else on the table.
@@ -51,8 +52,14 @@ OCCLUDER_GAP_M = 0.01
 TALL_CLEARANCE_M = 0.12
 TALL_M = 0.055
 """A distractor higher than this counts as tall (kept out of the arms' and targets' paths)."""
-OCCLUDER_MAX_M = 0.05
-"""The occluder is at most this high (and 45 % of the target's height): it hides a target's lower part."""
+OCCLUDER_HALF_M = (0.015, 0.055)
+"""The occluder block's half depth (along the camera's ray) and half width."""
+OCCLUDED_FRACTION = 0.3
+"""The occluder is as high as it takes to hide this fraction of the target's height ..."""
+OCCLUDER_MAX_FRACTION = 0.75
+"""... but at most this fraction of the target's height."""
+FINGER_CLEARANCE_M = 0.085
+"""The occluder keeps this far from each target's approach corridor (its centre to its arm's base)."""
 TABLE_EDGE_M = 0.03
 TRIES = 300
 
@@ -291,9 +298,17 @@ class _Layout:
             for b in targets[i + 1 :]
         ]
 
-    def free(self, body: BodySpec, exempt: str | None = None) -> bool:
+    def off_corridors(self, outline: Array) -> bool:
+        """Whether the points (n, 2) keep :data:`FINGER_CLEARANCE_M` from every target's approach."""
+        return all(
+            min(_segment_distance_m(p, np.array(t.footprint.xy_m), t.base_xy_m) for p in outline)
+            >= FINGER_CLEARANCE_M
+            for t in self.targets
+        )
+
+    def free(self, body: BodySpec, exempt: str | None = None, tall_ok: bool = False) -> bool:
         """Whether ``body`` stands on the table, off the targets (but ``exempt``), the other
-        distractors and, if tall, the paths."""
+        distractors and, if tall (and not ``tall_ok``), the paths."""
         xy = outline_xy(body)  # (n, 2)
         hx, hy = TABLE_HALF_XY_M
         if np.any(np.abs(xy[:, 0]) > hx - TABLE_EDGE_M) or np.any(np.abs(xy[:, 1]) > hy - TABLE_EDGE_M):
@@ -303,7 +318,7 @@ class _Layout:
                 return False
         if any(_apart(xy, other) < GAP_M for other in self.taken):
             return False
-        if footprint(body).top_m > TALL_M:
+        if not tall_ok and footprint(body).top_m > TALL_M:
             return all(
                 min(_segment_distance_m(p, a, b) for p in xy) >= TALL_CLEARANCE_M for a, b in self.paths
             )
@@ -361,7 +376,7 @@ def place_clutter(
         raise ClutterError(f"task {task.name} declares no props", "a declared task, e.g. pouring")
     targets = _targets(task, placement, description)
     layout = _Layout(targets)
-    camera_xy = description.camera(CAMERA).T_world_cam[:2, 3]
+    camera_m = description.camera(CAMERA).T_world_cam[:3, 3]
     roles = [("lookalike", t) for t in targets] + [("occluder", None)] + [("path", t) for t in targets]
     roles += [("filler", None)] * max(0, n - len(roles))
     out: list[Distractor] = []
@@ -370,7 +385,7 @@ def place_clutter(
         if role == "lookalike" and target is not None:
             d = _lookalike(name, target, targets, layout, rng)
         elif role == "occluder":
-            d = _occluder(name, targets, layout, camera_xy, rng)
+            d = _occluder(name, targets, layout, camera_m, rng)
         elif role == "path" and target is not None:
             d = _on_path(name, target, targets, layout, rng)
         else:
@@ -419,28 +434,43 @@ def _filler(name: str, targets: Sequence[_Target], layout: _Layout, rng: np.rand
 
 
 def _occluder(
-    name: str, targets: Sequence[_Target], layout: _Layout, camera_xy: Array, rng: np.random.Generator
+    name: str,
+    targets: Sequence[_Target],
+    layout: _Layout,
+    camera_m: Array,
+    rng: np.random.Generator,
 ) -> Distractor:
-    """A low, wide block right in front of a target (along the camera's ray), across the ray."""
-    tall = [t for t in targets if t.footprint.top_m >= TALL_M] or [
-        max(targets, key=lambda t: t.footprint.top_m)
-    ]
+    """A wide block in front of a tall target along the camera's ray, across the ray, hiding the
+    target's lower :data:`OCCLUDED_FRACTION` (at most :data:`OCCLUDER_MAX_FRACTION` of its height,
+    so the grasp height stays in view), and :data:`FINGER_CLEARANCE_M` off every target's approach
+    corridor (the open fingers sweep it); turned off the ray where the corridor is in the way."""
+    tallest = max(targets, key=lambda t: t.footprint.top_m)
+    tall = [t for t in targets if t.footprint.top_m >= TALL_M] or [tallest]
     target = tall[int(rng.integers(len(tall)))]
     colour = _colour_for(rng, WORDS["block"], targets)
-    height_m = float(np.clip(0.45 * target.footprint.top_m, 0.03, OCCLUDER_MAX_M))
-    half = (0.015, 0.055, height_m / 2)
-    body = _block(name, half, PALETTE[colour])
     centre = np.array(target.footprint.xy_m)
-    towards = (camera_xy - centre) / max(float(np.linalg.norm(camera_xy - centre)), 1e-9)
-    yaw = float(np.arctan2(towards[1], towards[0]))
-    for gap_m in OCCLUDER_GAP_M + np.arange(0.0, 0.06, 0.005):
-        for side_m in (0.0, 0.01, -0.01, 0.02, -0.02):
-            across = np.array([-towards[1], towards[0]])
-            xy = centre + towards * (target.footprint.radius_m + half[0] + gap_m) + across * side_m
+    ray = (camera_m[:2] - centre) / max(float(np.linalg.norm(camera_m[:2] - centre)), 1e-9)
+    front = centre + ray * target.footprint.radius_m  # the target's side facing the camera
+    to_camera_m = float(np.linalg.norm(camera_m[:2] - front))
+    hidden_m = OCCLUDED_FRACTION * target.footprint.top_m
+    for turn_deg in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0):
+        towards = rot_z(np.deg2rad(turn_deg))[:2, :2] @ ray
+        yaw = float(np.arctan2(towards[1], towards[0]))
+        for gap_m in OCCLUDER_GAP_M + np.arange(0.0, 0.12, 0.01):
+            xy = centre + towards * (target.footprint.radius_m + OCCLUDER_HALF_M[0] + gap_m)
+            # the camera's ray to the hidden height passes the block's near face this high
+            height_m = hidden_m + (camera_m[2] - hidden_m) * gap_m / to_camera_m + 0.005
+            height_m = float(np.clip(height_m, 0.03, OCCLUDER_MAX_FRACTION * target.footprint.top_m))
+            body = _block(name, (*OCCLUDER_HALF_M, height_m / 2), PALETTE[colour])
             moved = replace(_moved(body, (float(xy[0]), float(xy[1]))), yaw_rad=yaw)
-            if layout.free(moved, exempt=target.name) and _apart(outline_xy(moved), target.footprint) > 0.0:
-                fp = footprint(moved)
-                return Distractor(moved, GroundingLabel(name, WORDS["block"]), "occluder", colour, fp)
+            outline = outline_xy(moved)
+            if (
+                layout.free(moved, exempt=target.name, tall_ok=True)
+                and _apart(outline, target.footprint) > 0.0
+                and layout.off_corridors(outline)
+            ):
+                label = GroundingLabel(name, WORDS["block"])
+                return Distractor(moved, label, "occluder", colour, footprint(moved))
     return _filler(name, targets, layout, rng)
 
 
