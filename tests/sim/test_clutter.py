@@ -99,3 +99,10 @@ def test_a_cluttered_pouring_episode_runs_and_records_its_picks() -> None:
     assert picks > 0  # the red mug among two mugs, the bottle among two bottles
     if result.mask_errors.get("wrong_pick", 0) and not result.success:
         assert result.failure_class == "perception"
+
+
+def test_vlbc_run_refuses_a_clutter_count_out_of_range(capsys: pytest.CaptureFixture[str]) -> None:
+    from vlbc.runtime.cli import main
+
+    assert main(["run", "specs/pouring.yaml", "--clutter", "9"]) == 2
+    assert "--clutter: 9 distractors (give 0 to 8)" in capsys.readouterr().err
