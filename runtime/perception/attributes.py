@@ -118,6 +118,8 @@ def colour_score(rgb: tuple[float, float, float], name: str) -> float:
     hue, saturation, value = colorsys.rgb_to_hsv(*rgb)
     named = COLOURS[name]
     if named.hue_deg is None:
+        if saturation >= ACHROMATIC_SATURATION:
+            return 1.0 + saturation  # a colour, not white, grey or black
         lo, hi = named.value_range
         off_band = max(lo - value, value - hi, 0.0)
         return saturation + off_band
