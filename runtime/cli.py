@@ -131,6 +131,7 @@ def _config(args: argparse.Namespace, seed: int) -> EpisodeConfig:
         lighting=_lighting(args),
         grounder=_grounder(args),
         weights=str(Path(args.weights).resolve()) if args.weights else None,
+        clutter=_clutter(args),
     )
 
 
@@ -176,6 +177,17 @@ def _grounder(args: argparse.Namespace) -> str:
         raise GrounderWeightsError("", "--grounder florence2-sam2 needs --weights DIR")
     load_cached_grounder(str(Path(args.weights).resolve()))
     return name
+
+
+def _clutter(args: argparse.Namespace) -> int:
+    """The ``--clutter`` of ``vlbc run|eval``, checked to be 0..8.
+
+    Raises:
+        ClutterError: out of range (naming the range).
+    """
+    from vlbc.runtime.sim.clutter import check_count
+
+    return check_count(int(args.clutter))
 
 
 def _fault(args: argparse.Namespace) -> str | None:
@@ -382,7 +394,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             print(f"seed {ep.seed:4d} {mark} repairs={ep.repairs} {ep.wall_s:5.1f}s  {ep.reason}")
     for r in reports:
         print(
-            f"{r.task} {r.config.setting} {r.config.method} interference={r.config.interference}: "
+            f"{r.task} {r.config.setting} {r.config.method} interference={r.config.interference}"
+            f"{f' clutter={r.config.clutter}' if r.config.clutter else ''}: "
             f"{r.successes}/{len(r.episodes)} succeeded"
         )
     records = [r.to_json() for r in reports]
@@ -427,6 +440,12 @@ def _cmd_eval_consecutive(args: argparse.Namespace, spec_files: list[Path], cell
     from vlbc.runtime.evaluation.evaluate import check_cell, eval_json
 
     check_consecutive_arguments([str(p) for p in spec_files], cells, args.workers, args.resume, args.trials)
+    if args.clutter:
+        from vlbc.runtime.sim.clutter import ClutterError
+
+        raise ClutterError(
+            f"{args.clutter} distractors with --consecutive", "no --clutter with --consecutive"
+        )
     plot = Path(args.plot) if args.plot else Path(args.json).with_suffix(".png") if args.json else None
     plot = plot or STATE_DIR / "consecutive.png"
     check_output_path(str(plot))
@@ -620,6 +639,14 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
         "--weights",
         metavar="DIR",
         help="with --grounder florence2-sam2: the folder with florence2/ and sam2/ (docs/grounder.md)",
+    )
+    p.add_argument(
+        "--clutter",
+        type=int,
+        default=0,
+        metavar="N",
+        help="set out N seeded distractors (0-8): a look-alike of each target in another colour, one"
+        " partly hiding a target, some in the arms' paths, other props (default 0)",
     )
     p.add_argument(
         "--perception",

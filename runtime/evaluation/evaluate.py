@@ -191,6 +191,7 @@ def cell_of(task: str, config: EpisodeConfig) -> dict[str, Any]:
         **({"fault": config.fault} if config.fault else {}),  # an injected execution fault
         **({"lighting": config.lighting} if config.lighting != "normal" else {}),  # --lighting
         **({"grounder": config.grounder} if config.grounder != "sim" else {}),  # a model grounder
+        **({"clutter": config.clutter} if config.clutter else {}),  # distractors (``--clutter N``)
     }
 
 
