@@ -78,7 +78,7 @@ def first_tick(self, *args, **kwargs):
     os._exit(0)
 
 episode.run_episode = marking("episode", episode.run_episode)  # imports and the spec's compilation done
-episode._play = marking("play", episode._play)  # the scene, robot, grounder and tree built
+episode.play_episode = marking("play", episode.play_episode)  # the scene, robot, grounder and tree built
 py_trees.trees.BehaviourTree.tick = first_tick
 from vlbc.runtime.cli import main
 sys.exit(main(sys.argv[2:]))
