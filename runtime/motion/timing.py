@@ -152,55 +152,17 @@ class TimedTrajectory:
         return (1.0 - a) * self.q_rad[i] + a * self.q_rad[i + 1]
 
 
-class _PchipPath(toppra.interpolator.AbstractGeometricPath):
-    """Shape-preserving (no overshoot) C1 interpolation of the waypoints, for toppra."""
+class _WaypointPath(toppra.interpolator.AbstractGeometricPath):
+    """A path through joint waypoints (m, d) at path parameters ``ss`` (m,), evaluated by order.
 
-    def __init__(self, ss: Array, waypoints: Array) -> None:
-        self._ss = ss
-        self._waypoints = waypoints
-        self._p = PchipInterpolator(ss, waypoints, axis=0)
-        self._pd = self._p.derivative()
-        self._pdd = self._pd.derivative()
-
-    def __call__(self, path_positions: float | Array, order: int = 0) -> Array:
-        if order == 0:
-            return np.asarray(self._p(path_positions))
-        if order == 1:
-            return np.asarray(self._pd(path_positions))
-        if order == 2:
-            return np.asarray(self._pdd(path_positions))
-        raise ValueError(f"invalid order {order}")
-
-    @property
-    def dof(self) -> int:
-        return int(self._waypoints.shape[1])
-
-    @property
-    def path_interval(self) -> Array:
-        return np.array([self._ss[0], self._ss[-1]])
-
-    @property
-    def waypoints(self) -> tuple[Array, Array]:
-        return self._ss, self._waypoints
-
-
-class _CubicPath(toppra.interpolator.AbstractGeometricPath):
-    """The not-a-knot cubic spline through the waypoints (scipy's ``CubicSpline`` default), for toppra.
-
-    The same interpolant as ``toppra.interpolator.SplineInterpolator``, equal to it bit for
-    bit, built for less: scipy's ``CubicSpline`` goes through its array-API layer and checks
-    its input, and toppra derives two more splines from it, which together cost more than a
-    short path's whole parameterisation. Here the same system is solved directly and the
-    derivatives' coefficients are the spline's, scaled as ``PPoly.derivative`` scales them.
+    Subclasses set ``_orders``: the interpolant and its first and second derivatives.
     """
 
+    _orders: tuple[Any, Any, Any]
+
     def __init__(self, ss: Array, waypoints: Array) -> None:
         self._ss = ss
         self._waypoints = waypoints
-        c = _not_a_knot_coefficients(ss, waypoints)  # (4, m-1, d), highest power first
-        cd = c[:3] * np.array([3.0, 2.0, 1.0])[:, None, None]  # (3, m-1, d)
-        cdd = cd[:2] * np.array([2.0, 1.0])[:, None, None]  # (2, m-1, d)
-        self._orders = tuple(PPoly.construct_fast(k, ss) for k in (c, cd, cdd))
 
     def __call__(self, path_positions: float | Array, order: int = 0) -> Array:
         if order not in (0, 1, 2):
@@ -218,6 +180,38 @@ class _CubicPath(toppra.interpolator.AbstractGeometricPath):
     @property
     def waypoints(self) -> tuple[Array, Array]:
         return self._ss, self._waypoints
+
+
+class _PchipPath(_WaypointPath):
+    """Shape-preserving (no overshoot) C1 interpolation of the waypoints, for toppra."""
+
+    def __init__(self, ss: Array, waypoints: Array) -> None:
+        super().__init__(ss, waypoints)
+        p = PchipInterpolator(ss, waypoints, axis=0)
+        pd = p.derivative()
+        self._orders = (p, pd, pd.derivative())
+
+
+class _CubicPath(_WaypointPath):
+    """The not-a-knot cubic spline through the waypoints (scipy's ``CubicSpline`` default), for toppra.
+
+    The same interpolant as ``toppra.interpolator.SplineInterpolator``, equal to it bit for
+    bit, built for less: scipy's ``CubicSpline`` goes through its array-API layer and checks
+    its input, and toppra derives two more splines from it, which together cost more than a
+    short path's whole parameterisation. Here the same system is solved directly and the
+    derivatives' coefficients are the spline's, scaled as ``PPoly.derivative`` scales them.
+    """
+
+    def __init__(self, ss: Array, waypoints: Array) -> None:
+        super().__init__(ss, waypoints)
+        c = _not_a_knot_coefficients(ss, waypoints)  # (4, m-1, d), highest power first
+        cd = c[:3] * np.array([3.0, 2.0, 1.0])[:, None, None]  # (3, m-1, d)
+        cdd = cd[:2] * np.array([2.0, 1.0])[:, None, None]  # (2, m-1, d)
+        self._orders = (
+            PPoly.construct_fast(c, ss),
+            PPoly.construct_fast(cd, ss),
+            PPoly.construct_fast(cdd, ss),
+        )
 
 
 def _not_a_knot_slopes(ss: Array, W: Array) -> Array:
