@@ -300,7 +300,8 @@ def bind_episode(
     demo_view = demo_observation(demo.frame0, stereo, tree_ir.demo_path)
     footprint_from = demo_footprint_modes(tree_ir, demo, demo_view)
     ctx = RuntimeContext(
-        io=RobotIO(robot, grounder, CAMERA, with_rgb=config.grounder != "sim"),
+        # a model grounder, and the sim grounder judging look-alikes, look at the frame's colours
+        io=RobotIO(robot, grounder, CAMERA, with_rgb=config.grounder != "sim" or config.clutter > 0),
         tree=tree_ir,
         description=description,
         kinematics={a: ArmKinematics(description, a) for a in description.arms},

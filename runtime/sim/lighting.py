@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vlbc.compiler.errors import VlbcError
+from vlbc.runtime.sim.scene import _vec as _xml_vec
 
 LIGHTINGS = ("normal", "uneven", "dim", "bright")
 """The lighting conditions ``--lighting`` accepts (``normal`` is the default)."""
@@ -80,13 +81,17 @@ class Light:
 
     def xml(self) -> str:
         """The ``<light>`` element (attributes left at MuJoCo's defaults are not written)."""
-        attrs = [f'pos="{_fmt(self.pos_m)}"', f'dir="{_fmt(self.dir)}"', f'diffuse="{_fmt(self.diffuse)}"']
+        attrs = [
+            f'pos="{_xml_vec(self.pos_m)}"',
+            f'dir="{_xml_vec(self.dir)}"',
+            f'diffuse="{_xml_vec(self.diffuse)}"',
+        ]
         if not self.spot:
             attrs.append('type="directional"')
         if self.ambient is not None:
-            attrs.append(f'ambient="{_fmt(self.ambient)}"')
+            attrs.append(f'ambient="{_xml_vec(self.ambient)}"')
         if self.specular is not None:
-            attrs.append(f'specular="{_fmt(self.specular)}"')
+            attrs.append(f'specular="{_xml_vec(self.specular)}"')
         if self.cutoff_deg is not None:
             attrs.append(f'cutoff="{self.cutoff_deg:.6g}"')
         if self.exponent is not None:
@@ -264,7 +269,3 @@ def _scaled(rgb: NDArray[np.float64], factor: float) -> Vec3:
 
 def _vec(v: NDArray[np.float64]) -> Vec3:
     return (float(v[0]), float(v[1]), float(v[2]))
-
-
-def _fmt(v: Vec3) -> str:
-    return " ".join(f"{x:.6g}" for x in v)
