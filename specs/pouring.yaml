@@ -8,7 +8,7 @@ robot: p1
 demo: pouring_demo.npz
 objects:
   - name: bottle
-    prompt: the water bottle
+    prompt: the white water bottle
     kind: rigid
     anchor: centroid        # round bottle: position only
   - name: mug

@@ -10,7 +10,7 @@ robot: p2
 demo: reorient_demo.npz
 objects:
   - name: bottle
-    prompt: the capped bottle
+    prompt: the white capped bottle
     kind: rigid
     anchor: centroid
     orientation: true       # Alg. 1: lying, its footprint is long; the narrow cap end is the front
