@@ -139,6 +139,7 @@ def _grasp_retry(skill: SkillIR, body: NodeIR, ctx: RuntimeContext, node_id: str
 
     def build(attempt: int) -> Behaviour:
         retry_id = f"{node_id}{RETRY_SUFFIX}{attempt}"
+        leaves.forget_clear_views(skill.object)
         steps = _release_and_retreat(ctx, skill, closing, skill)
         if approach is not None:  # re-observed again, as the first time
             approach_node, approach_id = subtrees[approach.name]
@@ -218,6 +219,7 @@ def _take_again(
     planning afresh."""
     for key in ("anchor", "trajectory"):
         py_trees.blackboard.Blackboard.unset(f"/{grasp.name}/{key}")
+    leaves.forget_clear_views(grasp.object)
     steps = _release_and_retreat(ctx, grasp, [arm], retreat)
     for skill in taken:
         if skill is not None:

@@ -39,6 +39,7 @@ TABLE_Z_M = 0.0
 RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
 OCCLUDED_TALLER_FRACTION = 0.15  # a resting object seen this much taller than at first: something is over it
 OCCLUDED_SEEN_FRACTION = 0.8  # ... or seen with fewer than this share of its last clear view's points
+OCCLUDED_FOOTPRINT_MARGIN_M = 0.015  # ... while its centroid lies within the clear view's footprint (+ this)
 
 
 class SkillLeaf(py_trees.behaviour.Behaviour):
@@ -94,6 +95,27 @@ def _times_held_before(tree: TreeIR, skill: SkillIR) -> int:
     holders = {obj.name, obj.part_of} - {None}
     index = [s.name for s in tree.skills].index(skill.name)
     return sum(1 for s in tree.skills[:index] if holders & set(s.bound_objects.values()))
+
+
+def forget_clear_views(object_name: str) -> None:
+    """Forget an object's clear views and first size (every hold count's), so that its next
+    grounding is taken as seen.
+
+    A grasp that missed says the anchor it was planned on was wrong: the clear view it came
+    from may have been a segment merged with a neighbour (inserting with clutter, seed 6: the
+    cup with the yellow block before it, 17 x 14 cm), against which every later view of the
+    cup alone looks occluded, so each retry went back to the merged view's centroid.
+    """
+    prefixes = (f"/objects/{object_name}/clear_view/", f"/objects/{object_name}/extent/")
+    for key in [k for k in py_trees.blackboard.Blackboard.storage if k.startswith(prefixes)]:
+        py_trees.blackboard.Blackboard.unset(key)
+
+
+def within_footprint(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
+    """Whether ``seen``'s centroid lies within ``clear``'s footprint (its x-y box about its
+    centroid), widened by :data:`OCCLUDED_FOOTPRINT_MARGIN_M`."""
+    offset_m = np.abs(seen.position_m[:2] - clear.position_m[:2])  # (2,)
+    return bool(np.all(offset_m <= 0.5 * clear.extent_m[:2] + OCCLUDED_FOOTPRINT_MARGIN_M))
 
 
 def _rests_on_table(anchor: ObjectAnchor) -> bool:
@@ -169,6 +191,12 @@ class Ground(SkillLeaf):
         :data:`OCCLUDED_SEEN_FRACTION` of its last clear view's points, is not trusted; the
         last clear anchor stands in (the paper's partial occlusion: execution goes on and
         adapts again once the object is seen clearly).
+        A view with fewer points is a hidden part only where it lies on the clear view's
+        footprint (the centroid of part of an object lies within the object's box): one
+        elsewhere says the object moved, or that the "clear" view was not the object alone. In
+        inserting with clutter (seed 1) the first view merged the cup with the block before it
+        (19 cm wide, 1770 points); every later view of the cup alone, 20 cm away with 1240
+        points, was judged occluded and the approach went on to the merged view's centroid.
         """
         if not _rests_on_table(seen) or not self.bb.exists(self._clear_key):
             return ""
@@ -176,7 +204,7 @@ class Ground(SkillLeaf):
         taller = seen.extent_m[2] / clear.extent_m[2] - 1.0
         if taller > OCCLUDED_TALLER_FRACTION:
             return f"seen {100 * taller:.0f} % taller than at first (something is over it)"
-        if seen.n_points < OCCLUDED_SEEN_FRACTION * clear.n_points:
+        if seen.n_points < OCCLUDED_SEEN_FRACTION * clear.n_points and within_footprint(seen, clear):
             return f"{seen.n_points} of its {clear.n_points} points seen"
         return ""
 

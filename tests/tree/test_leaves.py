@@ -92,6 +92,44 @@ def test_ground_trusts_a_clear_view_again_after_an_occluded_one(
     assert later.bb.anchor.position_m[1] == pytest.approx(clear.position_m[1] + 0.04)
 
 
+def test_ground_trusts_a_smaller_view_off_the_clear_views_footprint(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    clear = first.bb.anchor
+    elsewhere = ObjectAnchor(  # fewer points, 10 cm off: not a hidden part of the clear view
+        clear.position_m + np.array([0.0, 0.10, 0.0]), clear.yaw_rad, clear.extent_m, clear.n_points // 2
+    )
+    _seen_as(ctx, monkeypatch, elsewhere)
+    later = leaves.Ground("ground bottle again", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert later.bb.anchor.position_m[1] == pytest.approx(clear.position_m[1] + 0.10)
+    assert "last clear view kept" not in later.feedback_message
+
+
+def test_forgetting_the_clear_views_takes_the_next_view_as_seen(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    merged = first.bb.anchor  # as if merged with a neighbour: the reference every later view misses
+    alone = ObjectAnchor(
+        merged.position_m + np.array([0.01, 0.0, 0.0]),
+        merged.yaw_rad,
+        merged.extent_m * np.array([0.5, 1.0, 0.9]),
+        merged.n_points // 2,
+    )
+    _seen_as(ctx, monkeypatch, alone)
+    leaves.forget_clear_views(skill.object)  # a grasp planned on it missed
+    later = leaves.Ground("ground bottle again", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert np.array_equal(later.bb.anchor.position_m, alone.position_m)
+    assert np.array_equal(later.bb.anchor.extent_m, alone.extent_m)
+
+
 def test_unreachable_goal_is_a_planning_failure_naming_the_arm(ctx: RuntimeContext) -> None:
     skill = ctx.tree.skill("approach_bottle")
     plan = leaves.PlanApproach("plan approach", ctx, skill)
