@@ -314,6 +314,11 @@ class TraceRecorder(EpisodeObserver):
             why = _GRASP_MISSES[rep.cause]
             return f"{why}: {obj} grounded again, approached and grasped again"
         where = f"planned {_rounded(rep.planned_m, 3)}, observed {_rounded(rep.observed_m, 3)}"
+        if rep.cause == "other arm":
+            return (
+                f"other arm: the arm could not take {obj} (its retries spent, or no path): it opened and"
+                f" went back to its ready posture; {obj} grounded again, the other arm takes over"
+            )
         if rep.cause == "moved before the grasp":
             return (
                 f"{obj} grounded {rep.deviation_m * 1000:.0f} mm from where the approach left the gripper "

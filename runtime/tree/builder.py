@@ -10,6 +10,7 @@ from py_trees.behaviour import Behaviour
 from vlbc.compiler.tree_ir import NodeIR, SkillIR, node_ids
 from vlbc.runtime.motion.mirror import MirrorPlane
 from vlbc.runtime.tree import leaves, sync
+from vlbc.runtime.tree.armswitch import OtherArm
 from vlbc.runtime.tree.context import RuntimeContext
 from vlbc.runtime.tree.dropcheck import DropCheck
 from vlbc.runtime.tree.either import ChooseArm, mirrored_skill
@@ -24,6 +25,7 @@ RETRY_SUFFIX = ".retry"
 HELD_SUFFIX = ".held"
 KEPT_SUFFIX = ".kept"
 ARM_SUFFIX = ".arm"
+OTHER_SUFFIX = ".other"
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -341,12 +343,37 @@ def _add_arm_choice(root: py_trees.composites.Sequence, ctx: RuntimeContext, nod
     assert either is not None
 
     def rebuild() -> None:
-        for i, stage in enumerate(ctx.tree.root.children):
-            root.replace_child(root.children[i + 1], build_behaviour(stage, ctx, f"{node_id}.{i}"))
+        for i in range(len(ctx.tree.root.children)):
+            root.replace_child(root.children[i + 1], _other_arm(ctx, leaf, f"{node_id}.{i}", i))
 
     name = f"choose the arm for {either.object} (either; demo by the {either.demo_arm} arm)"
     leaf = ChooseArm(name, ctx, ctx.tree.skills[0], rebuild, MirrorPlane.between_arms(ctx.description))
-    root.insert_child(_tag(leaf, node_id + ARM_SUFFIX), 0)
+    stages = list(root.children)
+    root.remove_all_children()
+    root.add_child(_tag(leaf, node_id + ARM_SUFFIX))
+    root.add_children([_other_arm(ctx, leaf, f"{node_id}.{i}", i, stage) for i, stage in enumerate(stages)])
+
+
+def _other_arm(
+    ctx: RuntimeContext, choose: ChooseArm, stage_id: str, index: int, built: Behaviour | None = None
+) -> Behaviour:
+    """An ``either`` tree's stage ``index`` of ``ctx.tree`` (``built``, or built now) wrapped in
+    its other-arm fallback (see :mod:`~vlbc.runtime.tree.armswitch`; id ``stage_id + OTHER_SUFFIX``)."""
+
+    def build() -> Behaviour:
+        return build_behaviour(ctx.tree.root.children[index], ctx, stage_id)
+
+    def retreat(skill: SkillIR, arm: str) -> list[Behaviour]:
+        return _release_and_retreat(ctx, skill, [arm], skill)
+
+    stage = built if built is not None else build()
+    check_id = stage_id + OTHER_SUFFIX
+    holder = py_trees.composites.Sequence(f"{stage.name} (as taken)", memory=True, children=[stage])
+    _tag(holder, check_id + PLAN_SUFFIX)
+    either = choose.compiled[0].either
+    assert either is not None
+    name = f"{stage.name}, or the other arm if it cannot take {either.object}"
+    return _tag(OtherArm(name, holder, ctx, choose, build, retreat), check_id)
 
 
 def away_from_ready(ctx: RuntimeContext, arm: str) -> bool:

@@ -224,15 +224,21 @@ class ArmVariant:
     half_turn: bool | None
 
 
-def arm_variant(ctx: RuntimeContext, arm: str, plane: MirrorPlane) -> ArmVariant:
-    """``ctx.tree`` (an ``either`` tree) as ``arm`` performs it."""
-    tree = ctx.tree
+def arm_variant(
+    ctx: RuntimeContext,
+    arm: str,
+    plane: MirrorPlane,
+    compiled: tuple[TreeIR, Mapping[str, ObjectAnchor]] | None = None,
+) -> ArmVariant:
+    """An ``either`` tree as ``arm`` performs it: ``compiled`` (the compiled tree and its demo
+    anchors), by default ``ctx.tree`` and ``ctx.demo_anchors``."""
+    tree, anchors = compiled if compiled is not None else (ctx.tree, ctx.demo_anchors)
     assert tree.either is not None
     if arm == tree.either.demo_arm:
-        return ArmVariant(arm, tree, dict(ctx.demo_anchors), None)
+        return ArmVariant(arm, tree, dict(anchors), None)
     half_turn = pick_half_turn(tree, plane, ctx.kinematics[arm], ctx.io.arm_q(arm))
     mirrored = mirrored_tree(tree, plane, arm, half_turn)
-    return ArmVariant(arm, mirrored, mirrored_anchors(ctx.demo_anchors, plane), half_turn)
+    return ArmVariant(arm, mirrored, mirrored_anchors(anchors, plane), half_turn)
 
 
 def choose_arm(ctx: RuntimeContext, seen: ObjectAnchor, plane: MirrorPlane) -> tuple[ArmChoice, ArmVariant]:
@@ -261,7 +267,34 @@ def choose_arm(ctx: RuntimeContext, seen: ObjectAnchor, plane: MirrorPlane) -> t
     return ArmChoice(side, variant.half_turn, side, distance_m, reason), variant
 
 
-class ChooseArm(SkillLeaf):
+class SightingLeaf(SkillLeaf):
+    """A leaf that grounds an object before it acts, looking again at camera rate while it is
+    not seen (up to ``LOST_PATIENCE_S``, then the loss is its named failure)."""
+
+    failure_class = "perception"
+
+    def initialise(self) -> None:
+        self._t0 = self._next_s = self.ctx.io.time_s
+
+    def sight(self, obj: str) -> ObjectAnchor | None:
+        """``obj``'s anchor now; None while the leaf waits to look again (it stays RUNNING).
+
+        Raises:
+            ObjectLostError: ``obj`` not seen for ``LOST_PATIENCE_S``.
+        """
+        if self.ctx.io.time_s + 1e-9 < self._next_s:
+            return None
+        try:
+            return self.ctx.perceive(obj)
+        except ObjectLostError as exc:
+            if self.ctx.io.time_s - self._t0 >= LOST_PATIENCE_S:
+                raise
+            self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
+            self.feedback_message = f"looking for {obj} again: {exc}"
+            return None
+
+
+class ChooseArm(SightingLeaf):
     """Ground an ``either`` tree's object, pick the arm (see the module) and, for the other arm
     than the demo's, swap in the mirrored tree.
 
@@ -271,9 +304,11 @@ class ChooseArm(SkillLeaf):
         skill: the tree's first skill (the leaf grounds its object for it).
         rebuild: builds the stages after the leaf from ``ctx.tree`` (called after a mirror).
         plane: the arms' mirror plane.
-    """
 
-    failure_class = "perception"
+    Attributes:
+        compiled: the compiled tree and its demo anchors, as the context held them when the leaf
+            was made (the other-arm fallback, :mod:`vlbc.runtime.tree.armswitch`, mirrors them).
+    """
 
     def __init__(
         self,
@@ -286,25 +321,15 @@ class ChooseArm(SkillLeaf):
         super().__init__(name, ctx, skill)
         self.rebuild = rebuild
         self.plane = plane
-
-    def initialise(self) -> None:
-        self._t0 = self._next_s = self.ctx.io.time_s
+        self.compiled: tuple[TreeIR, Mapping[str, ObjectAnchor]] = (ctx.tree, dict(ctx.demo_anchors))
 
     def act(self) -> Status:
         if self.ctx.arm_choice is not None:
             self.feedback_message = self.ctx.arm_choice.describe()
             return Status.SUCCESS
-        if self.ctx.io.time_s + 1e-9 < self._next_s:
-            return Status.RUNNING
         assert self.ctx.tree.either is not None
-        obj = self.ctx.tree.either.object
-        try:
-            seen = self.ctx.perceive(obj)
-        except ObjectLostError as exc:
-            if self.ctx.io.time_s - self._t0 >= LOST_PATIENCE_S:
-                raise
-            self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
-            self.feedback_message = f"looking for {obj} again: {exc}"
+        seen = self.sight(self.ctx.tree.either.object)
+        if seen is None:
             return Status.RUNNING
         choice, variant = choose_arm(self.ctx, seen, self.plane)
         self.ctx.arm_choice = choice

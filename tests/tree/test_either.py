@@ -159,6 +159,8 @@ def test_the_choice_leaf_swaps_the_mirrored_stages_into_the_running_tree(other_s
     assert choose.status == py_trees.common.Status.SUCCESS
     assert other_side.arm_choice is not None and other_side.arm_choice.arm == "left"
     assert other_side.tree is not compiled and other_side.tree.skills[0].arms == ("left",)
-    stage = tree.root.children[1]
+    fallback = tree.root.children[1]  # the stage inside its other-arm fallback (runtime.tree.armswitch)
+    assert node_id_of(fallback) == "0.0.other"
+    stage = fallback.children[0].children[0]
     assert node_id_of(stage) == "0.0" and stage.name == "left arm"
     assert choose.feedback_message.startswith("left arm (the demo mirrored")

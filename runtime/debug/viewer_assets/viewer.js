@@ -274,7 +274,9 @@
       banners.push(["#8a4fff", `INTERFERENCE: object moved ${d.toFixed(1)} cm`]);
     }
     for (const r of D.repairs) if (T >= r.t_s - 1e-9 && T < r.t_s + 1.0) {
-      banners.push(["#ff7a1a", `REPAIR ${r.skill}: re-planned, anchor moved ${(r.deviation_m * 1000).toFixed(0)} mm`]);
+      banners.push(["#ff7a1a", r.cause.startsWith("other arm")
+        ? `OTHER ARM after ${r.skill}: ${r.cause.slice("other arm: ".length)}`
+        : `REPAIR ${r.skill}: re-planned, anchor moved ${(r.deviation_m * 1000).toFixed(0)} mm`]);
     }
     if (D.failure && T >= D.failure.t - 1e-9) banners.push(["#d63b3b", `FAILURE: ${D.failure.name}: ${D.failure.message}`]);
     ctx.font = "bold 15px system-ui, sans-serif";
