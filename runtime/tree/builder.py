@@ -338,7 +338,8 @@ def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
 def _add_arm_choice(root: py_trees.composites.Sequence, ctx: RuntimeContext, node_id: str = "0") -> None:
     """Put a :class:`~vlbc.runtime.tree.either.ChooseArm` first in an ``either`` tree's root
     sequence (id ``node_id + ARM_SUFFIX``); after a mirror it rebuilds the stages from the
-    mirrored ``ctx.tree``, which keep their ids."""
+    mirrored ``ctx.tree``, which keep their ids. Each stage is wrapped in its other-arm fallback
+    (:func:`_other_arm`)."""
     either = ctx.tree.either
     assert either is not None
 
@@ -368,7 +369,7 @@ def _other_arm(
 
     stage = built if built is not None else build()
     check_id = stage_id + OTHER_SUFFIX
-    holder = py_trees.composites.Sequence(f"{stage.name} (as taken)", memory=True, children=[stage])
+    holder = py_trees.composites.Sequence(f"current plan of {stage.name}", memory=True, children=[stage])
     _tag(holder, check_id + PLAN_SUFFIX)
     either = choose.compiled[0].either
     assert either is not None
