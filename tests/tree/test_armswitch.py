@@ -3,6 +3,7 @@ episodes on P2 whose picked arm cannot move."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from vlbc.compiler.demo import load_demo
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import load_robot
+from vlbc.runtime.debug.trace import TraceRecorder
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.robot.io import RobotIO
@@ -206,19 +208,24 @@ def frozen_right_arm(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 @pytest.mark.usefixtures("frozen_right_arm")
-def test_the_left_arm_flattens_the_bottle_the_frozen_right_arm_could_not_grasp() -> None:
+def test_the_left_arm_flattens_the_bottle_the_frozen_right_arm_could_not_grasp(tmp_path: Path) -> None:
     tree = compile_spec(load_spec(SPECS / "flatting.yaml"))
+    trace = tmp_path / "flatting.jsonl"
     # seed 105: the bottle stands 7 cm on the right arm's side of the mirror plane
-    result = run_episode(tree, EpisodeConfig(seed=105, options=RunOptions(grasp_retries=1)))
+    config = EpisodeConfig(seed=105, options=RunOptions(grasp_retries=1))
+    result = run_episode(tree, config, observers=[TraceRecorder(trace)])
     causes = [(r.skill, r.cause) for r in result.repair_log]
     assert causes[:2] == [("grasp_bottle", "empty grasp"), ("grasp_bottle", armswitch.OTHER_ARM)]
-    assert result.arm_choice is not None and result.arm_choice.arm == "left"
-    assert result.arm_choice.side == "right" and result.arm_choice.mirrored
-    assert (
-        "the right arm failed grasp_bottle (the right gripper closed on nothing)" in result.arm_choice.reason
-    )
+    choice = result.arm_choice
+    assert choice is not None and (choice.arm, choice.side, choice.mirrored) == ("left", "right", True)
+    assert "the right arm failed grasp_bottle (the right gripper closed on nothing)" in choice.reason
     assert result.success, result.reason
     assert result.failure is None
+    records = [json.loads(line) for line in trace.read_text().splitlines()]
+    repairs = [r["cause"] for r in records if r.get("type") == "repair"]
+    assert repairs[1].startswith("other arm: ")  # the viewer's banner reads it
+    told = [r["feedback"] for r in records if r.get("type") == "status" and r["node"] == "0.arm"]
+    assert told[0].startswith("right arm") and told[-1] == choice.describe()
 
 
 @pytest.mark.usefixtures("frozen_right_arm")
