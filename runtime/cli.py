@@ -241,7 +241,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for event in result.strikes_skipped:
         print(f"interference at {event.time_s:.2f} s on {event.body} skipped: {event.skipped}")
     for fault in result.fault_log:
-        print(f"fault at {fault.t_s:.2f} s: {fault.body} slipped in the {fault.arm} gripper")
+        what = (
+            "shoved once the {} gripper let it go"
+            if fault.fault == "misplace"
+            else "slipped in the {} gripper"
+        )
+        print(f"fault at {fault.t_s:.2f} s: {fault.body} {what.format(fault.arm)}")
     for rep in result.repair_log:
         moved = f"anchor moved {rep.deviation_m * 1000:.0f} mm"
         print(f"repair at {rep.time_s:.2f} s: {rep.skill} rebuilt ({rep.cause}), {moved}")
@@ -613,7 +618,8 @@ def _add_episode_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--fault",
         metavar="FAULT",
-        help="inject an execution fault once per episode: slip (the carried object slips out of the gripper)",
+        help="inject an execution fault once per episode: slip (the carried object slips out of the gripper),"
+        " misplace (a placed object is shoved 6 cm once the hand withdrew)",
     )
     p.add_argument(
         "--n", type=_int_at_least(1), default=None, help="override the interpolation density n (Eq. 8, >= 1)"

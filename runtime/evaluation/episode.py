@@ -32,7 +32,7 @@ from vlbc.runtime.perception.stereo import StereoParams
 from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.clutter import Clutter, clutter_rng, place_clutter
-from vlbc.runtime.sim.faults import FaultEvent, SlipFault, make_fault
+from vlbc.runtime.sim.faults import Fault, FaultEvent, make_fault
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.interference import Injector, InterferenceEvent, NoInterferenceError, Workspace
 from vlbc.runtime.sim.lighting import lighting_for, noise_rng
@@ -227,7 +227,7 @@ class _Episode:
     placement: Placement
     observers: tuple[EpisodeObserver, ...]
     grounder: SimGrounder
-    fault: SlipFault | None = None
+    fault: Fault | None = None
     t0_s: float = 0.0
 
 
@@ -388,7 +388,7 @@ def _injector(
 
 def _fault(
     task: Task, config: EpisodeConfig, description: RobotDescription, rng: np.random.Generator
-) -> SlipFault:
+) -> Fault:
     """The fault of ``config`` (``--fault``); its generator is the episode's next draw."""
     assert config.fault is not None
     bodies = [label.body for label in task.labels]

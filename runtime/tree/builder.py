@@ -14,6 +14,7 @@ from vlbc.runtime.tree.context import RuntimeContext
 from vlbc.runtime.tree.dropcheck import DropCheck
 from vlbc.runtime.tree.either import ChooseArm, mirrored_skill
 from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, demo_rise_m
+from vlbc.runtime.tree.placecheck import Place, PlaceCheck
 from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
 LeafFactory = Callable[[NodeIR, RuntimeContext], Behaviour]
@@ -24,6 +25,7 @@ RETRY_SUFFIX = ".retry"
 HELD_SUFFIX = ".held"
 KEPT_SUFFIX = ".kept"
 ARM_SUFFIX = ".arm"
+PLACED_SUFFIX = ".placed"
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -305,6 +307,76 @@ def _skill_subtrees(root: NodeIR) -> dict[str, tuple[NodeIR, str]]:
     return subtrees
 
 
+def final_places(ctx: RuntimeContext) -> list[Place]:
+    """The places whose objects should rest where they were put at the end of the tree: an arm
+    opens its gripper on the object it took (grasped and lifted, :func:`_taking_of`), no other
+    arm closes in that skill (a hand-over) and no later skill binds the object again."""
+    skills, places = ctx.tree.skills, []
+    for i, skill in enumerate(skills):
+        for arm, event in sorted(skill.gripper_events.items()):
+            held = skill.bound_objects.get(arm)
+            taking = _taking_of(skill, arm, ctx) if event == "open" and held is not None else None
+            handed = any(e == "close" for a, e in skill.gripper_events.items() if a != arm)
+            again = any(held in s.bound_objects.values() for s in skills[i + 1 :])
+            if taking is not None and held is not None and not handed and not again:
+                places.append(Place(skill, arm, held, taking[1]))
+    return places
+
+
+def _place_check(root: Behaviour, ctx: RuntimeContext) -> Behaviour:
+    """The tree wrapped in its places' postcondition (see :mod:`~vlbc.runtime.tree.placecheck`);
+    the tree itself when it places nothing."""
+    if not final_places(ctx):
+        return root
+    check_id = "0" + PLACED_SUFFIX
+    holder = _tag(
+        py_trees.composites.Sequence("the task", memory=True, children=[root]), check_id + PLAN_SUFFIX
+    )
+
+    def redo(place: Place, attempt: int) -> list[Behaviour] | str:
+        return _place_again(ctx, place)
+
+    check = PlaceCheck(
+        "check that the placed objects rest at their goals", holder, ctx, lambda: final_places(ctx), redo
+    )
+    return _tag(check, check_id)
+
+
+def _place_again(ctx: RuntimeContext, place: Place) -> list[Behaviour] | str:
+    """The fallback of a misplaced object: take it again where it lies (release, retreat, its
+    approach, grasp and lift), then the arm's skills after the lift again (the carry, the place,
+    the withdrawal); or why it cannot be redone so."""
+    skills, arm = ctx.tree.skills, place.arm
+    taking = _taking_of(place.skill, arm, ctx)
+    assert taking is not None
+    approach, grasp, lift = taking
+    names = [s.name for s in skills]
+    first, at = names.index((approach or grasp).name), names.index(place.skill.name)
+    own = [s for s in skills[first:] if arm in s.arms]
+    both = next((s.name for s in own if s.arms != (arm,)), None)
+    if both is not None:
+        return f"{both} moves more arms than the {arm} one: it cannot be redone alone"
+    used = next(
+        (
+            s.name
+            for s in skills[at + 1 :]
+            if arm not in s.arms and place.object in (s.object, *s.bound_objects.values())
+        ),
+        None,
+    )
+    if used is not None:
+        return f"{used} used {place.object} after it was placed"
+    holding = next((s.name for s in skills[at + 1 :] if arm in s.arms and s.bound_objects.get(arm)), None)
+    if holding is not None:
+        return f"the {arm} arm holds an object again in {holding}"
+    subtrees = _skill_subtrees(ctx.tree.root)
+    steps = _take_again(ctx, grasp, arm, lift, taking, subtrees)
+    for skill in own[own.index(lift) + 1 :]:
+        node, node_id = subtrees[skill.name]
+        steps.append(build_behaviour(node, ctx, node_id))
+    return steps
+
+
 READY_TOL_RAD = 0.05
 """An arm whose joints all lie this close to its ready (home) posture starts from it."""
 OPEN_FRACTION = 0.9
@@ -325,6 +397,7 @@ def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
     if ctx.tree.either is not None:
         assert isinstance(root, py_trees.composites.Sequence)
         _add_arm_choice(root, ctx)
+    root = _place_check(root, ctx)
     prologue = start_from_ready(ctx)
     if prologue:
         root = py_trees.composites.Sequence(
