@@ -51,6 +51,7 @@ from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.interference import InterferenceEvent
 from vlbc.runtime.tree.builder import node_id_of
 from vlbc.runtime.tree.context import Repair
+from vlbc.runtime.tree.placecheck import MISPLACED
 
 Mask = NDArray[np.bool_]
 ROUND = 4  # decimals kept for metres and radians
@@ -314,6 +315,11 @@ class TraceRecorder(EpisodeObserver):
             why = _GRASP_MISSES[rep.cause]
             return f"{why}: {obj} grounded again, approached and grasped again"
         where = f"planned {_rounded(rep.planned_m, 3)}, observed {_rounded(rep.observed_m, 3)}"
+        if rep.cause == MISPLACED:
+            return (
+                f"the object {rep.skill} placed was seen {rep.deviation_m * 1000:.0f} mm from where it "
+                f"should rest: taken again where it lay, carried and placed again; {where}"
+            )
         if rep.cause == "moved before the grasp":
             return (
                 f"{obj} grounded {rep.deviation_m * 1000:.0f} mm from where the approach left the gripper "

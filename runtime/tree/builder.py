@@ -26,6 +26,8 @@ HELD_SUFFIX = ".held"
 KEPT_SUFFIX = ".kept"
 ARM_SUFFIX = ".arm"
 PLACED_SUFFIX = ".placed"
+PLACE_CHECK_ID = "0" + PLACED_SUFFIX
+"""The id of the :class:`~vlbc.runtime.tree.placecheck.PlaceCheck` around the whole tree."""
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -328,7 +330,7 @@ def _place_check(root: Behaviour, ctx: RuntimeContext) -> Behaviour:
     the tree itself when it places nothing."""
     if not final_places(ctx):
         return root
-    check_id = "0" + PLACED_SUFFIX
+    check_id = PLACE_CHECK_ID
     holder = _tag(
         py_trees.composites.Sequence("the task", memory=True, children=[root]), check_id + PLAN_SUFFIX
     )

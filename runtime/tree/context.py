@@ -68,12 +68,15 @@ REPAIR_CAUSES = (
     "moved before the grasp",
     "slipped",
     "dropped",
+    "misplaced",
 )
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
 closed on nothing; it closed on the object's edge (far narrower than the demo's grasp); no grasp
 path from where the approach left the gripper; the object moved past the pre-grasp clearance
 before the grasp; the lift left the object behind (the grasp is taken again); a carrying
-gripper's fingers closed on nothing (the object is taken again and the skill run anew)."""
+gripper's fingers closed on nothing (the object is taken again and the skill run anew); a placed
+object does not rest where the place put it, seen once the tree succeeded (it is taken again,
+carried and placed again: :mod:`~vlbc.runtime.tree.placecheck`)."""
 
 
 def xyz(v: Array) -> tuple[float, float, float]:
