@@ -1,4 +1,5 @@
-"""Declared execution faults: ``--fault slip`` makes the carried object slip out once; it is taken again."""
+"""Declared execution faults: ``--fault slip`` makes the carried object slip out once, ``--fault misplace``
+shoves a placed one; either is taken again."""
 
 from __future__ import annotations
 
@@ -13,11 +14,12 @@ from vlbc.compiler.tree_ir import TreeIR
 from vlbc.robots.description import load_robot
 from vlbc.runtime.cli import main
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
-from vlbc.runtime.sim.faults import SlipFault, UnknownFaultError, make_fault
+from vlbc.runtime.sim.faults import MisplaceFault, SlipFault, UnknownFaultError, make_fault
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree.context import RunOptions
 from vlbc.runtime.tree.dropcheck import DROPPED
+from vlbc.runtime.tree.placecheck import MISPLACED
 
 SPECS = Path(__file__).resolve().parents[2] / "specs"
 
@@ -65,3 +67,43 @@ def test_without_recovery_the_slipped_cup_is_a_named_recovery_failure(inserting_
     assert not result.success
     assert result.failure_class == "recovery"
     assert result.failure is not None and "the left gripper lost cup" in result.failure
+
+
+@pytest.fixture(scope="module")
+def place_pair_tree() -> TreeIR:
+    return compile_spec(load_spec(SPECS / "place_bottle_mug.yaml"))
+
+
+def test_nothing_is_shoved_while_no_object_was_carried() -> None:
+    task = make_task("place_bottle_mug")
+    sim = Simulation(load_robot("p1"), task.build_scene(task.demo_placement()))
+    fault = MisplaceFault(
+        [label.body for label in task.labels], ("left", "right"), np.random.default_rng(100)
+    )
+    for _ in range(50):
+        fault.update(sim)
+        sim.step(0.02)
+    sim.close()
+    assert fault.events == []
+
+
+def test_the_shoved_bottle_is_seen_off_its_goal_taken_again_and_placed_again(place_pair_tree: TreeIR) -> None:
+    result = run_episode(place_pair_tree, EpisodeConfig(seed=103, perception="oracle", fault="misplace"))
+
+    assert [(f.fault, f.body, f.arm) for f in result.fault_log] == [("misplace", "bottle", "right")]
+    misplaced = [r for r in result.repair_log if r.cause == MISPLACED]
+    assert [r.skill for r in misplaced] == ["place_bottle"]
+    assert misplaced[0].deviation_m > 0.08  # shoved 10 cm, seen about as far from its goal
+    assert result.success, result.reason
+
+
+def test_without_recovery_the_shoved_bottle_is_a_named_failure(place_pair_tree: TreeIR) -> None:
+    config = EpisodeConfig(
+        seed=103, perception="oracle", fault="misplace", options=RunOptions(grasp_retries=0)
+    )
+
+    result = run_episode(place_pair_tree, config)
+
+    assert not result.success
+    assert result.failure_class == "recovery"
+    assert result.failure is not None and "bottle does not rest where place_bottle put it" in result.failure
