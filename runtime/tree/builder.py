@@ -13,7 +13,7 @@ from vlbc.runtime.tree import leaves, sync
 from vlbc.runtime.tree.context import RuntimeContext
 from vlbc.runtime.tree.dropcheck import DropCheck
 from vlbc.runtime.tree.either import ChooseArm, mirrored_skill
-from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, demo_rise_m
+from vlbc.runtime.tree.holdcheck import MIN_LIFT_M, HoldCheck, Note, demo_rise_m
 from vlbc.runtime.tree.placecheck import Place, PlaceCheck
 from vlbc.runtime.tree.reobserve import GraspRetry, ReObserve
 
@@ -27,7 +27,7 @@ KEPT_SUFFIX = ".kept"
 ARM_SUFFIX = ".arm"
 PLACED_SUFFIX = ".placed"
 PLACE_CHECK_ID = "0" + PLACED_SUFFIX
-"""The id of the :class:`~vlbc.runtime.tree.placecheck.PlaceCheck` around the whole tree."""
+"""The id of the :class:`~vlbc.runtime.tree.placecheck.PlaceCheck`, the last child of the root."""
 
 
 def node_id_of(behaviour: Behaviour) -> str | None:
@@ -326,22 +326,26 @@ def final_places(ctx: RuntimeContext) -> list[Place]:
 
 
 def _place_check(root: Behaviour, ctx: RuntimeContext) -> Behaviour:
-    """The tree wrapped in its places' postcondition (see :mod:`~vlbc.runtime.tree.placecheck`);
-    the tree itself when it places nothing."""
+    """The tree with its places' postcondition last (see :mod:`~vlbc.runtime.tree.placecheck`):
+    added to the root sequence (a root of another kind is put in one first); the tree itself
+    when it places nothing."""
     if not final_places(ctx):
         return root
     check_id = PLACE_CHECK_ID
+    done = Note("every skill done", lambda: None)
     holder = _tag(
-        py_trees.composites.Sequence("the task", memory=True, children=[root]), check_id + PLAN_SUFFIX
+        py_trees.composites.Sequence("judge the places", memory=True, children=[done]), check_id + PLAN_SUFFIX
     )
 
     def redo(place: Place, attempt: int) -> list[Behaviour] | str:
         return _place_again(ctx, place)
 
-    check = PlaceCheck(
-        "check that the placed objects rest at their goals", holder, ctx, lambda: final_places(ctx), redo
-    )
-    return _tag(check, check_id)
+    name = "check that the placed objects rest at their goals"
+    check = _tag(PlaceCheck(name, holder, ctx, lambda: final_places(ctx), redo), check_id)
+    if not isinstance(root, py_trees.composites.Sequence):
+        return py_trees.composites.Sequence(root.name, memory=True, children=[root, check])
+    root.add_child(check)
+    return root
 
 
 def _place_again(ctx: RuntimeContext, place: Place) -> list[Behaviour] | str:

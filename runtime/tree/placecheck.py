@@ -17,8 +17,9 @@ and, for an object expected to stand (taller than wide), seen taller than wide. 
 turned the object (a lying bottle set upright) is judged by the standing alone: the anchor of
 the object as it lay is another point of it than its anchor standing.
 
-A :class:`PlaceCheck` decorator around the whole tree judges every final place (a place after
-which no skill binds the object again) when the tree has succeeded. It grounds only (no
+A :class:`PlaceCheck`, the last child of the tree's root sequence, judges every final place (a
+place after which no skill binds the object again) once every skill before it has succeeded,
+in the same tick. It grounds only (no
 motion, no waits) and grounds after every other grounding of the episode, so an episode whose
 places rest at their goals is the episode without the check, to the bit. A misplaced object
 is a :class:`~vlbc.runtime.tree.context.Repair` with cause :data:`MISPLACED`, and the fallback
@@ -185,11 +186,12 @@ argument: the attempt number), or says in words why no such fallback exists."""
 
 
 class PlaceCheck(py_trees.decorators.Decorator):
-    """Once the tree succeeded, check that every placed object rests at its goal; place it again when not.
+    """Once every skill succeeded, check that every placed object rests at its goal; place it again when not.
 
     Args:
         name: node name (a phrase).
-        holder: a one-child sequence holding the whole tree (the repair target).
+        holder: a one-child sequence holding a leaf that succeeds at once (the repair target:
+            a fallback replaces it).
         ctx: the episode context.
         places: gives the tree's final places (asked at each judgement: an ``either`` tree's
             skills change when it mirrors them for the other arm).
