@@ -14,7 +14,7 @@ is shoved :data:`MISPLACE_M` across the table, at rest, as a person bumping it w
 seeded direction within :data:`MISPLACE_SPREAD_RAD` of straight away from the hand that let it
 go (not under the withdrawn hand, whose way back to its ready posture would sweep it off the
 table), turned on in 15 degree steps where that would put it
-on another object (tried again every
+on another object or within :data:`MISPLACE_CLEARANCE_M` of the robot (tried again every
 :data:`MISPLACE_RETRY_S` while no direction is free). It is the one fault that writes object
 state (``move_bodies``), as declared interference does.
 
@@ -223,8 +223,10 @@ class MisplaceFault(Fault):
             if not all(np.linalg.norm(new_xy - c) > radius_m + r + MISPLACE_GAP_M for c, r in others):
                 continue
             sim.move_bodies([body], offset_m)
-            self.events.append(FaultEvent("misplace", body, self._carried[body], sim.time_s))
-            return
+            if sim.clearance_to_robot_m(body, MISPLACE_CLEARANCE_M) >= MISPLACE_CLEARANCE_M:
+                self.events.append(FaultEvent("misplace", body, self._carried[body], sim.time_s))
+                return
+            sim.move_bodies([body], -offset_m)  # against the hand: try the next direction
         self._next_try_s = sim.time_s + MISPLACE_RETRY_S
 
 

@@ -11,7 +11,9 @@ import cv2
 import numpy as np
 import pytest
 
+from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.errors import TraceFileError, VlbcError
+from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.trace_format import (
     RECORD_TYPES,
     CameraInfo,
@@ -287,3 +289,17 @@ def test_read_trace_of_a_missing_or_empty_file_says_so(tmp_path: Path) -> None:
     (tmp_path / "empty.jsonl").write_text("")
     with pytest.raises(TraceFileError, match="empty file"):
         read_trace(tmp_path / "empty.jsonl")
+
+
+def test_a_misplaced_object_is_recorded_as_a_repair_naming_the_place_and_how_far_off(
+    tmp_path: Path,
+) -> None:
+    tree = compile_spec(load_spec(Path(__file__).resolve().parents[2] / "specs" / "place_bottle_mug.yaml"))
+    path = tmp_path / "run.jsonl"
+    config = EpisodeConfig(perception="oracle", seed=103, fault="misplace")
+
+    result = run_episode(tree, config, observers=[TraceRecorder(path)])
+
+    causes = [r.cause for r in read_trace(path).repairs if r.skill == "place_bottle"]
+    assert result.success and len(causes) == 1
+    assert re.search(r"the object place_bottle placed was seen \d+ mm from where it should rest", causes[0])
