@@ -97,13 +97,14 @@ def test_the_shoved_bottle_is_seen_off_its_goal_taken_again_and_placed_again(pla
     assert result.success, result.reason
 
 
-def test_without_recovery_the_shoved_bottle_is_a_named_failure(place_pair_tree: TreeIR) -> None:
+def test_without_recovery_the_shoved_bottle_ends_the_tree_as_a_named_failure(place_pair_tree: TreeIR) -> None:
     config = EpisodeConfig(
         seed=103, perception="oracle", fault="misplace", options=RunOptions(grasp_retries=0)
     )
 
     result = run_episode(place_pair_tree, config)
 
-    assert not result.success
-    assert result.failure_class == "recovery"
+    assert result.tree_status == "FAILURE"
+    assert MISPLACED not in [r.cause for r in result.repair_log]
     assert result.failure is not None and "bottle does not rest where place_bottle put it" in result.failure
+    assert "(no recovery left)" in result.failure
