@@ -375,12 +375,24 @@ def _place_again(ctx: RuntimeContext, place: Place) -> list[Behaviour] | str:
     holding = next((s.name for s in skills[at + 1 :] if arm in s.arms and s.bound_objects.get(arm)), None)
     if holding is not None:
         return f"the {arm} arm holds an object again in {holding}"
+    _forget_sizes(place.object)
     subtrees = _skill_subtrees(ctx.tree.root)
     steps = _take_again(ctx, grasp, arm, lift, taking, subtrees)
     for skill in own[own.index(lift) + 1 :]:
         node, node_id = subtrees[skill.name]
         steps.append(build_behaviour(node, ctx, node_id))
     return steps
+
+
+def _forget_sizes(obj: str) -> None:
+    """Unset the object's first-seen sizes and clear views (``Ground``'s
+    ``/objects/<obj>/extent/<k>`` and ``clear_view/<k>``): taken again after it was placed, it
+    rests on another support than when they were seen (a fork on the mat looked 18 % taller than
+    on the table, so its approach kept the clear view of where it first lay and closed on nothing)."""
+    storage = py_trees.blackboard.Blackboard.storage
+    for prefix in (f"/objects/{obj}/extent/", f"/objects/{obj}/clear_view/"):
+        for key in [k for k in storage if k.startswith(prefix)]:
+            py_trees.blackboard.Blackboard.unset(key)
 
 
 READY_TOL_RAD = 0.05
