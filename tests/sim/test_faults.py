@@ -70,8 +70,8 @@ def test_without_recovery_the_slipped_cup_is_a_named_recovery_failure(inserting_
 
 
 @pytest.fixture(scope="module")
-def place_pair_tree() -> TreeIR:
-    return compile_spec(load_spec(SPECS / "place_bottle_mug.yaml"))
+def cutlery_tree() -> TreeIR:
+    return compile_spec(load_spec(SPECS / "place_fork_spoon.yaml"))
 
 
 def test_nothing_is_shoved_while_no_object_was_carried() -> None:
@@ -87,24 +87,25 @@ def test_nothing_is_shoved_while_no_object_was_carried() -> None:
     assert fault.events == []
 
 
-def test_the_shoved_bottle_is_seen_off_its_goal_taken_again_and_placed_again(place_pair_tree: TreeIR) -> None:
-    result = run_episode(place_pair_tree, EpisodeConfig(seed=103, perception="oracle", fault="misplace"))
+def test_the_shoved_fork_is_seen_off_its_goal_taken_again_and_placed_again(cutlery_tree: TreeIR) -> None:
+    result = run_episode(cutlery_tree, EpisodeConfig(seed=101, perception="oracle", fault="misplace"))
 
-    assert [(f.fault, f.body, f.arm) for f in result.fault_log] == [("misplace", "bottle", "right")]
+    assert [(f.fault, f.body, f.arm) for f in result.fault_log] == [("misplace", "fork", "right")]
     misplaced = [r for r in result.repair_log if r.cause == MISPLACED]
-    assert [r.skill for r in misplaced] == ["place_bottle"]
-    assert misplaced[0].deviation_m > 0.08  # shoved 10 cm, seen about as far from its goal
+    assert [r.skill for r in misplaced] == ["place_fork"]
+    assert misplaced[0].deviation_m > 0.06  # shoved 10 cm, seen 8 cm from its goal
     assert result.success, result.reason
 
 
-def test_without_recovery_the_shoved_bottle_ends_the_tree_as_a_named_failure(place_pair_tree: TreeIR) -> None:
+def test_without_recovery_the_shoved_fork_is_a_named_recovery_failure(cutlery_tree: TreeIR) -> None:
     config = EpisodeConfig(
-        seed=103, perception="oracle", fault="misplace", options=RunOptions(grasp_retries=0)
+        seed=101, perception="oracle", fault="misplace", options=RunOptions(grasp_retries=0)
     )
 
-    result = run_episode(place_pair_tree, config)
+    result = run_episode(cutlery_tree, config)
 
-    assert result.tree_status == "FAILURE"
+    assert not result.success
+    assert result.failure_class == "recovery"
     assert MISPLACED not in [r.cause for r in result.repair_log]
-    assert result.failure is not None and "bottle does not rest where place_bottle put it" in result.failure
+    assert result.failure is not None and "fork does not rest where place_fork put it" in result.failure
     assert "(no recovery left)" in result.failure
