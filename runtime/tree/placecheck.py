@@ -12,7 +12,8 @@ from give the object's position in the gripper; the place's planned TCP pose at 
 (for a state-conditioned place, its Eq. 7 goal, adapted to the object it places on) carries
 that position, and the object's extent, to where the object should rest
 (:func:`expected_rest`). :func:`judge_rest` compares what the camera sees with it: the anchor
-within :data:`PLACE_TOL_XY_M` (or half its footprint's narrower side, if larger) in x and y
+within :data:`PLACE_TOL_XY_M` (or half the narrower side of the demo object's footprint, if
+larger) in x and y
 and, for an object expected to stand (taller than wide), seen taller than wide. A carry that
 turned the object (a lying bottle set upright) is judged by the standing alone: the anchor of
 the object as it lay is another point of it than its anchor standing.
@@ -39,7 +40,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import py_trees
@@ -101,11 +102,14 @@ class Rest:
         turned: whether the carry turned it (see :func:`keeps_up`): then its anchor as it lay at
             the grasp is not the same point of it as its anchor now (the camera sees other
             sides of it), so only whether it stands is judged, not where.
+        footprint_m: the narrower side of the object's footprint (the demo's object, as it lay
+            at its grasp); None: that of the expected extent.
     """
 
     expected: ObjectAnchor
     seen: ObjectAnchor
     turned: bool = False
+    footprint_m: float | None = None
 
     @property
     def xy_error_m(self) -> float:
@@ -116,7 +120,10 @@ class Rest:
     def tol_xy_m(self) -> float:
         """The xy tolerance: :data:`PLACE_TOL_XY_M`, or half the object's narrower footprint side
         when that is larger (off by more than its own radius: misplaced)."""
-        return max(PLACE_TOL_XY_M, 0.5 * float(min(self.expected.extent_m[:2])))
+        footprint_m = (
+            self.footprint_m if self.footprint_m is not None else float(min(self.expected.extent_m[:2]))
+        )
+        return max(PLACE_TOL_XY_M, 0.5 * footprint_m)
 
     @property
     def upright(self) -> bool:
@@ -157,9 +164,11 @@ def expected_rest(T_world_grasp: Array, grasp_anchor: ObjectAnchor, T_world_rele
     return carry_anchor(grasp_anchor, T_world_release @ invert_transform(T_world_grasp))
 
 
-def judge_rest(expected: ObjectAnchor, seen: ObjectAnchor, turned: bool = False) -> Rest:
+def judge_rest(
+    expected: ObjectAnchor, seen: ObjectAnchor, turned: bool = False, footprint_m: float | None = None
+) -> Rest:
     """Compare a placed object's seen anchor with the one expected (see :class:`Rest`)."""
-    return Rest(expected, seen, turned)
+    return Rest(expected, seen, turned, footprint_m)
 
 
 def _end_q(trajectory: TimedTrajectory, skill: SkillIR, arm: str) -> Array:
@@ -236,14 +245,16 @@ class PlaceCheck(py_trees.decorators.Decorator):
         seen = self._seen(place.object)
         if isinstance(seen, str):
             return None, f"{place.object}: not judged ({seen})"
-        expected = expected_rest(T_grasp, anchor, T_release)
+        expected = self._demo_sized(place, expected_rest(T_grasp, anchor, T_release), T_grasp, T_release)
         above_m = _bottom_m(seen) - _bottom_m(expected)
         if above_m > HIDDEN_ABOVE_M:
             return (
                 None,
                 f"{place.object}: not judged (seen {above_m * 1000:.0f} mm above its expected rest: hidden)",
             )
-        rest = judge_rest(expected, seen, turned=not keeps_up(T_grasp, T_release))
+        demo = self.ctx.demo_anchors.get(place.grasp.name)
+        footprint_m = float(min(demo.extent_m[:2])) if demo is not None else None
+        rest = judge_rest(expected, seen, not keeps_up(T_grasp, T_release), footprint_m)
         self.judged[place.skill.name] = rest
         log.debug(
             "place check %s: %s (expected %s, seen %s)",
@@ -253,6 +264,18 @@ class PlaceCheck(py_trees.decorators.Decorator):
             rest.seen.position_m,
         )
         return rest, f"{place.object} {rest.describe()}"
+
+    def _demo_sized(
+        self, place: Place, expected: ObjectAnchor, T_grasp: Array, T_release: Array
+    ) -> ObjectAnchor:
+        """The expected rest with the extent of the demo's object at its grasp, turned as the carry
+        turned it (the runtime's view at the grasp may merge the object with what it lies on: a
+        fork seen with the mat under it looked 15 cm wide); as it is without a demo anchor."""
+        demo = self.ctx.demo_anchors.get(place.grasp.name)
+        if demo is None:
+            return expected
+        R = T_release[:3, :3] @ T_grasp[:3, :3].T
+        return replace(expected, extent_m=np.abs(R) @ demo.extent_m)
 
     def _seen(self, obj: str) -> ObjectAnchor | str:
         """The object's anchor from :data:`VIEWS` groundings of the current frame (the median of
