@@ -51,6 +51,7 @@ from vlbc.runtime.robot.protocol import CameraCalibration, Robot
 from vlbc.runtime.sim.interference import InterferenceEvent
 from vlbc.runtime.tree.builder import node_id_of
 from vlbc.runtime.tree.context import Repair
+from vlbc.runtime.tree.placecheck import MISPLACED
 
 Mask = NDArray[np.bool_]
 ROUND = 4  # decimals kept for metres and radians
@@ -318,6 +319,11 @@ class TraceRecorder(EpisodeObserver):
             return (
                 f"other arm: the arm could not take {obj} (its retries spent, or no path): it opened and"
                 f" went back to its ready posture; {obj} grounded again, the other arm takes over"
+            )
+        if rep.cause == MISPLACED:
+            return (
+                f"the object {rep.skill} placed was seen {rep.deviation_m * 1000:.0f} mm from where it "
+                f"should rest: taken again where it lay, carried and placed again; {where}"
             )
         if rep.cause == "moved before the grasp":
             return (

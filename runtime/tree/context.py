@@ -69,6 +69,7 @@ REPAIR_CAUSES = (
     "slipped",
     "dropped",
     "other arm",
+    "misplaced",
 )
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
 closed on nothing; it closed on the object's edge (far narrower than the demo's grasp); no grasp
@@ -76,7 +77,9 @@ path from where the approach left the gripper; the object moved past the pre-gra
 before the grasp; the lift left the object behind (the grasp is taken again); a carrying
 gripper's fingers closed on nothing (the object is taken again and the skill run anew); an
 ``arm: either`` task's arm failed to take its object (retries spent, or no path) and the other
-arm takes over (:mod:`vlbc.runtime.tree.armswitch`)."""
+arm takes over (:mod:`vlbc.runtime.tree.armswitch`); a placed object does not rest where the
+place put it, seen once the tree succeeded (it is taken again, carried and placed again:
+:mod:`~vlbc.runtime.tree.placecheck`)."""
 
 
 def xyz(v: Array) -> tuple[float, float, float]:

@@ -104,7 +104,10 @@ def forget_clear_views(object_name: str) -> None:
     A grasp that missed says the anchor it was planned on was wrong: the clear view it came
     from may have been a segment merged with a neighbour (inserting with clutter, seed 6: the
     cup with the yellow block before it, 17 x 14 cm), against which every later view of the
-    cup alone looks occluded, so each retry went back to the merged view's centroid.
+    cup alone looks occluded, so each retry went back to the merged view's centroid. An object
+    taken again after it was placed rests on another support than when they were seen (a fork
+    on the mat looked 18 % taller than on the table, and its approach kept the clear view of
+    where it first lay).
     """
     prefixes = (f"/objects/{object_name}/clear_view/", f"/objects/{object_name}/extent/")
     for key in [k for k in py_trees.blackboard.Blackboard.storage if k.startswith(prefixes)]:
