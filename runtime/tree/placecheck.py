@@ -15,8 +15,10 @@ that position, and the object's extent, to where the object should rest
 within :data:`PLACE_TOL_XY_M` (or half the narrower side of the demo object's footprint, if
 larger) in x and y
 and, for an object expected to stand (taller than wide), seen taller than wide. A carry that
-turned the object (a lying bottle set upright) is judged by the standing alone: the anchor of
-the object as it lay is another point of it than its anchor standing.
+turned the object (a lying bottle set upright, a pen put into a cup) is not judged: the anchor
+of the object as it lay is another point of it than its anchor standing, and what it stands in
+may merge with it (inserting's pen in the cup was seen 51 mm tall and 80 mm wide in a
+successful episode), and its grasp could not take it again as it rests.
 
 A :class:`PlaceCheck`, the last child of the tree's root sequence, judges every final place (a
 place after which no skill binds the object again) once every skill before it has succeeded,
@@ -27,9 +29,8 @@ is a :class:`~vlbc.runtime.tree.context.Repair` with cause :data:`MISPLACED`, an
 (built by the tree builder) takes it again where the camera now sees it (open, lift clear,
 approach, grasp, lift), carries it and places it again, then withdraws as before, after which
 the places are judged again; bounded by ``RunOptions.grasp_retries``. With none left, with
-``--no-recovery``, or where no fallback can be built (the place turned the object, so the
-grasp cannot take it again as it did; skills of other arms or later ones used the placed
-object) the misplacement is a named failure (``execution/grasp``) and the episode ends as it
+``--no-recovery``, or where no fallback can be built (skills of other arms or later ones used
+the placed object) the misplacement is a named failure (``execution/grasp``) and the episode ends as it
 stands.
 
 It reads only what the runtime may: camera observations through the grounder, and the arm's
@@ -99,16 +100,12 @@ class Rest:
     Attributes:
         expected: the anchor the plan puts it at.
         seen: the anchor the camera sees.
-        turned: whether the carry turned it (see :func:`keeps_up`): then its anchor as it lay at
-            the grasp is not the same point of it as its anchor now (the camera sees other
-            sides of it), so only whether it stands is judged, not where.
         footprint_m: the narrower side of the object's footprint (the demo's object, as it lay
             at its grasp); None: that of the expected extent.
     """
 
     expected: ObjectAnchor
     seen: ObjectAnchor
-    turned: bool = False
     footprint_m: float | None = None
 
     @property
@@ -134,23 +131,19 @@ class Rest:
     def stands(self) -> bool:
         """Whether it stands as expected (always, for an object not expected to stand): it is seen
         taller than its footprint is wide, as expected (a bottle that fell over is seen about as
-        tall as its diameter and as wide as its length; a pen in a cup, whose lower part the cup
-        hides, is still taller than wide)."""
+        tall as its diameter and as wide as its length)."""
         return not self.upright or bool(self.seen.extent_m[2] > max(self.seen.extent_m[:2]))
 
     @property
     def at_goal(self) -> bool:
-        """Whether it rests at its goal: standing if it should, and within :attr:`tol_xy_m` (for
-        an object the carry did not turn)."""
-        return self.stands and (self.turned or self.xy_error_m <= self.tol_xy_m)
+        """Whether it rests at its goal: standing if it should, and within :attr:`tol_xy_m`."""
+        return self.stands and self.xy_error_m <= self.tol_xy_m
 
     def describe(self) -> str:
         """The judgement in words (for the trace and the log)."""
         text = (
             f"{self.xy_error_m * 1000:.0f} mm from its goal in x, y (tolerance {self.tol_xy_m * 1000:.0f} mm)"
         )
-        if self.turned:
-            text = "turned by the carry (where it rests is not judged)"
         if self.upright:
             verb = "stands" if self.stands else "does not stand"
             height_mm, width_mm = self.seen.extent_m[2] * 1000, max(self.seen.extent_m[:2]) * 1000
@@ -164,11 +157,9 @@ def expected_rest(T_world_grasp: Array, grasp_anchor: ObjectAnchor, T_world_rele
     return carry_anchor(grasp_anchor, T_world_release @ invert_transform(T_world_grasp))
 
 
-def judge_rest(
-    expected: ObjectAnchor, seen: ObjectAnchor, turned: bool = False, footprint_m: float | None = None
-) -> Rest:
+def judge_rest(expected: ObjectAnchor, seen: ObjectAnchor, footprint_m: float | None = None) -> Rest:
     """Compare a placed object's seen anchor with the one expected (see :class:`Rest`)."""
-    return Rest(expected, seen, turned, footprint_m)
+    return Rest(expected, seen, footprint_m)
 
 
 def _end_q(trajectory: TimedTrajectory, skill: SkillIR, arm: str) -> Array:
@@ -242,6 +233,11 @@ class PlaceCheck(py_trees.decorators.Decorator):
         if planned is None:
             return None, f"{place.object}: not judged (no plan of {place.grasp.name} and {place.skill.name})"
         T_grasp, anchor, T_release = planned
+        if not keeps_up(T_grasp, T_release):
+            # Its anchor as it lay is another point of it than standing, and what it stands in
+            # may merge with it: inserting's pen in the cup was seen 51 mm tall, 80 mm wide
+            # (realistic seed 100, a success), so "does not stand" would be a false alarm.
+            return None, f"{place.object}: not judged (turned by the carry)"
         seen = self._seen(place.object)
         if isinstance(seen, str):
             return None, f"{place.object}: not judged ({seen})"
@@ -254,7 +250,7 @@ class PlaceCheck(py_trees.decorators.Decorator):
             )
         demo = self.ctx.demo_anchors.get(place.grasp.name)
         footprint_m = float(min(demo.extent_m[:2])) if demo is not None else None
-        rest = judge_rest(expected, seen, not keeps_up(T_grasp, T_release), footprint_m)
+        rest = judge_rest(expected, seen, footprint_m)
         self.judged[place.skill.name] = rest
         log.debug(
             "place check %s: %s (expected %s, seen %s)",
@@ -341,8 +337,6 @@ class PlaceCheck(py_trees.decorators.Decorator):
         """The steps that place the object again, or why there are none."""
         if not self._can_retry():
             return "no recovery left"
-        if rest.turned:
-            return f"{place.skill.name} turned it: {place.grasp.name} cannot take it again as it rests"
         return self.redo(place, self.attempts + 1)
 
     def _can_retry(self) -> bool:

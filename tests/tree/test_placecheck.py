@@ -57,8 +57,11 @@ def test_a_bottle_that_fell_over_at_its_goal_does_not_rest_there() -> None:
     assert "does not stand" in rest.describe()
 
 
-def test_an_object_the_carry_turned_is_judged_by_its_standing_alone() -> None:
-    assert judge_rest(_anchor(0.10, -0.05), _anchor(0.10, 0.0), turned=True).at_goal
+def test_a_pen_the_carry_turned_into_the_cup_is_not_judged_so_the_success_carries_no_failure() -> None:
+    tree = compile_spec(load_spec(REPO / "specs" / "inserting.yaml"))
+    result = run_episode(tree, EpisodeConfig(seed=100))  # its pen in the cup merged with the cup: 80 mm wide
+    assert result.success
+    assert result.failure is None
 
 
 def test_the_object_is_expected_where_the_release_pose_carries_its_place_in_the_gripper() -> None:
