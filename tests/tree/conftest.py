@@ -16,10 +16,39 @@ from vlbc.runtime.robot.io import RobotIO
 from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.robot import MujocoRobot
+from vlbc.runtime.sim.tasks.base import Placement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors
 
 ContextFactory = Callable[[RunOptions], RuntimeContext]
+
+
+P2ContextFactory = Callable[[TreeIR, Placement, RunOptions], RuntimeContext]
+
+
+@pytest.fixture()
+def p2_context() -> Iterator[P2ContextFactory]:
+    """Builds episode contexts of a P2 tree on its task's scene with the objects at a placement
+    (oracle perception, settled 0.3 s); their simulations close after the test."""
+    p2, sims = load_robot("p2"), []
+
+    def make(tree: TreeIR, placement: Placement, options: RunOptions) -> RuntimeContext:
+        task = make_task(tree.task)
+        sims.append(sim := Simulation(p2, task.build_scene(placement)))
+        sim.step(0.3)
+        py_trees.blackboard.Blackboard.clear()
+        return RuntimeContext(
+            io=RobotIO(MujocoRobot(sim), SimGrounder(sim, task.labels, "scene"), "scene"),
+            tree=tree,
+            description=p2,
+            kinematics={a: ArmKinematics(p2, a) for a in p2.arms},
+            demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
+            options=options,
+        )
+
+    yield make
+    for sim in sims:
+        sim.close()
 
 
 @pytest.fixture()

@@ -4,7 +4,7 @@ episodes on P2 whose picked arm cannot move."""
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import py_trees
@@ -13,24 +13,21 @@ from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
 from vlbc.compiler.compile import compile_spec
-from vlbc.compiler.demo import load_demo
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import load_robot
 from vlbc.runtime.debug.trace import TraceRecorder
 from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
-from vlbc.runtime.motion.kinematics import ArmKinematics
-from vlbc.runtime.robot.io import RobotIO
-from vlbc.runtime.sim.grounder import SimGrounder
 from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.robot import MujocoRobot
+from vlbc.runtime.sim.tasks.base import Placement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree import armswitch, either
 from vlbc.runtime.tree.builder import build_tree
-from vlbc.runtime.tree.context import REPAIR_CAUSES, RunOptions, RuntimeContext, demo_anchors
+from vlbc.runtime.tree.context import REPAIR_CAUSES, RunOptions, RuntimeContext
 from vlbc.runtime.tree.leaves import SkillLeaf
 
 SPECS = Path(__file__).resolve().parents[2] / "specs"
+P2ContextFactory = Callable[[TreeIR, Placement, RunOptions], RuntimeContext]  # conftest's p2_context
 P2 = load_robot("p2")
 
 
@@ -39,32 +36,15 @@ def reorient_tree() -> TreeIR:
     return compile_spec(load_spec(SPECS / "reorient.yaml"))
 
 
-def _context(tree: TreeIR, options: RunOptions) -> Iterator[RuntimeContext]:
-    """An episode context of ``tree`` on its task's demo scene (the bottle on the right arm's
-    side; oracle perception)."""
-    task = make_task(tree.task)
-    sim = Simulation(P2, task.build_scene(task.demo_placement()))
-    sim.step(0.3)
-    py_trees.blackboard.Blackboard.clear()
-    yield RuntimeContext(
-        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, task.labels, "scene"), "scene"),
-        tree=tree,
-        description=P2,
-        kinematics={a: ArmKinematics(P2, a) for a in P2.arms},
-        demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
-        options=options,
-    )
-    sim.close()
-
-
 @pytest.fixture()
 def options() -> RunOptions:
     return RunOptions()
 
 
 @pytest.fixture()
-def ctx(reorient_tree: TreeIR, options: RunOptions) -> Iterator[RuntimeContext]:
-    yield from _context(reorient_tree, options)
+def ctx(reorient_tree: TreeIR, options: RunOptions, p2_context: P2ContextFactory) -> RuntimeContext:
+    """An episode context of reorient on its demo scene (the bottle on the right arm's side)."""
+    return p2_context(reorient_tree, make_task(reorient_tree.task).demo_placement(), options)
 
 
 class _Fails(SkillLeaf):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -10,23 +10,20 @@ import py_trees
 import pytest
 
 from vlbc.compiler.compile import compile_spec
-from vlbc.compiler.demo import load_demo
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR, node_ids
 from vlbc.robots.description import load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.motion.mirror import MirrorPlane
-from vlbc.runtime.robot.io import RobotIO
-from vlbc.runtime.sim.grounder import SimGrounder
-from vlbc.runtime.sim.physics import Simulation
-from vlbc.runtime.sim.robot import MujocoRobot
 from vlbc.runtime.sim.tasks import set_upright
+from vlbc.runtime.sim.tasks.base import Placement
 from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.runtime.tree import either
 from vlbc.runtime.tree.builder import build_tree, node_id_of
-from vlbc.runtime.tree.context import RunOptions, RuntimeContext, demo_anchors, skill_pose
+from vlbc.runtime.tree.context import RunOptions, RuntimeContext, skill_pose
 
 SPECS = Path(__file__).resolve().parents[2] / "specs"
+P2ContextFactory = Callable[[TreeIR, Placement, RunOptions], RuntimeContext]  # conftest's p2_context
 P2 = load_robot("p2")
 PLANE = MirrorPlane.between_arms(P2)
 
@@ -36,35 +33,22 @@ def reorient_tree() -> TreeIR:
     return compile_spec(load_spec(SPECS / "reorient.yaml"))
 
 
-def _context(tree: TreeIR, mirrored: bool) -> Iterator[RuntimeContext]:
-    """An episode context of ``tree`` on its task's demo scene, mirrored to the other side or not
-    (oracle perception)."""
-    task = make_task(tree.task)
-    placement = task.demo_placement()
+def _placement(tree: TreeIR, mirrored: bool) -> Placement:
+    """The task's demo placement, mirrored to the other side or not."""
+    placement = make_task(tree.task).demo_placement()
     if mirrored:
         placement = {name: set_upright.mirrored_placement(at) for name, at in placement.items()}
-    sim = Simulation(P2, task.build_scene(placement))
-    sim.step(0.3)
-    py_trees.blackboard.Blackboard.clear()
-    yield RuntimeContext(
-        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, task.labels, "scene"), "scene"),
-        tree=tree,
-        description=P2,
-        kinematics={a: ArmKinematics(P2, a) for a in P2.arms},
-        demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
-        options=RunOptions(),
-    )
-    sim.close()
+    return placement
 
 
 @pytest.fixture()
-def demo_side(reorient_tree: TreeIR) -> Iterator[RuntimeContext]:
-    yield from _context(reorient_tree, mirrored=False)
+def demo_side(reorient_tree: TreeIR, p2_context: P2ContextFactory) -> RuntimeContext:
+    return p2_context(reorient_tree, _placement(reorient_tree, mirrored=False), RunOptions())
 
 
 @pytest.fixture()
-def other_side(reorient_tree: TreeIR) -> Iterator[RuntimeContext]:
-    yield from _context(reorient_tree, mirrored=True)
+def other_side(reorient_tree: TreeIR, p2_context: P2ContextFactory) -> RuntimeContext:
+    return p2_context(reorient_tree, _placement(reorient_tree, mirrored=True), RunOptions())
 
 
 # --------------------------------------------------------------------------- the mirrored tree
