@@ -71,7 +71,7 @@ a skill's namespace: (skill, arm)."""
 def fallback_on(options: RunOptions) -> bool:
     """Whether the run's recovery includes the other-arm fallback (off without grasp retries,
     ``--no-recovery``, or without the closed loop's repair)."""
-    return options.closed_loop and options.repair and options.grasp_retries > 0
+    return options.retries_left(0)
 
 
 def taking_skills(tree: TreeIR) -> tuple[str, ...]:

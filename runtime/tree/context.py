@@ -59,6 +59,11 @@ class RunOptions:
     grasp_retries: int = 4
     retreat_m: float = 0.06
 
+    def retries_left(self, attempts: int) -> bool:
+        """Whether a recovery that has tried ``attempts`` times may try again: the closed loop
+        with its repair on, and fewer than ``grasp_retries`` attempts (``--no-recovery``: none)."""
+        return self.closed_loop and self.repair and attempts < self.grasp_retries
+
 
 REPAIR_CAUSES = (
     "moved",

@@ -119,5 +119,4 @@ class DropCheck(py_trees.decorators.Decorator):
         self.watching = True
 
     def _can_retry(self) -> bool:
-        options = self.ctx.options
-        return options.closed_loop and options.repair and self.attempts < options.grasp_retries
+        return self.ctx.options.retries_left(self.attempts)

@@ -157,8 +157,7 @@ class HoldCheck(py_trees.decorators.Decorator):
         self._start = None
 
     def _can_retry(self) -> bool:
-        options = self.ctx.options
-        return options.closed_loop and options.repair and self.attempts < options.grasp_retries
+        return self.ctx.options.retries_left(self.attempts)
 
 
 class Note(py_trees.behaviour.Behaviour):

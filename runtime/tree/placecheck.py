@@ -212,7 +212,6 @@ class PlaceCheck(py_trees.decorators.Decorator):
         self.places = places
         self.redo = redo
         self.attempts = 0
-        self.judged: dict[str, Rest] = {}  # per place skill, its last judgement
 
     def update(self) -> Status:
         status = self.decorated.status
@@ -251,7 +250,6 @@ class PlaceCheck(py_trees.decorators.Decorator):
         demo = self.ctx.demo_anchors.get(place.grasp.name)
         footprint_m = float(min(demo.extent_m[:2])) if demo is not None else None
         rest = judge_rest(expected, seen, footprint_m)
-        self.judged[place.skill.name] = rest
         log.debug(
             "place check %s: %s (expected %s, seen %s)",
             place.skill.name,
@@ -308,7 +306,7 @@ class PlaceCheck(py_trees.decorators.Decorator):
 
     def _misplaced(self, place: Place, rest: Rest) -> Status:
         message = f"{place.object} does not rest where {place.skill.name} put it: {rest.describe()}"
-        fallback = self._fallback(place, rest)
+        fallback = self._fallback(place)
         if isinstance(fallback, str):
             why = f"{message} ({fallback})"
             self.feedback_message = f"execution/grasp: {why}"
@@ -333,12 +331,11 @@ class PlaceCheck(py_trees.decorators.Decorator):
         self.feedback_message = f"{message}; placing it again (attempt {self.attempts + 1})"
         return Status.RUNNING
 
-    def _fallback(self, place: Place, rest: Rest) -> list[py_trees.behaviour.Behaviour] | str:
+    def _fallback(self, place: Place) -> list[py_trees.behaviour.Behaviour] | str:
         """The steps that place the object again, or why there are none."""
         if not self._can_retry():
             return "no recovery left"
         return self.redo(place, self.attempts + 1)
 
     def _can_retry(self) -> bool:
-        options = self.ctx.options
-        return options.closed_loop and options.repair and self.attempts < options.grasp_retries
+        return self.ctx.options.retries_left(self.attempts)
