@@ -548,7 +548,8 @@ def approach_path(kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_s
 
     The straight Cartesian segment of :func:`progressive_ik` is kept whenever it exists. When
     its only solutions flip a joint (the segment crosses a singularity, e.g. an object moved
-    close to the arm's base), the goal is solved on its own from ``q_start`` and reached by
+    close to the arm's base), or one of its intermediate poses is out of reach (a line leaving
+    an almost stretched arm), the goal is solved on its own from ``q_start`` and reached by
     ``n`` evenly spaced joint-space waypoints instead: the TCP leaves the straight line, which
     a pre-grasp approach (still clear of the object) may, while a grasp may not.
 
@@ -568,7 +569,7 @@ def approach_path(kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_s
     try:
         return progressive_ik(kin, T_start, T_goal, n, q_start)
     except UnreachablePoseError as exc:
-        if not exc.reason.startswith(JOINT_FLIP):
+        if not _line_blocked(exc):
             raise
         try:
             q_goal = kin.ik(T_goal, q_start, q_posture=q_start).q_rad
@@ -576,6 +577,17 @@ def approach_path(kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_s
             raise exc from None
         log.info("%s arm: approach through joint space (%s)", kin.arm, exc.reason)
     return joint_line(q_start, q_goal, n)
+
+
+def _line_blocked(exc: UnreachablePoseError) -> bool:
+    """The straight line fails short of its goal: a flip, or an intermediate pose out of reach.
+
+    A line leaving a near-singular posture (a stretched arm) can miss its first poses by a
+    few millimetres while the goal is reachable; the goal's own failure is not blocked.
+    """
+    if exc.reason.startswith(JOINT_FLIP):
+        return True
+    return exc.waypoint is not None and exc.n_waypoints is not None and exc.waypoint < exc.n_waypoints - 1
 
 
 def joint_line(q_from: Array, q_to: Array, n: int) -> Array:

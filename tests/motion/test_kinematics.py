@@ -11,6 +11,7 @@ from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.kinematics import (
     ArmKinematics,
     UnreachablePoseError,
+    approach_path,
     ik_path,
     interpolate_poses,
     progressive_ik,
@@ -229,3 +230,31 @@ def test_ik_restart_seeds_are_deterministic_within_limits_and_start_from_the_giv
     assert all(
         np.array_equal(a, b) for a, b in zip(seeds[:4], kin._seeds(q_init, kin.home_rad, 3), strict=True)
     )
+
+
+_STRETCHED_RIGHT_Q = np.array([-0.331, -0.503, 0.011, 0.808, 0.316, 0.071])
+"""P1's right arm almost straight (elbow 0.011 rad): unscrew seed 6's hand after a retry."""
+
+
+def _cap_pregrasp_pose() -> Array:
+    R_down = np.array([[0.961, 0.276, 0.0], [0.276, -0.961, 0.0], [0.0, 0.0, -1.0]])
+    U, _, Vt = np.linalg.svd(R_down)
+    return make_transform(np.array([0.069, -0.204, 0.2]), U @ Vt)
+
+
+def test_approach_from_a_stretched_arm_goes_through_joint_space_to_the_goal(robot: RobotDescription) -> None:
+    kin = ArmKinematics(robot, "right")
+    T_goal = _cap_pregrasp_pose()
+    with pytest.raises(UnreachablePoseError) as info:
+        progressive_ik(kin, kin.fk(_STRETCHED_RIGHT_Q), T_goal, 6, _STRETCHED_RIGHT_Q)
+    assert info.value.waypoint is not None and info.value.waypoint < 5  # an intermediate pose
+    path = approach_path(kin, kin.fk(_STRETCHED_RIGHT_Q), T_goal, 6, _STRETCHED_RIGHT_Q)  # (6, 6)
+    assert path.shape == (6, 6)
+    assert np.linalg.norm(kin.fk(path[-1])[:3, 3] - T_goal[:3, 3]) < 1e-3
+
+
+def test_approach_to_an_unreachable_goal_still_raises(robot: RobotDescription) -> None:
+    kin = ArmKinematics(robot, "right")
+    T_goal = make_transform(np.array([0.069, -0.204, 2.0]), np.eye(3))
+    with pytest.raises(UnreachablePoseError):
+        approach_path(kin, kin.fk(_STRETCHED_RIGHT_Q), T_goal, 6, _STRETCHED_RIGHT_Q)
