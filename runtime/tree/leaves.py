@@ -121,6 +121,16 @@ def within_footprint(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
     return bool(np.all(offset_m <= 0.5 * clear.extent_m[:2] + OCCLUDED_FOOTPRINT_MARGIN_M))
 
 
+def bottom_hidden(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
+    """Whether a view off the table shows a resting object's top where its clear view had it, on
+    that view's footprint: its lower part is hidden (an arm or a held object before it), it did
+    not rise. Its top within :data:`OCCLUDED_TALLER_FRACTION` of its height."""
+    top_seen_m = float(seen.position_m[2] + 0.5 * seen.extent_m[2])
+    top_clear_m = float(clear.position_m[2] + 0.5 * clear.extent_m[2])
+    same_top = abs(top_seen_m - top_clear_m) <= OCCLUDED_TALLER_FRACTION * float(clear.extent_m[2])
+    return same_top and within_footprint(seen, clear)
+
+
 def _rests_on_table(anchor: ObjectAnchor) -> bool:
     """Whether a centroid anchor's object was seen resting on the table (its bottom at the table)."""
     z_bottom_m = float(anchor.position_m[2] - 0.5 * anchor.extent_m[2])
@@ -200,10 +210,20 @@ class Ground(SkillLeaf):
         inserting with clutter (seed 1) the first view merged the cup with the block before it
         (19 cm wide, 1770 points); every later view of the cup alone, 20 cm away with 1240
         points, was judged occluded and the approach went on to the merged view's centroid.
+        A view off the table whose top is where the clear view's was (:func:`bottom_hidden`)
+        shows the object's upper part only: in pressing under uneven light (seed 21) the left
+        arm carrying the cup hid the pump's lower half, the pump was seen 74 mm tall from 95 mm
+        up (169 mm at first), Eq. 7 scaled the head's grasp by 0.44 and the right arm took the
+        bottle by its body 7 cm high instead of its head.
         """
-        if not _rests_on_table(seen) or not self.bb.exists(self._clear_key):
+        if not self.bb.exists(self._clear_key):
             return ""
         clear: ObjectAnchor = self.bb.get(self._clear_key)
+        if not _rests_on_table(seen):
+            if not bottom_hidden(seen, clear):
+                return ""
+            bottom_mm = 1000 * (seen.position_m[2] - 0.5 * seen.extent_m[2])
+            return f"seen from {bottom_mm:.0f} mm up only, its top where it was (its lower part hidden)"
         taller = seen.extent_m[2] / clear.extent_m[2] - 1.0
         if taller > OCCLUDED_TALLER_FRACTION:
             return f"seen {100 * taller:.0f} % taller than at first (something is over it)"

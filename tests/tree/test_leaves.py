@@ -76,6 +76,42 @@ def test_ground_keeps_the_last_clear_view_of_an_object_that_something_is_over(
     assert why in later.feedback_message and "last clear view kept" in later.feedback_message
 
 
+def _upper_part(clear: ObjectAnchor, fraction: float, rise_m: float = 0.0) -> ObjectAnchor:
+    """A view of the clear view's top ``fraction`` only (its top raised by ``rise_m``)."""
+    h_m = clear.extent_m[2]
+    centre = clear.position_m + np.array([0.005, 0.0, 0.5 * (1.0 - fraction) * h_m + rise_m])
+    extent_m = clear.extent_m * np.array([1.0, 1.0, fraction])
+    return ObjectAnchor(centre, clear.yaw_rad, extent_m, clear.n_points)
+
+
+def test_ground_keeps_the_last_clear_view_of_an_object_whose_lower_part_is_hidden(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    clear = first.bb.anchor
+    _seen_as(ctx, monkeypatch, _upper_part(clear, 0.45))  # an arm before its lower half
+    later = leaves.Ground("ground bottle behind the arm", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert np.array_equal(later.bb.anchor.position_m, clear.position_m)
+    assert "lower part hidden" in later.feedback_message
+
+
+def test_ground_trusts_a_view_off_the_table_whose_top_moved(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    lifted = _upper_part(first.bb.anchor, 1.0, rise_m=0.05)  # off the table, 5 cm higher: it rose
+    _seen_as(ctx, monkeypatch, lifted)
+    later = leaves.Ground("ground bottle again", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert np.array_equal(later.bb.anchor.position_m, lifted.position_m)
+    assert "last clear view kept" not in later.feedback_message
+
+
 def test_ground_trusts_a_clear_view_again_after_an_occluded_one(
     ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
 ) -> None:
