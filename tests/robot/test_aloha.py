@@ -1,0 +1,184 @@
+"""Platform ALOHA-class (robots/aloha.yaml): two vx300s-class arms facing each other over the table.
+
+One description builds both models: MuJoCo's TCP equals pinocchio's forward kinematics on
+both arms, and the chain is the vx300s URDF's (the pinch point at q = 0, the joint limits).
+From their homes both arms follow four of the six shared tasks' P1 demos without a flip;
+unscrew's (and so unscrew_pouring's) needs the right wrist past the URDF's +-pi wrist_rotate
+limit and fails with the named planning error. The camera sees the objects past the arms at
+home, and a P1 handover runs on the platform from its P1 demo.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from vlbc.compiler.compile import compile_spec
+from vlbc.compiler.demo import load_demo
+from vlbc.compiler.geometry import make_transform
+from vlbc.compiler.spec_loader import load_spec
+from vlbc.robots.description import RobotDescription, load_robot
+from vlbc.runtime.evaluation.episode import EpisodeConfig, run_episode
+from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.scene import SceneSpec
+from vlbc.runtime.sim.tasks.registry import make_task
+from vlbc.specs import __file__ as specs_init
+
+SPECS = Path(specs_init).parent
+TRANSFERRING_TASKS = ("plugpen", "inserting", "pouring", "handover")
+"""The shared P1 tasks whose demos the ALOHA-class arms follow."""
+VX300S_LIMITS_RAD = {  # the vx300s URDF's joint limits
+    "waist": (-3.14158, 3.14158),
+    "shoulder": (-1.85005, 1.25664),
+    "elbow": (-1.76278, 1.6057),
+    "forearm_roll": (-3.14158, 3.14158),
+    "wrist_angle": (-1.8675, 2.23402),
+    "wrist_rotate": (-3.14158, 3.14158),
+}
+
+
+@pytest.fixture(scope="module")
+def aloha() -> RobotDescription:
+    return load_robot("aloha")
+
+
+@pytest.fixture(scope="module")
+def kinematics(aloha: RobotDescription) -> dict[str, ArmKinematics]:
+    return {arm: ArmKinematics(aloha, arm) for arm in aloha.arms}
+
+
+@pytest.fixture()
+def sim(aloha: RobotDescription) -> Iterator[Simulation]:
+    sim = Simulation(aloha, SceneSpec())
+    yield sim
+    sim.close()
+
+
+def test_mujoco_tcp_equals_pinocchio_fk_within_1e_6_m_on_both_arms(
+    sim: Simulation, kinematics: dict[str, ArmKinematics]
+) -> None:
+    rng = np.random.default_rng(100)
+    for arm, kin in kinematics.items():
+        for _ in range(20):
+            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
+            sim.data.qpos[sim._arm_qadr[arm]] = q
+            mujoco.mj_forward(sim.model, sim.data)
+            T_mj, T_pin = sim.tcp_pose(arm), kin.fk(q)
+            assert np.abs(T_mj[:3, 3] - T_pin[:3, 3]).max() < 1e-6, arm
+            assert np.abs(T_mj[:3, :3] - T_pin[:3, :3]).max() < 1e-6, arm
+
+
+def test_at_zero_the_tcp_is_the_vx300s_pinch_point_with_the_tool_along_the_forearm(
+    aloha: RobotDescription, kinematics: dict[str, ArmKinematics]
+) -> None:
+    for arm, kin in kinematics.items():
+        T_base_tcp = np.linalg.inv(aloha.T_world_base(arm)) @ kin.fk(np.zeros(6))
+        # shoulder 0.12705 m up; elbow 0.05955 forward, 0.3 up; then 0.3 + 0.069744 + 0.1 m forward
+        np.testing.assert_allclose(T_base_tcp[:3, 3], [0.529294, 0.0, 0.42705], atol=1e-9)
+        np.testing.assert_allclose(T_base_tcp[:3, 2], [1.0, 0.0, 0.0], atol=1e-9)  # approach: base x
+
+
+def test_the_joint_limits_are_the_vx300s_urdfs(aloha: RobotDescription) -> None:
+    assert {j.name: j.limit_rad for j in aloha.arm_model.joints} == VX300S_LIMITS_RAD
+
+
+def test_the_arms_face_each_other_0_938_m_apart_across_the_table(aloha: RobotDescription) -> None:
+    left, right = aloha.T_world_base("left"), aloha.T_world_base("right")
+    np.testing.assert_allclose(left[:3, 3], [-0.15, 0.469, 0.0])
+    np.testing.assert_allclose(right[:3, 3], [-0.15, -0.469, 0.0])
+    assert np.linalg.norm(left[:3, 3] - right[:3, 3]) == pytest.approx(0.938)
+    np.testing.assert_allclose(left[:3, 0], [0.0, -1.0, 0.0], atol=1e-9)  # base x at the other arm
+    np.testing.assert_allclose(right[:3, 0], [0.0, 1.0, 0.0], atol=1e-9)
+
+
+def test_the_homes_hold_p1s_home_tcp_positions(
+    kinematics: dict[str, ArmKinematics],
+) -> None:
+    p1 = load_robot("p1")
+    for arm, kin in kinematics.items():
+        p1_kin = ArmKinematics(p1, arm)
+        T_p1_home, T_home = p1_kin.fk(p1_kin.home_rad), kin.fk(kin.home_rad)
+        np.testing.assert_allclose(T_home[:3, 3], T_p1_home[:3, 3], atol=2e-3)
+        np.testing.assert_allclose(T_home[:3, :3], T_p1_home[:3, :3], atol=5e-3)
+
+
+@pytest.mark.parametrize("task", TRANSFERRING_TASKS)
+def test_both_arms_follow_a_transferring_tasks_p1_demo_from_home_without_a_flip(
+    task: str, kinematics: dict[str, ArmKinematics]
+) -> None:
+    demo = load_demo(SPECS / f"{task}_demo.npz")
+    assert demo.robot == "p1"
+    for arm, kin in kinematics.items():
+        poses = [demo.ee_transform(arm, i) for i in range(0, demo.n_frames, 2)]
+        q = ik_path(kin, poses, kin.home_rad)  # raises on an unreachable pose or a flip
+        assert np.all(q >= kin.lower_rad) and np.all(q <= kin.upper_rad)
+
+
+@pytest.mark.parametrize("task", TRANSFERRING_TASKS)
+def test_the_demo_pick_poses_moved_8_cm_are_reachable_by_their_arm(
+    task: str, kinematics: dict[str, ArmKinematics]
+) -> None:
+    demo = load_demo(SPECS / f"{task}_demo.npz")
+    unreachable = []
+    for arm, kin in kinematics.items():
+        closed = np.flatnonzero(demo.gripper_closed[arm])  # the frames the gripper is closed
+        if closed.size == 0:
+            continue
+        T_pick = demo.ee_transform(arm, int(closed[0]))  # where it first closes: the pick
+        for dx, dy in ((0.08, 0.0), (-0.08, 0.0), (0.0, 0.08), (0.0, -0.08)):
+            T_goal = make_transform(T_pick[:3, 3] + [dx, dy, 0.0], T_pick[:3, :3])
+            try:
+                kin.ik(T_goal, kin.home_rad)
+            except UnreachablePoseError:
+                unreachable.append((arm, dx, dy))
+    assert unreachable == []
+
+
+def test_unscrews_demo_needs_the_right_wrist_past_its_limit_and_fails_by_name(
+    kinematics: dict[str, ArmKinematics],
+) -> None:
+    demo = load_demo(SPECS / "unscrew_demo.npz")
+    kin = kinematics["right"]
+    poses = [demo.ee_transform("right", i) for i in range(0, demo.n_frames, 2)]
+    with pytest.raises(UnreachablePoseError, match=r"right arm .*wrist_rotate would jump"):
+        ik_path(kin, poses, kin.home_rad)
+
+
+def test_the_stereo_pair_keeps_p1s_camera_names_and_pose(aloha: RobotDescription) -> None:
+    pair = aloha.stereo_partner("scene")
+    assert pair is not None
+    right, baseline_m = pair
+    assert (right.name, baseline_m) == ("scene_right", pytest.approx(0.12))
+    T_p1_cam = load_robot("p1").camera("scene").T_world_cam
+    np.testing.assert_allclose(aloha.camera("scene").T_world_cam, T_p1_cam)
+
+
+def test_the_camera_sees_a_tasks_objects_past_the_arms_at_home(aloha: RobotDescription) -> None:
+    task = make_task("pouring")
+    sim = Simulation(aloha, task.build_scene(task.demo_placement()))
+    mujoco.mj_forward(sim.model, sim.data)
+    ids = sim.render_body_ids("scene")  # (H, W) root body per pixel
+    names = {int(b): mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_BODY, int(b)) for b in np.unique(ids)}
+    counts = {names[b]: int((ids == b).sum()) for b in names}
+    sim.close()
+    assert counts["bottle"] > 1000 and counts["mug"] > 1000
+    # the pixels just around each object show no arm
+    robot_ids = [b for b, name in names.items() if name and name.startswith(("left/", "right/"))]
+    assert len(robot_ids) == 2
+    for obj in ("bottle", "mug"):
+        [obj_id] = [b for b, name in names.items() if name == obj]
+        vs, us = np.nonzero(ids == obj_id)
+        around = ids[max(vs.min() - 10, 0) : vs.max() + 10, max(us.min() - 10, 0) : us.max() + 10]
+        assert not np.isin(around, robot_ids).any(), obj
+
+
+def test_a_p1_handover_runs_on_aloha_from_its_p1_demo() -> None:
+    tree = compile_spec(load_spec(SPECS / "handover.yaml"))
+    assert tree.robot == "p1"
+    result = run_episode(tree, EpisodeConfig(seed=100, robot="aloha"))
+    assert result.success, result.reason
