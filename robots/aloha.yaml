@@ -47,14 +47,19 @@ control_period_s: 0.02
 # Homes: P1's home TCP poses (0.06, +-0.30, 0.28), tool pointing at the table centre,
 # each solved on the branch from which the shared tasks' demos run without a wrist flip
 # (forearm_roll and wrist_angle near +-pi/2); the arms stand at the table's ends, outside
-# the camera's view of the objects.
+# the camera's view of the objects. The wrist_rotate the demos start from is fixed by
+# the branch and the flange (below): the right arm starts at -2.09 rad, so that
+# unscrew's cap turn (+2.7 rad) fits the URDF's +-pi; pouring's bottle tilt (-2.0 rad)
+# then does not, and pouring fails with the named planning error. Mounted the other way
+# round (flange rpy [0, pi/2, 0], right home wrist_rotate +1.05), pouring runs and
+# unscrew and unscrew_pouring fail instead: no fixed mount gives the right wrist both.
 arms:
   left:
     base: {xyz: [-0.15, 0.469, 0.0], rpy: [0.0, 0.0, -1.5707963268]}
-    home_rad: [1.575, -0.362, 0.879, 1.573, -1.574, -1.054]
+    home_rad: [1.575, -0.362, 0.879, -1.569, 1.574, -1.054]
   right:
     base: {xyz: [-0.15, -0.469, 0.0], rpy: [0.0, 0.0, 1.5707963268]}
-    home_rad: [-1.575, -0.364, 0.881, 1.568, 1.575, 1.054]
+    home_rad: [-1.575, -0.364, 0.881, 1.568, 1.575, -2.087]
 arm_model:
   link_radius_m: 0.03
   pedestal: {radius_m: 0.05, half_height_m: 0.035}
@@ -72,9 +77,11 @@ arm_model:
     - {name: wrist_rotate, origin: {xyz: [0.069744, 0.0, 0.0]}, axis: [1, 0, 0],
        limit_rad: [-3.14158, 3.14158], velocity_rad_s: 2.5, accel_rad_s2: 8.0, kp: 500.0, mass_kg: 0.252}
   # The last body points along its x axis (the wrist_rotate axis): the flange turns the
-  # tool z onto it; the tool y (the fingers' closing direction) is the body's y, as the
-  # vx300s's fingers slide.
-  flange: {xyz: [0.02, 0.0, 0.0], rpy: [0.0, 1.5707963268, 0.0]}
+  # tool z onto it; the tool y (the fingers' closing direction) is the body's -y, as the
+  # vx300s's fingers slide along its y. Assumed: the gripper sits on the flange turned
+  # half a turn about its axis (a parallel-jaw gripper is the same gripper either way;
+  # the half turn moves the wrist_rotate every demo pose needs by pi, see the homes).
+  flange: {xyz: [0.02, 0.0, 0.0], rpy: [3.1415926536, -1.5707963268, 0.0]}
 # P1's parallel-jaw gripper class, shortened to the vx300s's pinch point (see above).
 gripper:
   type: parallel_jaw

@@ -2,9 +2,9 @@
 
 One description builds both models: MuJoCo's TCP equals pinocchio's forward kinematics on
 both arms, and the chain is the vx300s URDF's (the pinch point at q = 0, the joint limits).
-From their homes both arms follow four of the six shared tasks' P1 demos without a flip;
-unscrew's (and so unscrew_pouring's) needs the right wrist past the URDF's +-pi wrist_rotate
-limit and fails with the named planning error. The camera sees the objects past the arms at
+From their homes both arms follow five of the six shared tasks' P1 demos without a flip;
+pouring's needs the right wrist past the URDF's +-pi wrist_rotate limit and fails with the
+named planning error. The camera sees the objects past the arms at
 home, and a P1 handover runs on the platform from its P1 demo.
 """
 
@@ -30,7 +30,7 @@ from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.specs import __file__ as specs_init
 
 SPECS = Path(specs_init).parent
-TRANSFERRING_TASKS = ("plugpen", "inserting", "pouring", "handover")
+TRANSFERRING_TASKS = ("plugpen", "inserting", "unscrew", "handover", "unscrew_pouring")
 """The shared P1 tasks whose demos the ALOHA-class arms follow."""
 VX300S_LIMITS_RAD = {  # the vx300s URDF's joint limits
     "waist": (-3.14158, 3.14158),
@@ -120,29 +120,34 @@ def test_both_arms_follow_a_transferring_tasks_p1_demo_from_home_without_a_flip(
 
 
 @pytest.mark.parametrize("task", TRANSFERRING_TASKS)
-def test_the_demo_pick_poses_moved_8_cm_are_reachable_by_their_arm(
+def test_each_arms_first_pick_is_reachable_at_the_corners_of_its_objects_trial_square(
     task: str, kinematics: dict[str, ArmKinematics]
 ) -> None:
     demo = load_demo(SPECS / f"{task}_demo.npz")
+    spec_task = make_task(load_spec(SPECS / f"{task}.yaml").spec.task)  # unscrew_pouring: unscrew+pouring
+    demo_xy = {name: np.array(p.xy_m) for name, p in spec_task.demo_placement().items()}
+    centre_xy = {name: np.array(p.xy_m) for name, p in spec_task.trial_centres().items()}
     unreachable = []
     for arm, kin in kinematics.items():
         closed = np.flatnonzero(demo.gripper_closed[arm])  # the frames the gripper is closed
         if closed.size == 0:
             continue
         T_pick = demo.ee_transform(arm, int(closed[0]))  # where it first closes: the pick
-        for dx, dy in ((0.08, 0.0), (-0.08, 0.0), (0.0, 0.08), (0.0, -0.08)):
-            T_goal = make_transform(T_pick[:3, 3] + [dx, dy, 0.0], T_pick[:3, :3])
+        obj = min(demo_xy, key=lambda name: float(np.linalg.norm(demo_xy[name] - T_pick[:2, 3])))
+        j = spec_task.jitter_m
+        for dx, dy in ((j, 0.0), (-j, 0.0), (0.0, j), (0.0, -j)):
+            p_goal_m = T_pick[:3, 3] + [*(centre_xy[obj] - demo_xy[obj] + [dx, dy]), 0.0]
             try:
-                kin.ik(T_goal, kin.home_rad)
+                kin.ik(make_transform(p_goal_m, T_pick[:3, :3]), kin.home_rad)
             except UnreachablePoseError:
-                unreachable.append((arm, dx, dy))
+                unreachable.append((arm, obj, dx, dy))
     assert unreachable == []
 
 
-def test_unscrews_demo_needs_the_right_wrist_past_its_limit_and_fails_by_name(
+def test_pourings_demo_needs_the_right_wrist_past_its_limit_and_fails_by_name(
     kinematics: dict[str, ArmKinematics],
 ) -> None:
-    demo = load_demo(SPECS / "unscrew_demo.npz")
+    demo = load_demo(SPECS / "pouring_demo.npz")
     kin = kinematics["right"]
     poses = [demo.ee_transform("right", i) for i in range(0, demo.n_frames, 2)]
     with pytest.raises(UnreachablePoseError, match=r"right arm .*wrist_rotate would jump"):
