@@ -32,10 +32,12 @@
 #   puts them at +-0.469 m); here at y = +-0.469 m on the table top (z = 0; the shared
 #   table is 0.9 m wide, so the base centres stand 1.9 cm past its edge), each base's x
 #   axis pointing at the other arm, and 0.15 m behind the P1 tasks' object line
-#   (x = -0.15; the demos' objects sit at x = 0.06): with the bases on that line the arm reaches the objects with its
-#   wrist straight (wrist_angle near 0, where forearm_roll and wrist_rotate are one
-#   axis), and the demos' paths flip the wrist; from 0.15 m behind it the forearm
-#   meets the tool at about 90 deg. The objects are not scaled or moved: the P1
+#   (x = -0.15; the demos' objects sit at x = 0.06): with the bases on that line the
+#   arm reaches the objects with its wrist straight (wrist_angle near 0, where
+#   forearm_roll and wrist_rotate are one axis), and the demos' paths flip the wrist;
+#   from 0.15 m behind it the forearm meets the tool at about 90 deg (of the mounts
+#   tried, x = -0.05 .. -0.3 m, z = 0 .. 0.05 m, the one whose demos and trial
+#   squares the arms follow best). The objects are not scaled or moved: the P1
 #   tasks' own placements and jitter are used.
 # - the camera rig: a ZED-class stereo pair (12 cm baseline) at P1's camera pose
 #   (ALOHA's cam_high is a single RGB camera on the frame above the table); the camera
@@ -52,7 +54,9 @@ control_period_s: 0.02
 # unscrew's cap turn (+2.7 rad) fits the URDF's +-pi; pouring's bottle tilt (-2.0 rad)
 # then does not, and pouring fails with the named planning error. Mounted the other way
 # round (flange rpy [0, pi/2, 0], right home wrist_rotate +1.05), pouring runs and
-# unscrew and unscrew_pouring fail instead: no fixed mount gives the right wrist both.
+# unscrew and unscrew_pouring fail instead. Both need the right wrist_rotate to span
+# 4.7 rad from a start near -1.1 rad, which neither branch of the P1 home gives at any
+# of the mounts tried.
 arms:
   left:
     base: {xyz: [-0.15, 0.469, 0.0], rpy: [0.0, 0.0, -1.5707963268]}
