@@ -30,6 +30,8 @@ from vlbc.runtime.sim.tasks.registry import make_task
 from vlbc.specs import __file__ as specs_init
 
 SPECS = Path(specs_init).parent
+SHARED_TASKS = ("plugpen", "inserting", "unscrew", "pouring", "handover", "unscrew_pouring")
+"""The tasks the paper runs on both of its platforms (their demo files' stems)."""
 TRANSFERRING_TASKS = ("plugpen", "inserting", "unscrew", "handover", "unscrew_pouring")
 """The shared P1 tasks whose demos the ALOHA-class arms follow."""
 VX300S_LIMITS_RAD = {  # the vx300s URDF's joint limits
@@ -163,21 +165,21 @@ def test_the_stereo_pair_keeps_p1s_camera_names_and_pose(aloha: RobotDescription
     np.testing.assert_allclose(aloha.camera("scene").T_world_cam, T_p1_cam)
 
 
-def test_the_camera_sees_a_tasks_objects_past_the_arms_at_home(aloha: RobotDescription) -> None:
-    task = make_task("pouring")
-    sim = Simulation(aloha, task.build_scene(task.demo_placement()))
+@pytest.mark.parametrize("task", SHARED_TASKS)
+def test_the_camera_sees_each_tasks_objects_past_the_arms_at_home(task: str, aloha: RobotDescription) -> None:
+    spec_task = make_task(load_spec(SPECS / f"{task}.yaml").spec.task)
+    sim = Simulation(aloha, spec_task.build_scene(spec_task.demo_placement()))
     mujoco.mj_forward(sim.model, sim.data)
     ids = sim.render_body_ids("scene")  # (H, W) root body per pixel
     names = {int(b): mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_BODY, int(b)) for b in np.unique(ids)}
-    counts = {names[b]: int((ids == b).sum()) for b in names}
     sim.close()
-    assert counts["bottle"] > 1000 and counts["mug"] > 1000
-    # the pixels just around each object show no arm
     robot_ids = [b for b, name in names.items() if name and name.startswith(("left/", "right/"))]
-    assert len(robot_ids) == 2
-    for obj in ("bottle", "mug"):
+    assert len(robot_ids) == 2  # both arms are in the image
+    for obj in spec_task.demo_placement():
         [obj_id] = [b for b, name in names.items() if name == obj]
         vs, us = np.nonzero(ids == obj_id)
+        assert vs.size > 100, obj  # a pen cap: about 200 pixels
+        # the pixels around the object show no arm
         around = ids[max(vs.min() - 10, 0) : vs.max() + 10, max(us.min() - 10, 0) : us.max() + 10]
         assert not np.isin(around, robot_ids).any(), obj
 
