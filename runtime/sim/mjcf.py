@@ -25,6 +25,18 @@ FINGER_RGBA = "0.2 0.2 0.2 1"
 PAD_RGBA = "0.9 0.4 0.1 1"
 
 
+MIN_LINK_LENGTH_M = 1e-3
+"""A link shorter than this (two joints at one point, a flange on its joint) is drawn as a sphere:
+MuJoCo rejects a capsule whose ends coincide."""
+
+
+def _link_geom(to_m: tuple[float, float, float], radius_m: float) -> str:
+    """The opening of a link's geom from its joint to the next (``to_m``, in the link's frame)."""
+    if float(np.linalg.norm(to_m)) < MIN_LINK_LENGTH_M:
+        return f'<geom type="sphere" size="{radius_m:.4g}"'
+    return f'<geom type="capsule" fromto="0 0 0 {_vec(to_m)}" size="{radius_m:.4g}"'
+
+
 def _arm_body_xml(desc: RobotDescription, arm: str) -> str:
     model = desc.arm_model
     r = model.link_radius_m
@@ -37,7 +49,7 @@ def _arm_body_xml(desc: RobotDescription, arm: str) -> str:
             f'quat="{_quat_attr(joint.origin.transform[:3, :3])}" gravcomp="1">\n'
             f'<joint name="{arm}/{joint.name}" axis="{_vec(joint.axis)}" range="{lo} {hi}" '
             f'damping="{0.03 * joint.kp:.4g}" armature="0.1"/>\n'
-            f'<geom type="capsule" fromto="0 0 0 {_vec(nxt)}" size="{r * (0.8 if i > 2 else 1.0):.4g}" '
+            f"{_link_geom(nxt, r * (0.8 if i > 2 else 1.0))} "
             f'mass="{joint.mass_kg}" rgba="0.75 0.77 0.8 1" {ROBOT_CONTACT}/>'
         )
     closing = "</body>\n" * len(model.joints)

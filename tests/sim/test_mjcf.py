@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from vlbc.robots.description import load_robot
+from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.sim.mjcf import build_mjcf
 from vlbc.runtime.sim.physics import Simulation
@@ -71,4 +71,17 @@ def test_pouring_scene_holds_fifty_water_particles_inside_the_bottle() -> None:
     assert len(water) == 50
     assert np.all(np.linalg.norm(water[:, :2] - bottle[:2], axis=1) < 0.03)
     assert np.all((water[:, 2] > 0.0) & (water[:, 2] < 0.15))
+    sim.close()
+
+
+def test_a_flange_on_its_joint_builds_a_model_whose_fk_matches_pinocchio() -> None:
+    data = load_robot("aloha").model_dump()
+    data["arm_model"]["flange"]["xyz"] = (0.0, 0.0, 0.0)  # a zero-length last link
+    desc = RobotDescription.model_validate(data)
+    task = make_task("pouring")
+    sim = Simulation(desc, task.build_scene(task.demo_placement()))
+    q = np.array([0.1, -0.5, 0.4, 0.2, 0.3, -0.2])
+    sim.data.qpos[sim._arm_qadr["left"]] = q
+    mujoco.mj_forward(sim.model, sim.data)
+    np.testing.assert_allclose(sim.tcp_pose("left"), ArmKinematics(desc, "left").fk(q), atol=1e-5)
     sim.close()
