@@ -158,10 +158,17 @@ def grasp_openings(demo: Demo, segment: SkillSegment) -> dict[str, float]:
 def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> list[SkillIR]:
     segments = decomposition.segments
     paces = {skill.name: skill.pace for skill in loaded.spec.skills}
+    corners = {skill.name: skill.corner.value for skill in loaded.spec.skills if skill.corner is not None}
+    seen: dict[str, set[str]] = {}  # per arm, the corners measured since its last grasp
     out = []
     for i, seg in enumerate(segments):
         sc = seg.skill_type is SkillType.STATE_CONDITIONED
         holds_nothing = all(seg.bound_objects.get(a) is None for a in seg.arms)
+        corner = corners.get(seg.skill)
+        held = seg.object in seg.bound_objects.values()
+        holders = [a for a in seg.arms if seg.bound_objects.get(a) == seg.object]
+        if held and corner is not None:  # a towel held by one corner: another corner is seen anew, once
+            held = all(corner in seen.get(a, set()) for a in holders)
         out.append(
             SkillIR(
                 name=seg.skill,
@@ -176,10 +183,16 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
                 bound_objects={a: seg.bound_objects.get(a) for a in seg.arms},
                 pregrasp=sc and not seg.gripper_events and _next_grasps(segments, i),
                 monitored=sc and holds_nothing,
-                holds_object=seg.object in seg.bound_objects.values(),
+                holds_object=held,
                 min_duration_s=seg.end_s - seg.start_s if paces.get(seg.skill) == "demonstrated" else 0.0,
+                corner=corner,
             )
         )
+        for a in holders:
+            seen.setdefault(a, set()).update({corner} if corner is not None else set())
+        for a, event in seg.gripper_events.items():
+            if event == "close":
+                seen[a] = {corner} if corner is not None else set()
     return out
 
 

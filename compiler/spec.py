@@ -10,7 +10,7 @@ located :class:`~vlbc.compiler.errors.SpecError`.
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from enum import Enum
 from typing import Annotated, Final, Literal
 
@@ -23,6 +23,7 @@ from pydantic import (
     ValidationInfo,
     WithJsonSchema,
     field_validator,
+    model_validator,
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
@@ -46,6 +47,17 @@ class AnchorType(str, Enum):
 
     CENTROID = "centroid"
     CONTACT_POINT = "contact_point"
+    CORNER = "corner"
+    """A rectangular deformable object's corner (Alg. 2); each skill names its corner."""
+
+
+class Corner(str, Enum):
+    """A rectangular deformable object's corner, seen from the robot (near: towards it)."""
+
+    NEAR_LEFT = "near_left"
+    NEAR_RIGHT = "near_right"
+    FAR_LEFT = "far_left"
+    FAR_RIGHT = "far_right"
 
 
 class Arm(str, Enum):
@@ -188,6 +200,11 @@ class SkillSpec(_Model):
         description="optimal: the fastest timing under the joint limits; demonstrated: no faster than the"
         " demo segment (a motion through contact)",
     )
+    corner: Corner | None = Field(
+        default=None,
+        description="for an object anchored at `corner` (a towel): the corner whose change adapts the skill"
+        " (grasp this corner, put it on that one)",
+    )
 
 
 class Tolerances(_Model):
@@ -272,6 +289,17 @@ class TaskSpec(_Model):
             raise ValidationError.from_exception_data("TaskSpec", problems[:1])
         return skills
 
+    @model_validator(mode="after")
+    def _check_corners(self) -> TaskSpec:
+        # Located at the skill's ``corner`` (or ``object``), as the loader reports field errors.
+        anchors = {o.name: o.anchor for o in self.objects}
+        for loc, message in corner_problems(self.skills, anchors):
+            error = PydanticCustomError("corner", "{message}", {"message": message})
+            raise ValidationError.from_exception_data(
+                "TaskSpec", [InitErrorDetails(type=error, loc=("skills", *loc), input=None)]
+            )
+        return self
+
     @property
     def object_names(self) -> tuple[str, ...]:
         """Declared object names, in order."""
@@ -283,6 +311,36 @@ class TaskSpec(_Model):
             if obj.name == name:
                 return obj
         raise KeyError(name)
+
+
+# --------------------------------------------------------------------------- corners
+
+
+def corner_problems(
+    skills: Sequence[SkillSpec], anchors: Mapping[str, AnchorType]
+) -> Iterator[tuple[tuple[str | int, ...], str]]:
+    """What is wrong with the skills' ``corner``: (location, message) of the first problem.
+
+    A skill on an object anchored at ``corner`` names its corner; a skill on any other object
+    names none (its anchor is one point already).
+    """
+    choices = ", ".join(c.value for c in Corner)
+    for i, skill in enumerate(skills):
+        anchor = anchors.get(skill.object)
+        if anchor is AnchorType.CORNER and skill.corner is None:
+            yield (
+                (i, "object"),
+                f"'{skill.name}' acts on {skill.object}, which is anchored at its corners, but names"
+                f" no corner; expected `corner:` one of: {choices}",
+            )
+            return
+        if anchor is not None and anchor is not AnchorType.CORNER and skill.corner is not None:
+            yield (
+                (i, "corner"),
+                f"'{skill.name}' names corner {skill.corner.value} of {skill.object}, whose anchor is"
+                f" {anchor.value}; a corner only applies to an object declared `anchor: corner`",
+            )
+            return
 
 
 # --------------------------------------------------------------------------- arm: either

@@ -135,6 +135,7 @@ class SkillIR(_Model):
             state change is then the one measured before the grasp.
         min_duration_s: the shortest its timed motion may last (the demo segment's duration for
             a skill declared ``pace: demonstrated``; 0: as fast as the limits allow).
+        corner: the corner of its object (anchored at ``corner``) whose change adapts it.
     """
 
     name: str
@@ -151,6 +152,7 @@ class SkillIR(_Model):
     monitored: bool = False
     holds_object: bool = False
     min_duration_s: float = 0.0
+    corner: str | None = None
 
 
 class EitherIR(_Model):

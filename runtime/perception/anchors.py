@@ -85,7 +85,7 @@ __all__ = [
     "yaw_from_points",
 ]
 
-ANCHOR_KINDS = ("centroid", "contact_point")
+ANCHOR_KINDS = ("centroid", "contact_point", "corner")
 BELOW_TABLE_TOLERANCE_M = 0.005
 RESTING_BAND_M = 0.01  # an object seen this close to the table rests on it
 OUTLIER_GAP_M = 0.03  # an empty slab this wide separates outliers from the object (> point spacing)
@@ -400,8 +400,10 @@ def compute_anchor(
     min_points: int = 30,
     prompt: str = "",
     footprint_from: str | None = None,
+    corner: str | None = None,
 ) -> ObjectAnchor:
-    """Anchor of a rigid object from its mask in one depth frame.
+    """Anchor of a rigid object from its mask in one depth frame (or of a rectangular deformable
+    one's ``corner``: see :func:`corner_anchor`).
 
     Args:
         mask: (H, W) bool object mask from the grounder.
@@ -413,13 +415,16 @@ def compute_anchor(
         min_points: fewest valid 3-D points for the object to count as seen.
         prompt: object prompt, only used in error messages.
         footprint_from: how a stereo footprint is made (see :func:`object_point_sets`).
+        corner: for ``anchor="corner"``: which corner (near_left, near_right, far_left, far_right).
 
     Raises:
         ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
-        ValueError: for an unknown ``anchor`` kind.
+        ValueError: for an unknown ``anchor`` kind, or a corner anchor without a known corner.
     """
     if anchor not in ANCHOR_KINDS:
         raise ValueError(f"unknown anchor kind '{anchor}'; valid choices: {', '.join(ANCHOR_KINDS)}")
+    if anchor == "corner":
+        return corner_anchor(mask, observation, corner, min_points, prompt, table_z_m)
     sets = object_point_sets(mask, observation, table_z_m, min_points, prompt, footprint_from)
     points, footprint = sets.heights, sets.footprint  # (N, 3), (M, 3)
     if anchor == "centroid":
@@ -433,3 +438,43 @@ def compute_anchor(
         yaw_rad, front_decided = yaw_estimate_from_points(footprint, table_z_m=table_z_m)
     extent = extent_m(points, table_z_m=table_z_m, footprint_points=footprint)
     return ObjectAnchor(position_m, yaw_rad, extent, len(points), front_decided)
+
+
+def corner_anchor(
+    mask: Mask,
+    observation: CameraObservation,
+    corner: str | None,
+    min_points: int = 30,
+    prompt: str = "",
+    table_z_m: float = 0.0,
+) -> ObjectAnchor:
+    """A rectangular deformable object's corner as an anchor (Alg. 2 on the mask of its current state).
+
+    The position is the point of the table under the corner
+    (:func:`~vlbc.runtime.perception.deformable.rectangle_state`): a contact point, whose goals
+    Eq. 7 lifts by half the change of the cloth's height, not by the stereo noise of its top;
+    the yaw is the direction of the object's near-to-far sides (so Eq. 7 turns the goals with
+    the object about the corner), the extent its sides seen from above and its top's height.
+
+    Raises:
+        ObjectLostError: when the mask has fewer than ``min_points`` valid points.
+        ValueError: when ``corner`` is not one of the four.
+    """
+    from vlbc.runtime.perception.deformable import CORNER_ROLES, rectangle_state
+
+    if corner not in CORNER_ROLES:
+        raise ValueError(f"unknown corner {corner!r}; valid choices: {', '.join(CORNER_ROLES)}")
+    try:
+        state = rectangle_state(mask, observation, min_points)
+    except ObjectLostError as exc:
+        raise ObjectLostError(prompt, exc.reason) from exc
+    c = state.corners_m
+    length_m = 0.5 * float(
+        np.linalg.norm(c["far_right"] - c["near_right"]) + np.linalg.norm(c["far_left"] - c["near_left"])
+    )
+    width_m = 0.5 * float(
+        np.linalg.norm(c["near_left"] - c["near_right"]) + np.linalg.norm(c["far_left"] - c["far_right"])
+    )
+    extent = np.array([length_m, width_m, max(state.top_z_m - table_z_m, 1e-3)])
+    position = np.array([c[corner][0], c[corner][1], table_z_m])  # the table under the corner
+    return ObjectAnchor(position, state.yaw_rad, extent, int(mask.sum()), True)

@@ -8,6 +8,8 @@ Coordinates are image ``(x, y)`` = (column, row).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import cv2
@@ -15,7 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vlbc.runtime.perception.errors import ObjectLostError
+from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.perception.orientation import Array, Mask, largest_contour
+from vlbc.runtime.perception.pointcloud import lift_mask, rays_to_plane
 
 if TYPE_CHECKING:
     from scipy.sparse import coo_array
@@ -167,3 +171,68 @@ def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
 
     path = smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)), method="zhang")))
     return arc_length_quantiles(path, k, endpoint)
+
+
+CORNER_ROLES = ("near_right", "near_left", "far_right", "far_left")
+"""A rectangle's corners by role, seen from a robot facing world +x (near: towards it, -x)."""
+
+
+@dataclass(frozen=True)
+class RectangleState:
+    """A rectangular deformable object (a towel) on the table, from one mask (Alg. 2).
+
+    Attributes:
+        corners_m: its four corners (3,) in the world by role (:data:`CORNER_ROLES`), on the plane
+            of its top surface.
+        yaw_rad: the direction of its near-to-far sides (the mean of its two), about world z.
+        top_z_m: the height of its top surface (the median height of its masked points).
+    """
+
+    corners_m: Mapping[str, Array]
+    yaw_rad: float
+    top_z_m: float
+
+    @property
+    def centre_m(self) -> Array:
+        """The mean of the four corners (3,)."""
+        return np.mean([self.corners_m[r] for r in CORNER_ROLES], axis=0)
+
+
+CORNER_DIRECTIONS = {
+    "near_right": (-1.0, -1.0),
+    "near_left": (-1.0, 1.0),
+    "far_right": (1.0, -1.0),
+    "far_left": (1.0, 1.0),
+}
+"""The world direction (x, y) in which each corner is the rectangle's extreme point (while its
+sides turn less than 45 deg from the world axes)."""
+
+
+def rectangle_state(mask: Mask, observation: CameraObservation, min_points: int = 30) -> RectangleState:
+    """A rectangular object's corners in the world from its mask in one depth frame.
+
+    Alg. 2 with the corners found on the table rather than in the image: the smoothed mask's
+    pixels (:func:`smooth_mask`) are carried along their camera rays onto the plane of the
+    object's top surface (the median height of the mask's 3-D points), and each corner is the
+    point farthest along its diagonal direction (:data:`CORNER_DIRECTIONS`), a vertex of the
+    points' convex hull. Unlike a four-vertex approximation of the whole hull, a corner found so
+    stays where it is while another part of the object is lifted or pinched (a hull whose right
+    side a pinch had raised moved the quad's left corners 18 cm).
+
+    Raises:
+        ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
+    """
+    points = lift_mask(mask, observation)
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) < min_points:
+        raise ObjectLostError("", f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
+    top_z_m = float(np.median(points[:, 2]))
+    rows, cols = np.nonzero(smooth_mask(mask))
+    uv_px = np.column_stack([cols, rows]).astype(np.float64)  # (N, 2)
+    on_plane = rays_to_plane(uv_px, top_z_m, observation)  # (N, 3)
+    on_plane = on_plane[np.isfinite(on_plane).all(axis=1)]
+    corners = {}
+    for role, (dx, dy) in CORNER_DIRECTIONS.items():
+        corners[role] = on_plane[int(np.argmax(on_plane[:, 0] * dx + on_plane[:, 1] * dy))]
+    along = (corners["far_right"] - corners["near_right"]) + (corners["far_left"] - corners["near_left"])
+    return RectangleState(corners, float(np.arctan2(along[1], along[0])), top_z_m)

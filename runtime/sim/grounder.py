@@ -190,6 +190,11 @@ def _touching_parts(
 
 def _mean_colour(sim: Simulation, body_id: int) -> Rgb:
     """The mean RGB of the geoms of a root body (what a look-alike is judged by)."""
-    geoms = sim.model.body_rootid[sim.model.geom_bodyid] == body_id
-    r, g, b = sim.model.geom_rgba[geoms, :3].mean(axis=0)
+    model = sim.model
+    geoms = model.body_rootid[model.geom_bodyid] == body_id
+    if geoms.any():
+        r, g, b = model.geom_rgba[geoms, :3].mean(axis=0)
+    else:  # a flex (a towel): its vertices' root body has no geoms
+        flexes = model.body_rootid[model.flex_vertbodyid[model.flex_vertadr]] == body_id
+        r, g, b = model.flex_rgba[flexes, :3].mean(axis=0)
     return (float(r), float(g), float(b))

@@ -156,7 +156,7 @@ def build_mjcf(
     bodies = "\n".join(b.xml() for b in scene.bodies)
     return f"""<mujoco model={quoteattr(desc.name)}>
 <compiler angle="radian" autolimits="true"/>
-<option timestep="{scene.timestep_s}" integrator="implicitfast" cone="elliptic" impratio="10" solver="CG" iterations="60" tolerance="1e-7"/>
+<option timestep="{scene.timestep_s}" integrator="{scene.integrator}" cone="elliptic" impratio="10" solver="CG" iterations="60" tolerance="1e-7"/>
 <size memory="64M"/>
 <visual><global offwidth="{width}" offheight="{height}"/><quality shadowsize="2048"/>{lighting.headlight.xml()}</visual>
 <asset>

@@ -199,10 +199,16 @@ class Simulation:
         """Per-pixel root-body id (H, W) (-1 for background) from the segmentation render."""
         renderer, camera_id = self._renderer(camera)
         seg = renderer.segmentation(self.data, camera_id)
-        geom_ids, obj_types = seg[..., 0], seg[..., 1]
-        is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom_ids >= 0)
+        ids, obj_types = seg[..., 0], seg[..., 1]
+        is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         body_of_geom = self.model.body_rootid[self.model.geom_bodyid]
-        return np.where(is_geom, body_of_geom[np.clip(geom_ids, 0, None)], -1).astype(np.int32)
+        out = np.where(is_geom, body_of_geom[np.clip(ids, 0, None)], -1).astype(np.int32)
+        if self.model.nflex:  # a flex (a towel) shows as its own object type: its vertices' root body
+            is_flex = (obj_types == int(mujoco.mjtObj.mjOBJ_FLEX)) & (ids >= 0)
+            first_vertex_body = self.model.flex_vertbodyid[self.model.flex_vertadr]  # (nflex,)
+            body_of_flex = self.model.body_rootid[first_vertex_body]
+            out = np.where(is_flex, body_of_flex[np.clip(ids, 0, self.model.nflex - 1)], out).astype(np.int32)
+        return out
 
     def observe(self, camera: str, with_rgb: bool = False) -> CameraObservation:
         """A calibrated camera observation (depth, optional RGB, intrinsics, extrinsics)."""
@@ -246,6 +252,13 @@ class Simulation:
         """World positions (n, 3) of several bodies (privileged)."""
         self._require_privilege("body_positions")
         return np.array([self.data.body(n).xpos for n in names])
+
+    def flex_vertices_m(self, name: str) -> Array:
+        """World positions (n, 3) of a flex's vertices (a towel's), in MuJoCo's vertex order (privileged)."""
+        self._require_privilege(f"flex_vertices_m('{name}')")
+        flex = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_FLEX, name)
+        start, count = int(self.model.flex_vertadr[flex]), int(self.model.flex_vertnum[flex])
+        return self.data.flexvert_xpos[start : start + count].copy()
 
     def move_bodies(self, names: Sequence[str], offset_m: Array) -> None:
         """Translate free bodies by ``offset_m`` (3,) (privileged: declared interference only)."""

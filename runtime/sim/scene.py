@@ -191,8 +191,11 @@ class SceneSpec:
             (a ``weld``/``connect`` only between two parts of one prop, e.g. a thread's nut and its
             cap, never involving a gripper or robot body: nothing may attach a held object to a gripper).
         timestep_s: physics timestep.
+        integrator: MuJoCo's integrator (``implicitfast``; a scene with an elastic flex, whose
+            elasticity MuJoCo 4 no longer integrates implicitly there, takes ``discrete``).
     """
 
     bodies: tuple[SceneElement, ...] = field(default_factory=tuple)
     equalities: tuple[str, ...] = ()
     timestep_s: float = 0.002
+    integrator: str = "implicitfast"

@@ -179,9 +179,9 @@ class RuntimeContext:
     failures: list[LeafFailure] = field(default_factory=list)
     arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
 
-    def perceive(self, object_name: str) -> ObjectAnchor:
+    def perceive(self, object_name: str, corner: str | None = None) -> ObjectAnchor:
         """Observe, ground the object by its prompt and extract its anchor (its footprint made as
-        :attr:`footprint_from` says).
+        :attr:`footprint_from` says; for an object anchored at its corners, ``corner``'s).
 
         Raises:
             ObjectLostError: when the object is not seen.
@@ -194,6 +194,7 @@ class RuntimeContext:
             obj.orientation,
             prompt=obj.prompt,
             footprint_from=self.footprint_from.get(obj.name),
+            corner=corner,
         )
 
     def perceive_points(self, object_name: str) -> ObjectPoints:
@@ -224,6 +225,12 @@ class RuntimeContext:
     def accel_limits(self, arms: tuple[str, ...]) -> Array:
         """Scaled joint acceleration limits over the given arms' joints."""
         return np.tile(self.description.accel_limits_rad_s2, len(arms)) * self.options.speed_scale
+
+
+def object_and_corner(skill: SkillIR) -> tuple[str, ...]:
+    """The arguments of :meth:`~vlbc.runtime.tree.context.RuntimeContext.perceive` for a skill:
+    its object, and its corner when it names one."""
+    return (skill.object,) if skill.corner is None else (skill.object, skill.corner)
 
 
 def skill_pose(skill: SkillIR, arm: str, index: int) -> Array:
@@ -274,10 +281,17 @@ def demo_anchors(
             f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
         )
         for o in tree.objects
+        if o.anchor != "corner"
     }
-    moved = {name: np.eye(4) for name in first}  # (4, 4) demo motion of each object so far
+    moved = {o.name: np.eye(4) for o in tree.objects}  # (4, 4) demo motion of each object so far
     anchors = {}
     for skill in tree.skills:
+        if skill.corner is not None:  # a deformable object's corner: as first seen (it does not move rigidly)
+            obj = tree.object(skill.object)
+            anchors[skill.name] = compute_anchor(
+                f0.masks[obj.name], obs, obj.anchor, obj.orientation, prompt=obj.prompt, corner=skill.corner
+            )
+            continue
         anchors[skill.name] = carry_anchor(first[skill.object], moved[skill.object])
         for arm in skill.arms:
             held = skill.bound_objects.get(arm)

@@ -29,7 +29,7 @@ from py_trees.common import Status
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
 from vlbc.runtime.tree.holdcheck import Note
-from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
+from vlbc.runtime.tree.leaves import empty_grasp_m
 
 log = logging.getLogger(__name__)
 
@@ -83,7 +83,7 @@ class DropCheck(py_trees.decorators.Decorator):
         return self._dropped(dropped)
 
     def _empty(self, arm: str) -> bool:
-        return float(np.sum(self.ctx.io.finger_positions_m(arm))) < EMPTY_GRASP_M
+        return float(np.sum(self.ctx.io.finger_positions_m(arm))) < empty_grasp_m(self.ctx.tree, arm)
 
     def _dropped(self, arm: str) -> Status:
         obj = self.carried[arm]

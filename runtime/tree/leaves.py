@@ -22,7 +22,7 @@ from vlbc.runtime.motion.kinematics import approach_path, ik_path, joint_line, p
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.perception.errors import ObjectLostError
-from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, skill_pose
+from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, object_and_corner, skill_pose
 
 TRACKING_TOL_RAD = 0.02
 SETTLE_TIMEOUT_S = 1.0
@@ -30,6 +30,8 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
+CORNER_HIDDEN_M = 0.12  # a hand this close to a towel's corner (horizontally) hides it
+EMPTY_GRASP_FRACTION = 0.4  # of the demo's opening, when that is thin: a pinched towel (4-5 mm)
 EDGE_GRASP_FRACTION = 0.8  # of the demo's opening, on the demo's object: the pads met a chord off its middle
 EDGE_GRASP_FRACTION_OTHER = 0.5  # on an object that looks different (a novel instance, another side)
 EDGE_GRASP_MARGIN_M = 0.015  # ... and at least this much narrower than the demo's opening
@@ -110,7 +112,11 @@ def forget_clear_views(object_name: str) -> None:
     where it first lay).
     """
     prefixes = (f"/objects/{object_name}/clear_view/", f"/objects/{object_name}/extent/")
-    for key in [k for k in py_trees.blackboard.Blackboard.storage if k.startswith(prefixes)]:
+    storage = py_trees.blackboard.Blackboard.storage
+    corner_views = [
+        k for k in storage if k.startswith(f"/objects/{object_name}/") and "/clear_view/corner" in k
+    ]
+    for key in [k for k in storage if k.startswith(prefixes)] + corner_views:
         py_trees.blackboard.Blackboard.unset(key)
 
 
@@ -125,6 +131,12 @@ def _rests_on_table(anchor: ObjectAnchor) -> bool:
     """Whether a centroid anchor's object was seen resting on the table (its bottom at the table)."""
     z_bottom_m = float(anchor.position_m[2] - 0.5 * anchor.extent_m[2])
     return abs(z_bottom_m - TABLE_Z_M) <= RESTING_TOL_M and anchor.position_m[2] > TABLE_Z_M + RESTING_TOL_M
+
+
+def object_part(skill: SkillIR) -> str:
+    """The blackboard name of what a skill's object anchor is: the object, or its corner
+    (``towel/near_right``) for an object anchored at its corners."""
+    return skill.object if skill.corner is None else f"{skill.object}/{skill.corner}"
 
 
 class Ground(SkillLeaf):
@@ -142,9 +154,11 @@ class Ground(SkillLeaf):
     def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
         super().__init__(name, ctx, skill)
         held_before = _times_held_before(ctx.tree, skill)
-        self._object_key = f"/objects/{skill.object}/anchor"
-        self._extent_key = f"/objects/{skill.object}/extent/{held_before}"
-        self._clear_key = f"/objects/{skill.object}/clear_view/{held_before}"
+        part = object_part(skill)
+        self._object_key = f"/objects/{part}/anchor"
+        self._extent_key = f"/objects/{part}/extent/{held_before}"
+        # a towel's corner keeps its clear view through its holds (a hand over it hides it)
+        self._clear_key = f"/objects/{part}/clear_view/{held_before if skill.corner is None else 'corner'}"
         for key in (self._object_key, self._extent_key, self._clear_key):
             self.bb.register_key(key=key, access=Access.WRITE)
 
@@ -169,14 +183,14 @@ class Ground(SkillLeaf):
             return Status.RUNNING
 
     def _ground(self) -> Status:
-        seen = self.ctx.perceive(self.skill.object)
+        seen = self.ctx.perceive(*object_and_corner(self.skill))
         occluded = self._occlusion(seen)
         if occluded:
             anchor: ObjectAnchor = self.bb.get(self._clear_key)
             self.feedback_message = f"{self.skill.object}: {occluded}; its last clear view kept"
         else:
             anchor = self._first_size(seen)
-            if _rests_on_table(seen):
+            if _rests_on_table(seen) or self.skill.corner is not None:
                 self.bb.set(self._clear_key, anchor)
             self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
         self.bb.anchor = anchor
@@ -201,6 +215,8 @@ class Ground(SkillLeaf):
         (19 cm wide, 1770 points); every later view of the cup alone, 20 cm away with 1240
         points, was judged occluded and the approach went on to the merged view's centroid.
         """
+        if self.skill.corner is not None:
+            return self._corner_occlusion(seen)
         if not _rests_on_table(seen) or not self.bb.exists(self._clear_key):
             return ""
         clear: ObjectAnchor = self.bb.get(self._clear_key)
@@ -209,6 +225,24 @@ class Ground(SkillLeaf):
             return f"seen {100 * taller:.0f} % taller than at first (something is over it)"
         if seen.n_points < OCCLUDED_SEEN_FRACTION * clear.n_points and within_footprint(seen, clear):
             return f"{seen.n_points} of its {clear.n_points} points seen"
+        return ""
+
+    def _corner_occlusion(self, seen: ObjectAnchor) -> str:
+        """Why this view of a towel's corner is not trusted (empty: it is, or there is no earlier one).
+
+        A hand within :data:`CORNER_HIDDEN_M` of the corner (as seen now or as last seen clearly)
+        hides it from the head camera and lends its outline to the towel's: the convex hull's
+        corner then lies 4-5 cm off (the right hand over its pinch moved the near-right corner
+        5 cm inwards in the demo's own frames). The last clear view stands in.
+        """
+        if not self.bb.exists(self._clear_key):
+            return ""
+        clear: ObjectAnchor = self.bb.get(self._clear_key)
+        for arm, kin in self.ctx.kinematics.items():
+            p_tcp = kin.fk(self.ctx.io.arm_q(arm))[:3, 3]
+            near = min(np.linalg.norm(p_tcp[:2] - a.position_m[:2]) for a in (seen, clear))
+            if near < CORNER_HIDDEN_M:
+                return f"the {arm} hand {near * 100:.0f} cm from the corner"
         return ""
 
     def _first_size(self, anchor: ObjectAnchor) -> ObjectAnchor:
@@ -250,7 +284,7 @@ class Adapt(SkillLeaf):
 
     def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
         super().__init__(name, ctx, skill)
-        self._object_key = f"/objects/{skill.object}/change"
+        self._object_key = f"/objects/{object_part(skill)}/change"
         self.bb.register_key(key=self._object_key, access=Access.WRITE)
 
     def _change(self) -> StateChange:
@@ -434,6 +468,14 @@ def looks_like(demo: ObjectAnchor, now: ObjectAnchor, tol: float = SAME_SIZE_TOL
     return bool(np.all(np.abs(now.extent_m - demo.extent_m) <= tol * demo.extent_m))
 
 
+def empty_grasp_m(tree: TreeIR, arm: str) -> float:
+    """The finger opening below which ``arm``'s gripper holds nothing: :data:`EMPTY_GRASP_M`, or
+    :data:`EMPTY_GRASP_FRACTION` of the narrowest opening the demo held an object with, where
+    that is smaller (the pads pinching a towel stood 4.7 mm apart in its demo)."""
+    openings = [s.grasp_opening_m[arm] for s in tree.skills if arm in s.grasp_opening_m]
+    return min([EMPTY_GRASP_M, *(EMPTY_GRASP_FRACTION * o for o in openings)])
+
+
 class Gripper(SkillLeaf):
     """Open or close one gripper and wait for the fingers.
 
@@ -462,7 +504,7 @@ class Gripper(SkillLeaf):
         if elapsed < GRIPPER_MIN_S or (not still and elapsed < GRIPPER_MAX_S):
             return Status.RUNNING
         opening = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
-        if self.closed and opening < EMPTY_GRASP_M:
+        if self.closed and opening < empty_grasp_m(self.ctx.tree, self.arm):
             return self.fail(self.failure_class, f"the {self.arm} gripper closed on nothing")
         below_m = self._edge_below_m()
         if below_m is not None and opening < below_m:

@@ -25,7 +25,7 @@ from py_trees.common import Access, Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
-from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
+from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, object_and_corner, xyz
 
 log = logging.getLogger(__name__)
 
@@ -201,15 +201,17 @@ class ReObserve(py_trees.decorators.Decorator):
         return anchor
 
     def _tcp_far_from(self, anchor: ObjectAnchor) -> bool:
-        """Whether every arm of the skill is far enough not to occlude the object."""
-        for arm in self.skill.arms:
+        """Whether every arm of the skill is far enough not to occlude the object (every arm of the
+        robot for a towel's corner: either hand over it hides it, and a pinch moves it)."""
+        arms = self.skill.arms if self.skill.corner is None else tuple(self.ctx.kinematics)
+        for arm in arms:
             p_tcp = self.ctx.kinematics[arm].fk(self.ctx.io.arm_q(arm))[:3, 3]
             if np.linalg.norm(p_tcp[:2] - anchor.position_m[:2]) < self.ctx.options.monitor_min_distance_m:
                 return False
         return True
 
     def _observe(self) -> ObjectAnchor:
-        return self.ctx.perceive(self.skill.object)
+        return self.ctx.perceive(*object_and_corner(self.skill))
 
     def _repair(self, planned: ObjectAnchor, observed: ObjectAnchor, deviation: float) -> None:
         repair = Repair(

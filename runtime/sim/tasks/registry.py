@@ -64,6 +64,7 @@ TASK_MODULES = (
     "flipping",
     "place_bottle_mug",
     "place_fork_spoon",
+    "fold_towel",
 )
 
 PLUGIN_ENV_VAR = "VLBC_TASKS"
