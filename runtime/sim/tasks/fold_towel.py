@@ -41,6 +41,14 @@ goes :data:`PLACE_BEYOND_M` beyond the far corner (the held corner trails behind
 value found by trying (2.2 and 2.0 cm gaps at 6.5 cm; 4.9 and 5.1 cm at 5 cm): the cloth's
 release is sensitive to it, and a corner the opening pads drag or lift is a failure the
 predicate reports.
+
+Measured (2-core machine shared with other jobs, one worker, realistic perception), seeds
+100-104: ``vlbc eval specs/fold_towel.yaml --trials 5 --seed 100 --setting id,ood``: ID 1/5,
+OOD 0/5, 12-72 s wall per episode (mean 40 s; 9-35 s simulated); ``--method replay``: ID
+0/5, OOD 0/5, 23 s wall per episode. The teacher's demo: 14.8 s simulated, 35-48 s wall. The failures are the
+cloth's: a pinch that closed on nothing (seeds 103 ID, 102 OOD), a corner caught on the
+opening pads and lifted or dragged (100, 104 ID), corners laid 3-5 cm off their partners (OOD
+100: 3.6 and 3.3 cm).
 """
 
 from __future__ import annotations
