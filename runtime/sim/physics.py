@@ -243,10 +243,23 @@ class Simulation:
             raise PrivilegedAccessError(what)
 
     def object_pose(self, name: str) -> Array:
-        """World pose (4, 4) of a free body (privileged)."""
+        """World pose (4, 4) of a free body (privileged); of a flex's static body (a towel), the
+        mean of its vertices with the body's orientation."""
         self._require_privilege(f"object_pose('{name}')")
         body = self.data.body(name)
-        return make_transform(body.xpos.copy(), body.xmat.reshape(3, 3).copy())
+        position = body.xpos.copy()
+        vertices = self._flex_vertices_of(name)
+        if vertices is not None:
+            position = vertices.mean(axis=0)
+        return make_transform(position, body.xmat.reshape(3, 3).copy())
+
+    def _flex_vertices_of(self, name: str) -> Array | None:
+        """The world vertices (n, 3) of the flexes whose vertex bodies hang under body ``name``
+        (None: it has none)."""
+        root = self.model.body(name).id
+        owners = self.model.body_rootid[self.model.flex_vertbodyid]  # (nflexvert,)
+        mine = owners == root
+        return self.data.flexvert_xpos[mine].copy() if mine.any() else None
 
     def body_positions(self, names: Sequence[str]) -> Array:
         """World positions (n, 3) of several bodies (privileged)."""
@@ -264,11 +277,25 @@ class Simulation:
         """Translate free bodies by ``offset_m`` (3,) (privileged: declared interference only)."""
         self._require_privilege("move_bodies")
         for name in names:
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}/free") < 0:
+                self._slide_flex(name, offset_m)
+                continue
             adr = self.model.joint(f"{name}/free").qposadr[0]
             self.data.qpos[adr : adr + 3] += offset_m
             dof = self.model.jnt_dofadr[self.model.joint(f"{name}/free").id]
             self.data.qvel[dof : dof + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+    def _slide_flex(self, name: str, offset_m: Array) -> None:
+        """Translate a flex (a towel: vertex bodies on slide joints under the static body ``name``)
+        by ``offset_m`` (3,), each slide joint by the offset's part along its world axis."""
+        root = self.model.body(name).id
+        for j in range(self.model.njnt):
+            body = self.model.jnt_bodyid[j]
+            if self.model.body_rootid[body] != root or self.model.jnt_type[j] != mujoco.mjtJoint.mjJNT_SLIDE:
+                continue
+            self.data.qpos[self.model.jnt_qposadr[j]] += float(np.dot(offset_m, self.data.xaxis[j]))
+            self.data.qvel[self.model.jnt_dofadr[j]] = 0.0
 
     def place_objects(self, scene: SceneSpec) -> None:
         """Put every object joint (free, hinge, slide) at the pose ``scene`` builds it in, at rest
@@ -324,6 +351,9 @@ class Simulation:
         geoms = np.nonzero(self.model.body_rootid[self.model.geom_bodyid] == body)[0]
         signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])  # (8, 3)
         radius_m = 0.0
+        vertices = self._flex_vertices_of(name)
+        if vertices is not None:  # a towel: its vertices about their mean
+            radius_m = float(np.max(np.linalg.norm(vertices[:, :2] - vertices[:, :2].mean(axis=0), axis=1)))
         for g in geoms:
             centre, half = self.model.geom_aabb[g, :3], self.model.geom_aabb[g, 3:]
             corners = (centre + signs * half) @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[

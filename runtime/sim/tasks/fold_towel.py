@@ -60,7 +60,7 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from vlbc.compiler.geometry import Array, make_transform
+from vlbc.compiler.geometry import Array, make_transform, rot_z
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.props import towels
 from vlbc.runtime.sim.props.towels import TOWELS, TowelShape
@@ -123,6 +123,7 @@ TOWEL = Prop(
     ("towel", "cloth"),
     ObjectPlacement(DEMO_XY_M, 0.0),
     start=ObjectPlacement(TRIAL_CENTRE_XY_M, 0.0),
+    approached_by="right",
 )
 
 
@@ -264,10 +265,16 @@ def fold_demo_script(T_world_towel: Array, shape: TowelShape, pad_half_m: Array)
 
 
 def _teacher(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+    """The teacher's script for the demo's towel, laid flat where the demo placement puts it (its
+    true pose, the mean of its vertices, differs by a fraction of a millimetre after the settle,
+    and the fold's outcome turned on that: see the module's docstring)."""
     from vlbc.robots.description import load_robot
 
+    del poses
     pad = np.asarray(load_robot("p2").gripper.pad.half_m, float)
-    return fold_demo_script(poses["towel"], TOWEL.variants.demo, pad)
+    at = TOWEL.demo
+    T_world_towel = make_transform(np.array([*at.xy_m, 0.0]), rot_z(at.yaw_rad))
+    return fold_demo_script(T_world_towel, TOWEL.variants.demo, pad)
 
 
 class FoldTowelTask(DeclaredTask):
