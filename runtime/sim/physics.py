@@ -199,10 +199,16 @@ class Simulation:
         """Per-pixel root-body id (H, W) (-1 for background) from the segmentation render."""
         renderer, camera_id = self._renderer(camera)
         seg = renderer.segmentation(self.data, camera_id)
-        geom_ids, obj_types = seg[..., 0], seg[..., 1]
-        is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom_ids >= 0)
+        ids, obj_types = seg[..., 0], seg[..., 1]
+        is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         body_of_geom = self.model.body_rootid[self.model.geom_bodyid]
-        return np.where(is_geom, body_of_geom[np.clip(geom_ids, 0, None)], -1).astype(np.int32)
+        out = np.where(is_geom, body_of_geom[np.clip(ids, 0, None)], -1).astype(np.int32)
+        if self.model.nflex:  # a flex (a towel) shows as its own object type: its vertices' root body
+            is_flex = (obj_types == int(mujoco.mjtObj.mjOBJ_FLEX)) & (ids >= 0)
+            first_vertex_body = self.model.flex_vertbodyid[self.model.flex_vertadr]  # (nflex,)
+            body_of_flex = self.model.body_rootid[first_vertex_body]
+            out = np.where(is_flex, body_of_flex[np.clip(ids, 0, self.model.nflex - 1)], out).astype(np.int32)
+        return out
 
     def observe(self, camera: str, with_rgb: bool = False) -> CameraObservation:
         """A calibrated camera observation (depth, optional RGB, intrinsics, extrinsics)."""
@@ -237,25 +243,59 @@ class Simulation:
             raise PrivilegedAccessError(what)
 
     def object_pose(self, name: str) -> Array:
-        """World pose (4, 4) of a free body (privileged)."""
+        """World pose (4, 4) of a free body (privileged); of a flex's static body (a towel), the
+        mean of its vertices with the body's orientation."""
         self._require_privilege(f"object_pose('{name}')")
         body = self.data.body(name)
-        return make_transform(body.xpos.copy(), body.xmat.reshape(3, 3).copy())
+        position = body.xpos.copy()
+        vertices = self._flex_vertices_of(name)
+        if vertices is not None:
+            position = vertices.mean(axis=0)
+        return make_transform(position, body.xmat.reshape(3, 3).copy())
+
+    def _flex_vertices_of(self, name: str) -> Array | None:
+        """The world vertices (n, 3) of the flexes whose vertex bodies hang under body ``name``
+        (None: it has none)."""
+        root = self.model.body(name).id
+        owners = self.model.body_rootid[self.model.flex_vertbodyid]  # (nflexvert,)
+        mine = owners == root
+        return self.data.flexvert_xpos[mine].copy() if mine.any() else None
 
     def body_positions(self, names: Sequence[str]) -> Array:
         """World positions (n, 3) of several bodies (privileged)."""
         self._require_privilege("body_positions")
         return np.array([self.data.body(n).xpos for n in names])
 
+    def flex_vertices_m(self, name: str) -> Array:
+        """World positions (n, 3) of a flex's vertices (a towel's), in MuJoCo's vertex order (privileged)."""
+        self._require_privilege(f"flex_vertices_m('{name}')")
+        flex = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_FLEX, name)
+        start, count = int(self.model.flex_vertadr[flex]), int(self.model.flex_vertnum[flex])
+        return self.data.flexvert_xpos[start : start + count].copy()
+
     def move_bodies(self, names: Sequence[str], offset_m: Array) -> None:
         """Translate free bodies by ``offset_m`` (3,) (privileged: declared interference only)."""
         self._require_privilege("move_bodies")
         for name in names:
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}/free") < 0:
+                self._slide_flex(name, offset_m)
+                continue
             adr = self.model.joint(f"{name}/free").qposadr[0]
             self.data.qpos[adr : adr + 3] += offset_m
             dof = self.model.jnt_dofadr[self.model.joint(f"{name}/free").id]
             self.data.qvel[dof : dof + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+    def _slide_flex(self, name: str, offset_m: Array) -> None:
+        """Translate a flex (a towel: vertex bodies on slide joints under the static body ``name``)
+        by ``offset_m`` (3,), each slide joint by the offset's part along its world axis."""
+        root = self.model.body(name).id
+        for j in range(self.model.njnt):
+            body = self.model.jnt_bodyid[j]
+            if self.model.body_rootid[body] != root or self.model.jnt_type[j] != mujoco.mjtJoint.mjJNT_SLIDE:
+                continue
+            self.data.qpos[self.model.jnt_qposadr[j]] += float(np.dot(offset_m, self.data.xaxis[j]))
+            self.data.qvel[self.model.jnt_dofadr[j]] = 0.0
 
     def place_objects(self, scene: SceneSpec) -> None:
         """Put every object joint (free, hinge, slide) at the pose ``scene`` builds it in, at rest
@@ -311,6 +351,9 @@ class Simulation:
         geoms = np.nonzero(self.model.body_rootid[self.model.geom_bodyid] == body)[0]
         signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])  # (8, 3)
         radius_m = 0.0
+        vertices = self._flex_vertices_of(name)
+        if vertices is not None:  # a towel: its vertices about their mean
+            radius_m = float(np.max(np.linalg.norm(vertices[:, :2] - vertices[:, :2].mean(axis=0), axis=1)))
         for g in geoms:
             centre, half = self.model.geom_aabb[g, :3], self.model.geom_aabb[g, 3:]
             corners = (centre + signs * half) @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[
