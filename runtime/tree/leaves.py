@@ -42,6 +42,7 @@ RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height its
 OCCLUDED_TALLER_FRACTION = 0.15  # a resting object seen this much taller than at first: something is over it
 OCCLUDED_SEEN_FRACTION = 0.8  # ... or seen with fewer than this share of its last clear view's points
 OCCLUDED_FOOTPRINT_MARGIN_M = 0.015  # ... while its centroid lies within the clear view's footprint (+ this)
+HIDDEN_BOTTOM_WIDTH_FRACTION = 0.6  # a view off the table this wide (of the clear one) with its top in place
 
 
 class SkillLeaf(py_trees.behaviour.Behaviour):
@@ -129,12 +130,16 @@ def within_footprint(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
 
 def bottom_hidden(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
     """Whether a view off the table shows a resting object's top where its clear view had it, on
-    that view's footprint: its lower part is hidden (an arm or a held object before it), it did
-    not rise. Its top within :data:`OCCLUDED_TALLER_FRACTION` of its height."""
+    that view's footprint and about as wide: its lower part is hidden (an arm or a held object
+    before it), it did not rise. Its top within :data:`OCCLUDED_TALLER_FRACTION` of its height,
+    its width at least :data:`HIDDEN_BOTTOM_WIDTH_FRACTION` of the clear view's along x and y
+    (a narrower view is something smaller: unscrew's cap, seen 24 x 41 mm on its bottle after
+    a first view merged with the bottle, 69 x 67 mm, is the cap, not the merged view's top)."""
     top_seen_m = float(seen.position_m[2] + 0.5 * seen.extent_m[2])
     top_clear_m = float(clear.position_m[2] + 0.5 * clear.extent_m[2])
     same_top = abs(top_seen_m - top_clear_m) <= OCCLUDED_TALLER_FRACTION * float(clear.extent_m[2])
-    return same_top and within_footprint(seen, clear)
+    as_wide = bool(np.all(seen.extent_m[:2] >= HIDDEN_BOTTOM_WIDTH_FRACTION * clear.extent_m[:2]))
+    return same_top and as_wide and within_footprint(seen, clear)
 
 
 def _rests_on_table(anchor: ObjectAnchor) -> bool:

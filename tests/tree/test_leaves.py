@@ -98,6 +98,21 @@ def test_ground_keeps_the_last_clear_view_of_an_object_whose_lower_part_is_hidde
     assert "lower part hidden" in later.feedback_message
 
 
+def test_ground_trusts_a_narrower_view_off_the_table_with_its_top_in_place(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    top = _upper_part(first.bb.anchor, 0.25)  # something small on top of the first view's object
+    cap = ObjectAnchor(top.position_m, top.yaw_rad, top.extent_m * np.array([0.4, 0.5, 1.0]), top.n_points)
+    _seen_as(ctx, monkeypatch, cap)
+    later = leaves.Ground("ground bottle again", ctx, skill)
+    assert _tick(later) == Status.SUCCESS
+    assert np.array_equal(later.bb.anchor.position_m, cap.position_m)
+    assert "last clear view kept" not in later.feedback_message
+
+
 def test_ground_trusts_a_view_off_the_table_whose_top_moved(
     ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
 ) -> None:
