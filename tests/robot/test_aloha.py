@@ -61,20 +61,6 @@ def sim(aloha: RobotDescription) -> Iterator[Simulation]:
     sim.close()
 
 
-def test_mujoco_tcp_equals_pinocchio_fk_within_1e_6_m_on_both_arms(
-    sim: Simulation, kinematics: dict[str, ArmKinematics]
-) -> None:
-    rng = np.random.default_rng(100)
-    for arm, kin in kinematics.items():
-        for _ in range(20):
-            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
-            sim.data.qpos[sim._arm_qadr[arm]] = q
-            mujoco.mj_forward(sim.model, sim.data)
-            T_mj, T_pin = sim.tcp_pose(arm), kin.fk(q)
-            assert np.abs(T_mj[:3, 3] - T_pin[:3, 3]).max() < 1e-6, arm
-            assert np.abs(T_mj[:3, :3] - T_pin[:3, :3]).max() < 1e-6, arm
-
-
 def test_at_zero_the_tcp_is_the_vx300s_pinch_point_with_the_tool_along_the_forearm(
     aloha: RobotDescription, kinematics: dict[str, ArmKinematics]
 ) -> None:

@@ -197,3 +197,20 @@ def test_description_errors_live_with_the_description_under_the_one_root(tmp_pat
     assert isinstance(excinfo.value, VlbcError) and excinfo.value.name == "broken"
     with pytest.raises(RobotDescriptionError, match="valid choices: top, front_left, front_right"):
         aloha().camera("wrist")
+
+
+@pytest.mark.parametrize("name", ["p2", "aloha"])  # P1's: tests/sim/test_mjcf.py (within 1e-5)
+def test_a_shipped_robots_mujoco_tcp_equals_pinocchio_fk_within_1e_6_m_on_both_arms(name: str) -> None:
+    desc = load_robot(name)
+    sim = Simulation(desc, SceneSpec())
+    rng = np.random.default_rng(100)
+    for arm in desc.arms:
+        kin = ArmKinematics(desc, arm)
+        for _ in range(20):
+            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
+            sim.data.qpos[sim._arm_qadr[arm]] = q
+            mujoco.mj_forward(sim.model, sim.data)
+            T_mj, T_pin = sim.tcp_pose(arm), kin.fk(q)
+            assert np.abs(T_mj[:3, 3] - T_pin[:3, 3]).max() < 1e-6, arm
+            assert np.abs(T_mj[:3, :3] - T_pin[:3, :3]).max() < 1e-6, arm
+    sim.close()

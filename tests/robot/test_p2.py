@@ -47,20 +47,6 @@ def sim(p2: RobotDescription) -> Iterator[Simulation]:
     sim.close()
 
 
-def test_mujoco_tcp_equals_pinocchio_fk_within_1e_6_m_on_both_arms(
-    sim: Simulation, kinematics: dict[str, ArmKinematics]
-) -> None:
-    rng = np.random.default_rng(100)
-    for arm, kin in kinematics.items():
-        for _ in range(20):
-            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
-            sim.data.qpos[sim._arm_qadr[arm]] = q
-            mujoco.mj_forward(sim.model, sim.data)
-            T_mj, T_pin = sim.tcp_pose(arm), kin.fk(q)
-            assert np.abs(T_mj[:3, 3] - T_pin[:3, 3]).max() < 1e-6, arm
-            assert np.abs(T_mj[:3, :3] - T_pin[:3, :3]).max() < 1e-6, arm
-
-
 def test_the_arms_hang_from_the_torso_side_by_side_facing_the_table(p2: RobotDescription) -> None:
     left, right = p2.T_world_base("left"), p2.T_world_base("right")
     np.testing.assert_allclose(left[:3, 3], [-0.62, 0.2, 0.5])
