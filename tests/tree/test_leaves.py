@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import py_trees
 import pytest
@@ -84,46 +86,46 @@ def _upper_part(clear: ObjectAnchor, fraction: float, rise_m: float = 0.0) -> Ob
     return ObjectAnchor(centre, clear.yaw_rad, extent_m, clear.n_points)
 
 
-def test_ground_keeps_the_last_clear_view_of_an_object_whose_lower_part_is_hidden(
-    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def _ground_after_a_clear_view(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch, view: Callable[[ObjectAnchor], ObjectAnchor]
+) -> tuple[ObjectAnchor, ObjectAnchor, leaves.Ground]:
+    """Ground the bottle once (its clear view), then again on ``view(clear)``: (clear, seen, leaf)."""
     skill = ctx.tree.skill("approach_bottle")
     first = leaves.Ground("ground bottle", ctx, skill)
     assert _tick(first) == Status.SUCCESS
     clear = first.bb.anchor
-    _seen_as(ctx, monkeypatch, _upper_part(clear, 0.45))  # an arm before its lower half
-    later = leaves.Ground("ground bottle behind the arm", ctx, skill)
+    seen = view(clear)
+    _seen_as(ctx, monkeypatch, seen)
+    later = leaves.Ground("ground bottle again", ctx, skill)
     assert _tick(later) == Status.SUCCESS
+    return clear, seen, later
+
+
+def test_ground_keeps_the_last_clear_view_of_an_object_whose_lower_part_is_hidden(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # an arm before its lower half: its upper 45 % seen
+    clear, _, later = _ground_after_a_clear_view(ctx, monkeypatch, lambda clear: _upper_part(clear, 0.45))
     assert np.array_equal(later.bb.anchor.position_m, clear.position_m)
     assert "lower part hidden" in later.feedback_message
 
 
-def test_ground_trusts_a_narrower_view_off_the_table_with_its_top_in_place(
-    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    skill = ctx.tree.skill("approach_bottle")
-    first = leaves.Ground("ground bottle", ctx, skill)
-    assert _tick(first) == Status.SUCCESS
-    top = _upper_part(first.bb.anchor, 0.25)  # something small on top of the first view's object
-    cap = ObjectAnchor(top.position_m, top.yaw_rad, top.extent_m * np.array([0.4, 0.5, 1.0]), top.n_points)
-    _seen_as(ctx, monkeypatch, cap)
-    later = leaves.Ground("ground bottle again", ctx, skill)
-    assert _tick(later) == Status.SUCCESS
-    assert np.array_equal(later.bb.anchor.position_m, cap.position_m)
-    assert "last clear view kept" not in later.feedback_message
+def _cap_on_top(clear: ObjectAnchor) -> ObjectAnchor:
+    """Something small on top of the clear view's object: its top quarter, 0.4 x 0.5 as wide."""
+    top = _upper_part(clear, 0.25)
+    return ObjectAnchor(top.position_m, top.yaw_rad, top.extent_m * np.array([0.4, 0.5, 1.0]), top.n_points)
 
 
-def test_ground_trusts_a_view_off_the_table_whose_top_moved(
-    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch
+@pytest.mark.parametrize(
+    "view",
+    [_cap_on_top, lambda clear: _upper_part(clear, 1.0, rise_m=0.05)],  # narrower; or 5 cm higher: it rose
+    ids=["narrower", "risen"],
+)
+def test_ground_trusts_a_view_off_the_table_that_is_not_a_hidden_bottom(
+    ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch, view: Callable[[ObjectAnchor], ObjectAnchor]
 ) -> None:
-    skill = ctx.tree.skill("approach_bottle")
-    first = leaves.Ground("ground bottle", ctx, skill)
-    assert _tick(first) == Status.SUCCESS
-    lifted = _upper_part(first.bb.anchor, 1.0, rise_m=0.05)  # off the table, 5 cm higher: it rose
-    _seen_as(ctx, monkeypatch, lifted)
-    later = leaves.Ground("ground bottle again", ctx, skill)
-    assert _tick(later) == Status.SUCCESS
-    assert np.array_equal(later.bb.anchor.position_m, lifted.position_m)
+    _, seen, later = _ground_after_a_clear_view(ctx, monkeypatch, view)
+    assert np.array_equal(later.bb.anchor.position_m, seen.position_m)
     assert "last clear view kept" not in later.feedback_message
 
 
