@@ -63,18 +63,25 @@ def platform(request: pytest.FixtureRequest) -> Iterator[tuple[RobotDescription,
     sim.close()
 
 
+def _max_fk_gap(desc: RobotDescription, sim: Simulation, seed: int, n: int) -> float:
+    """The largest |MuJoCo TCP pose - pinocchio FK| entry over ``n`` random postures per arm."""
+    rng = np.random.default_rng(seed)
+    gap = 0.0
+    for arm in desc.arms:
+        kin = ArmKinematics(desc, arm)
+        for _ in range(n):
+            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
+            sim.data.qpos[sim._arm_qadr[arm]] = q
+            mujoco.mj_forward(sim.model, sim.data)
+            gap = max(gap, float(np.abs(sim.tcp_pose(arm) - kin.fk(q)).max()))
+    return gap
+
+
 def test_mujoco_tcp_equals_pinocchio_fk_on_another_platform(
     platform: tuple[RobotDescription, Simulation],
 ) -> None:
     desc, sim = platform
-    rng = np.random.default_rng(7)
-    for arm in desc.arms:
-        kin = ArmKinematics(desc, arm)
-        for _ in range(5):
-            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
-            sim.data.qpos[sim._arm_qadr[arm]] = q
-            mujoco.mj_forward(sim.model, sim.data)
-            np.testing.assert_allclose(sim.tcp_pose(arm), kin.fk(q), atol=1e-5)
+    assert _max_fk_gap(desc, sim, seed=7, n=5) <= 1e-5
 
 
 def test_the_arms_stand_where_their_mounts_put_them(platform: tuple[RobotDescription, Simulation]) -> None:
@@ -203,14 +210,6 @@ def test_description_errors_live_with_the_description_under_the_one_root(tmp_pat
 def test_a_shipped_robots_mujoco_tcp_equals_pinocchio_fk_within_1e_6_m_on_both_arms(name: str) -> None:
     desc = load_robot(name)
     sim = Simulation(desc, SceneSpec())
-    rng = np.random.default_rng(100)
-    for arm in desc.arms:
-        kin = ArmKinematics(desc, arm)
-        for _ in range(20):
-            q = rng.uniform(kin.lower_rad, kin.upper_rad)  # (6,)
-            sim.data.qpos[sim._arm_qadr[arm]] = q
-            mujoco.mj_forward(sim.model, sim.data)
-            T_mj, T_pin = sim.tcp_pose(arm), kin.fk(q)
-            assert np.abs(T_mj[:3, 3] - T_pin[:3, 3]).max() < 1e-6, arm
-            assert np.abs(T_mj[:3, :3] - T_pin[:3, :3]).max() < 1e-6, arm
+    gap = _max_fk_gap(desc, sim, seed=100, n=20)  # position (m) and rotation-matrix entries
     sim.close()
+    assert gap < 1e-6

@@ -26,6 +26,20 @@ ContextFactory = Callable[[RunOptions], RuntimeContext]
 P2ContextFactory = Callable[[TreeIR, Placement, RunOptions], RuntimeContext]
 
 
+def _context(sim: Simulation, tree: TreeIR, options: RunOptions) -> RuntimeContext:
+    """An episode context of ``tree`` on ``sim`` (a fresh blackboard, the task's labels)."""
+    desc = sim.description
+    py_trees.blackboard.Blackboard.clear()
+    return RuntimeContext(
+        io=RobotIO(MujocoRobot(sim), SimGrounder(sim, make_task(tree.task).labels, "scene"), "scene"),
+        tree=tree,
+        description=desc,
+        kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
+        demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
+        options=options,
+    )
+
+
 @pytest.fixture()
 def p2_context() -> Iterator[P2ContextFactory]:
     """Builds episode contexts of a P2 tree on its task's scene with the objects at a placement
@@ -36,15 +50,7 @@ def p2_context() -> Iterator[P2ContextFactory]:
         task = make_task(tree.task)
         sims.append(sim := Simulation(p2, task.build_scene(placement)))
         sim.step(0.3)
-        py_trees.blackboard.Blackboard.clear()
-        return RuntimeContext(
-            io=RobotIO(MujocoRobot(sim), SimGrounder(sim, task.labels, "scene"), "scene"),
-            tree=tree,
-            description=p2,
-            kinematics={a: ArmKinematics(p2, a) for a in p2.arms},
-            demo_anchors=demo_anchors(tree, load_demo(Path(tree.demo_path))),
-            options=options,
-        )
+        return _context(sim, tree, options)
 
     yield make
     for sim in sims:
@@ -65,16 +71,7 @@ def make_context(pouring_tree: TreeIR, sim: Simulation) -> ContextFactory:
     """Builds an episode context of the pouring tree on ``sim`` with the given run options."""
 
     def make(options: RunOptions) -> RuntimeContext:
-        desc = sim.description
-        py_trees.blackboard.Blackboard.clear()
-        return RuntimeContext(
-            io=RobotIO(MujocoRobot(sim), SimGrounder(sim, make_task("pouring").labels, "scene"), "scene"),
-            tree=pouring_tree,
-            description=desc,
-            kinematics={a: ArmKinematics(desc, a) for a in desc.arms},
-            demo_anchors=demo_anchors(pouring_tree, load_demo(Path(pouring_tree.demo_path))),
-            options=options,
-        )
+        return _context(sim, pouring_tree, options)
 
     return make
 
