@@ -156,11 +156,12 @@ def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
     """Alg. 2 (linear prior): K ordered anchors (K, 2) ``(x, y)`` along a cable-like mask.
 
     Smooth the mask, keep its largest component, thin it (Zhang–Suen, scikit-image), take the skeleton
-    graph's diameter path (starting at the end nearer the image origin), densify and smooth
-    it, and sample it at arc-length fractions ``(k - 1) / K`` as in the paper — the first
-    anchor is an endpoint, the far endpoint is not sampled. With ``endpoint=True`` the
-    fractions are ``(k - 1) / (K - 1)``, so both endpoints are returned. Crossing decoupling
-    at junctions is not implemented: a self-crossing cable gives its longest simple path.
+    graph's principal curve through its crossings (junction decoupling by tangent pairing,
+    :func:`~vlbc.runtime.perception.cable_curve.principal_curve`; starting at the end nearer
+    the image origin), densify and smooth it, and sample it at arc-length fractions
+    ``(k - 1) / K`` as in the paper — the first anchor is an endpoint, the far endpoint is
+    not sampled. With ``endpoint=True`` the fractions are ``(k - 1) / (K - 1)``, so both
+    endpoints are returned.
 
     Raises:
         ObjectLostError: when the mask is empty.
@@ -169,7 +170,10 @@ def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
         raise ValueError(f"k must be at least 1, got {k}")
     from skimage.morphology import skeletonize  # imported on first use: only linear objects need it
 
-    path = smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)), method="zhang")))
+    from vlbc.runtime.perception.cable_curve import principal_curve
+
+    cable = largest_component(smooth_mask(mask))
+    path = smooth_path(principal_curve(cable, skeletonize(cable, method="zhang")))
     return arc_length_quantiles(path, k, endpoint)
 
 
