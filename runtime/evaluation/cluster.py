@@ -34,10 +34,10 @@ CONNECT_TIMEOUT_S = 10.0
 INSTALL_HINT = "pip install -c constraints.txt -e '.[cluster]'"
 """The command that installs the optional extra ``cluster`` (dask and distributed)."""
 
-MACHINE_KEYS = ("platform", "machine", "cpus")
+MACHINE_KEYS = ("platform", "machine", "cpu", "cpus")
 """The keys of :func:`.environment.environment` that may differ between the client and a worker;
-every other one (vlbc's version, the source commit, Python, the pinned distributions' versions)
-and ``MUJOCO_GL`` must be the same."""
+every other one (vlbc's version, the source commit, Python, the pinned distributions' versions,
+the numeric kernels) and ``MUJOCO_GL`` must be the same."""
 
 
 class ClusterExtraMissingError(VlbcError):

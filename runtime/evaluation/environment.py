@@ -14,6 +14,8 @@ import subprocess
 from functools import cache
 from pathlib import Path
 
+from vlbc.compiler.numerics import numeric_kernels
+
 DISTRIBUTIONS = (
     "vlbc",
     "mujoco",
@@ -58,17 +60,31 @@ def _git(cwd: Path, *args: str) -> str:
     return done.stdout.strip()
 
 
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The CPU's model name (Linux's ``/proc/cpuinfo``; ``platform.processor()`` elsewhere)."""
+    try:
+        lines = cpuinfo.read_text(encoding="ascii", errors="replace").splitlines()
+    except OSError:
+        return platform.processor() or "unknown"
+    names = [line.partition(":")[2].strip() for line in lines if line.startswith("model name")]
+    return names[0] if names else platform.processor() or "unknown"
+
+
 @cache
 def environment() -> dict[str, str]:
     """Versions, commit and machine of this process (the ``environment`` object of an eval JSON).
 
     Keys: ``vlbc``, ``commit``, ``python``, ``mujoco``, ``pinocchio``, ``toppra`` and the
-    other :data:`DISTRIBUTIONS`, then ``platform``, ``machine`` and ``cpus``.
+    other :data:`DISTRIBUTIONS`, then ``numeric_kernels`` (NumPy's SIMD target and OpenBLAS's
+    core: :func:`~vlbc.compiler.numerics.numeric_kernels`; results depend on them), ``platform``,
+    ``machine``, ``cpu`` (its model) and ``cpus``.
     """
     info = {_KEYS.get(name, name): distribution_version(name) for name in DISTRIBUTIONS}
     info["commit"] = source_commit()
     info["python"] = platform.python_version()
+    info["numeric_kernels"] = numeric_kernels()
     info["platform"] = platform.platform()
     info["machine"] = platform.machine()
+    info["cpu"] = cpu_model()
     info["cpus"] = str(os.cpu_count())
     return info

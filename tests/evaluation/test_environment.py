@@ -29,3 +29,10 @@ def test_the_installed_versions_are_the_pinned_ones() -> None:
 
 def test_the_commit_is_unknown_outside_a_git_checkout(tmp_path: Path) -> None:
     assert source_commit(tmp_path) == "unknown"
+
+
+def test_environment_records_the_cpu_and_the_numeric_kernels_results_depend_on() -> None:
+    info = environment()
+    assert info["cpu"] and info["cpu"] != ""
+    assert info["numeric_kernels"].startswith("numpy ")
+    assert ", openblas " in info["numeric_kernels"]
