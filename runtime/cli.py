@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from py_trees.behaviour import Behaviour
 
     from vlbc.compiler.tree_ir import TreeIR
+    from vlbc.runtime.debug.anchor_images import AnchorImages
     from vlbc.runtime.debug.trace import TraceRecorder
     from vlbc.runtime.debug.video import VideoRecorder
     from vlbc.runtime.evaluation.episode import EpisodeConfig, EpisodeResult, EpisodeStart, TickReport
@@ -217,6 +218,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for path in (args.video, args.trace, args.rerun, args.json):
         if path:
             check_output_path(path)
+    if args.anchor_images:
+        check_output_path(Path(args.anchor_images) / "picture.png")
     _choices(args.setting, SETTINGS, "--setting")
     _choices(args.method, METHODS, "--method")
     _choices(args.perception, PERCEPTION_MODES, "--perception")
@@ -224,7 +227,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     check_cell(tree.task, _config(args, args.seed))
     video, trace = _debug_observers(args)
     arms = _ArmChoiceWatcher()
-    observers: list[EpisodeObserver] = [o for o in (trace, video, arms) if o is not None]
+    anchor_images = _anchor_images(args)
+    observers: list[EpisodeObserver] = [o for o in (trace, video, arms, anchor_images) if o is not None]
     config = _config(args, args.seed)
     on_robot = f" on robot {config.robot}" if config.robot else ""
     on_robot += f", {config.lighting} lighting" if config.lighting != "normal" else ""
@@ -256,6 +260,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"wrote {trace.path} ({trace.n_records} records; `vlbc view {trace.path}` replays it)")
     if args.rerun:
         print(f"wrote {args.rerun} (a Rerun recording; `rerun {args.rerun}` opens it)")
+    if anchor_images is not None:
+        print(f"wrote {len(anchor_images.written)} anchor picture(s) into {anchor_images.folder}")
     _write(args.json, json.dumps(run_record(tree.task, config, result), indent=1))
     verdict = "SUCCESS" if result.success else "FAILURE"
     print(f"{verdict}: {result.reason} [{result.sim_time_s:.1f} s simulated, {result.wall_s:.1f} s wall]")
@@ -292,6 +298,15 @@ class _ArmChoiceWatcher:
         from vlbc.runtime.tree.either import arm_choice_of
 
         return None if self.root is None else arm_choice_of(self.root)
+
+
+def _anchor_images(args: argparse.Namespace) -> AnchorImages | None:
+    """The anchor-picture writer ``vlbc run --anchor-images DIR`` asked for (its module loads only then)."""
+    if not args.anchor_images:
+        return None
+    from vlbc.runtime.debug.anchor_images import AnchorImages
+
+    return AnchorImages(Path(args.anchor_images))
 
 
 def _debug_observers(args: argparse.Namespace) -> tuple[VideoRecorder | None, TraceRecorder | None]:
@@ -723,6 +738,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         "--json",
         metavar="FILE",
         help="write the episode's record as JSON: its config and the record an eval JSON holds for it",
+    )
+    p.add_argument(
+        "--anchor-images",
+        metavar="DIR",
+        help="write a picture of each grounded object's anchor construction (Alg. 1 / Alg. 2 on its mask)"
+        " into DIR, at most one per object per simulated second",
     )
     _add_episode_flags(p)
     p.set_defaults(func=_cmd_run)

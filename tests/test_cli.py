@@ -193,6 +193,7 @@ def test_grasp_retries_reach_the_run_options(pouring_spec_path: Path) -> None:
         ["run", "{spec}", "--seed", "100", "--video", "afile/run.mp4"],
         ["run", "{spec}", "--seed", "100", "--trace", "afile/run.jsonl"],
         ["run", "{spec}", "--seed", "100", "--json", "afile/run.json"],
+        ["run", "{spec}", "--seed", "100", "--anchor-images", "afile/pictures"],
     ],
 )
 def test_an_unwritable_output_path_exits_2_before_any_work(
