@@ -70,7 +70,9 @@ def numeric_kernels() -> str:
     The OpenBLAS core is the ``OPENBLAS_CORETYPE`` this process started with (``cpu`` when unset:
     OpenBLAS's own choice for the CPU).
     """
-    from numpy._core import _multiarray_umath as umath
+    import importlib
+
+    umath = importlib.import_module("numpy._core._multiarray_umath")  # NumPy's dispatch tables, untyped
 
     features = umath.__cpu_features__
     active = [target for target in umath.__cpu_dispatch__ if features.get(target)]
