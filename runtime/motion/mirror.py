@@ -102,4 +102,6 @@ class MirrorPlane:
         """An object's anchor as the mirrored scene shows it: position, yaw and extents reflected."""
         yaw = None if anchor.yaw_rad is None else self.yaw_rad(anchor.yaw_rad)
         extent_m = np.abs(self.reflection[:3, :3]) @ anchor.extent_m  # (3,) exact for an axis-aligned plane
-        return replace(anchor, position_m=self.point(anchor.position_m), yaw_rad=yaw, extent_m=extent_m)
+        view = None if anchor.mask_view is None else self.anchor(anchor.mask_view)
+        position_m = self.point(anchor.position_m)
+        return replace(anchor, position_m=position_m, yaw_rad=yaw, extent_m=extent_m, mask_view=view)

@@ -251,6 +251,12 @@ class ObjectAnchor:
         n_points: number of 3-D points the anchor was computed from.
         front_decided: whether Alg. 1 told the front end from the back one; when False,
             ``yaw_rad`` is only known modulo pi (the ends looked alike).
+        from_mask: whether the anchor comes from the mask alone, carried onto a plane
+            (:func:`resting_plane_anchor`): a part of the object hidden in the image moves it,
+            as no depth tells the occluder apart (see :data:`MASK_ANCHOR_SEEN_FRACTION`).
+        mask_view: the same view's anchor from the mask alone, where one was made: a demo
+            anchor keeps it, so that a run anchor from the mask alone is compared with its
+            like (the two ways differ by 10-18 mm and up to 11 deg on the same view).
     """
 
     position_m: Array
@@ -258,6 +264,17 @@ class ObjectAnchor:
     extent_m: Array
     n_points: int
     front_decided: bool = True
+    from_mask: bool = False
+    mask_view: ObjectAnchor | None = None
+
+    def like(self, seen: ObjectAnchor) -> ObjectAnchor:
+        """This (demo) anchor made as ``seen`` was: its :attr:`mask_view` for one from the mask alone."""
+        return self.mask_view if seen.from_mask and self.mask_view is not None else self
+
+    def seen_fraction(self, default: float) -> float:
+        """The share of this view's points a later view of the object must show to be trusted to
+        locate it: ``default``, or :data:`MASK_ANCHOR_SEEN_FRACTION` for an anchor from the mask alone."""
+        return max(default, MASK_ANCHOR_SEEN_FRACTION) if self.from_mask else default
 
 
 @dataclass(frozen=True)
@@ -478,3 +495,80 @@ def corner_anchor(
     extent = np.array([length_m, width_m, max(state.top_z_m - table_z_m, 1e-3)])
     position = np.array([c[corner][0], c[corner][1], table_z_m])  # the table under the corner
     return ObjectAnchor(position, state.yaw_rad, extent, int(mask.sum()), True)
+
+
+MASK_ANCHOR_SEEN_FRACTION = 0.95
+"""A view of an object whose anchor came from its mask alone (:func:`resting_plane_anchor`) locates
+it only while it shows this share of that view's pixels: upright seed 0, the right hand coming
+in front of the mug hid 10 % of its mask and moved the mask's centroid 15 mm, 27 % and 25 mm."""
+STEREO_PLANE_GAP_M = 0.03
+"""A resting object's stereo centroid this far (in x-y) from its mask's on the plane of its height's
+middle is not the object's (see :func:`resting_anchor`)."""
+RESTING_TOL_M = 1e-6
+"""A resting object's robust bottom is the table height itself (see :func:`height_range`)."""
+
+
+def rests_on_table(anchor: ObjectAnchor, table_z_m: float = 0.0) -> bool:
+    """Whether a centroid anchor's object was seen resting on the table (its bottom at the table)."""
+    z_bottom_m = float(anchor.position_m[2] - 0.5 * anchor.extent_m[2])
+    return abs(z_bottom_m - table_z_m) <= RESTING_TOL_M and anchor.position_m[2] > table_z_m + RESTING_TOL_M
+
+
+def resting_plane_anchor(
+    mask: Mask,
+    observation: CameraObservation,
+    height_m: float,
+    orientation: bool,
+    table_z_m: float = 0.0,
+    min_points: int = 30,
+    prompt: str = "",
+) -> ObjectAnchor:
+    """A resting object's centroid anchor from its mask alone, its height known: the mask's pixels
+    carried along their rays onto the plane through the middle of that height
+    (:func:`plane_footprint`); its footprint gives x, y, the yaw and the size across, the height
+    the rest.
+
+    Raises:
+        ObjectLostError: when fewer than ``min_points`` of the mask's rays meet the plane.
+    """
+    plane_z_m = table_z_m + 0.5 * height_m
+    footprint = plane_footprint(mask, observation, plane_z_m)
+    footprint = footprint[np.isfinite(footprint).all(axis=1)]  # (N, 3)
+    if len(footprint) < min_points:
+        raise _too_few(prompt, len(footprint), min_points)
+    position_m = centroid_anchor(footprint)  # z: the plane's
+    yaw_rad, front_decided = None, True
+    if orientation and footprint_elongation(footprint, None) >= MIN_ELONGATION:
+        yaw_rad, front_decided = yaw_estimate_from_points(footprint)
+    extent = extent_m(footprint)
+    extent[2] = height_m
+    return ObjectAnchor(position_m, yaw_rad, extent, len(footprint), front_decided, from_mask=True)
+
+
+def resting_anchor(
+    seen: ObjectAnchor,
+    mask: Mask,
+    observation: CameraObservation,
+    height_m: float,
+    orientation: bool,
+    table_z_m: float = 0.0,
+    prompt: str = "",
+) -> ObjectAnchor:
+    """A resting object's stereo anchor ``seen``, or its :func:`resting_plane_anchor` where the two
+    lie more than :data:`STEREO_PLANE_GAP_M` apart in x-y.
+
+    Stereo depth is only the object's where both cameras see it. On P2 the right arm in its
+    ready posture stands between the head camera's right lens and the right half of the table:
+    a lying mug there showed ~30 pixels in the right image against ~2 260 in the left, SGBM
+    gave much of its mask the arm's depth and its centroid came out 55-63 mm towards the camera
+    (upright, seeds 0 and 2), while its mask on the plane of its height's middle put it within
+    6 mm. Where both cameras see the object the two agree within 10-18 mm (P1's bottles, mugs,
+    pump and cups, where the plane's estimate is the worse: a tall object's top carries beyond
+    the plane), so the stereo anchor is kept.
+    """
+    try:
+        plane = resting_plane_anchor(mask, observation, height_m, orientation, table_z_m, prompt=prompt)
+    except ObjectLostError:
+        return seen
+    gap_m = float(np.linalg.norm(plane.position_m[:2] - seen.position_m[:2]))
+    return plane if gap_m > STEREO_PLANE_GAP_M else seen

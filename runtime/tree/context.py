@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,6 +18,9 @@ from vlbc.runtime.perception.anchors import (
     compute_anchor,
     footprint_mode,
     object_point_sets,
+    resting_anchor,
+    resting_plane_anchor,
+    rests_on_table,
 )
 from vlbc.runtime.perception.demo_view import demo_observation
 from vlbc.runtime.perception.observation import CameraObservation
@@ -187,6 +190,24 @@ class RuntimeContext:
             ObjectLostError: when the object is not seen.
         """
         mask, obs, obj = self._ground(object_name)
+        return self._anchor(mask, obs, obj, corner)
+
+    def perceive_for(self, skill: SkillIR) -> ObjectAnchor:
+        """:meth:`perceive` a skill's object (its corner, where it names one); where the object
+        should rest on the table (:func:`resting_height_m`), its stereo anchor is checked against
+        its mask on a plane (:func:`~vlbc.runtime.perception.anchors.resting_anchor`).
+
+        Raises:
+            ObjectLostError: when the object is not seen.
+        """
+        mask, obs, obj = self._ground(skill.object)
+        seen = self._anchor(mask, obs, obj, skill.corner)
+        height_m = resting_height_m(self.tree, self.demo_anchors, skill)
+        if height_m is None or obs.stereo_errors is None or obj.anchor != "centroid":
+            return seen
+        return resting_anchor(seen, mask, obs, height_m, obj.orientation, prompt=obj.prompt)
+
+    def _anchor(self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None) -> ObjectAnchor:
         return compute_anchor(
             mask,
             obs,
@@ -227,10 +248,29 @@ class RuntimeContext:
         return np.tile(self.description.accel_limits_rad_s2, len(arms)) * self.options.speed_scale
 
 
-def object_and_corner(skill: SkillIR) -> tuple[str, ...]:
-    """The arguments of :meth:`~vlbc.runtime.tree.context.RuntimeContext.perceive` for a skill:
-    its object, and its corner when it names one."""
-    return (skill.object,) if skill.corner is None else (skill.object, skill.corner)
+def times_held_before(tree: TreeIR, skill: SkillIR) -> int:
+    """How many skills before ``skill`` held its object (or the object it is part of) in a gripper.
+
+    A gripper may turn what it holds (a lying bottle set upright), so the object's size along
+    the world axes is measured anew once it was held.
+    """
+    obj = tree.object(skill.object)
+    holders = {obj.name, obj.part_of} - {None}
+    index = [s.name for s in tree.skills].index(skill.name)
+    return sum(1 for s in tree.skills[:index] if holders & set(s.bound_objects.values()))
+
+
+def resting_height_m(tree: TreeIR, demo_anchors: Mapping[str, ObjectAnchor], skill: SkillIR) -> float | None:
+    """The height of a skill's object where it should rest on the table: its demo anchor's, for
+    an object no gripper has held yet in the episode, not a part of another, whose demo anchor at
+    the skill's start rests on the table; None for any other."""
+    obj = tree.object(skill.object)
+    demo = demo_anchors.get(skill.name)
+    if demo is None or obj.part_of is not None or skill.corner is not None:
+        return None
+    if times_held_before(tree, skill) or not rests_on_table(demo):
+        return None
+    return float(demo.extent_m[2])
 
 
 def skill_pose(skill: SkillIR, arm: str, index: int) -> Array:
@@ -276,6 +316,7 @@ def demo_anchors(
     f0 = demo.frame0
     obs = observation if observation is not None else demo_observation(f0, None)
     modes = footprint_from or {}
+    anchors: dict[str, ObjectAnchor] = {}
     first = {
         o.name: compute_anchor(
             f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
@@ -284,7 +325,6 @@ def demo_anchors(
         if o.anchor != "corner"
     }
     moved = {o.name: np.eye(4) for o in tree.objects}  # (4, 4) demo motion of each object so far
-    anchors = {}
     for skill in tree.skills:
         if skill.corner is not None:  # a deformable object's corner: as first seen (it does not move rigidly)
             obj = tree.object(skill.object)
@@ -299,7 +339,22 @@ def demo_anchors(
                 T_delta = skill_pose(skill, arm, -1) @ invert_transform(skill_pose(skill, arm, 0))
                 for name in (held, *(o.name for o in tree.objects if o.part_of == held and o.name != held)):
                     moved[name] = T_delta @ moved[name]
-    return anchors
+    return {s.name: with_mask_view(tree, anchors, s, demo, obs) for s in tree.skills}
+
+
+def with_mask_view(
+    tree: TreeIR, anchors: Mapping[str, ObjectAnchor], skill: SkillIR, demo: Demo, obs: CameraObservation
+) -> ObjectAnchor:
+    """A skill's demo anchor, with its view from the mask alone where the run may make one (see
+    :meth:`RuntimeContext.perceive_for`): an object resting on the table, seen by stereo."""
+    anchor = anchors[skill.name]
+    obj = tree.object(skill.object)
+    height_m = resting_height_m(tree, anchors, skill)
+    if height_m is None or obs.stereo_errors is None or obj.anchor != "centroid":
+        return anchor
+    mask = demo.frame0.masks[obj.name]
+    view = resting_plane_anchor(mask, obs, height_m, obj.orientation, prompt=obj.prompt)
+    return replace(anchor, mask_view=view)
 
 
 def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:
@@ -311,4 +366,5 @@ def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:
     if anchor.yaw_rad is not None and keeps_up:
         yaw = wrap_angle_rad(anchor.yaw_rad + float(np.arctan2(R[1, 0], R[0, 0])))
     extent = np.abs(R) @ anchor.extent_m  # (3,) the box around the turned extents
-    return ObjectAnchor(position, yaw, extent, anchor.n_points, anchor.front_decided)
+    view = None if anchor.mask_view is None else carry_anchor(anchor.mask_view, T_motion)
+    return ObjectAnchor(position, yaw, extent, anchor.n_points, anchor.front_decided, anchor.from_mask, view)

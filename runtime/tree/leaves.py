@@ -20,9 +20,9 @@ from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
 from vlbc.runtime.motion.kinematics import approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
-from vlbc.runtime.perception.anchors import ObjectAnchor
+from vlbc.runtime.perception.anchors import ObjectAnchor, rests_on_table
 from vlbc.runtime.perception.errors import ObjectLostError
-from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, object_and_corner, skill_pose
+from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, skill_pose, times_held_before
 
 TRACKING_TOL_RAD = 0.02
 SETTLE_TIMEOUT_S = 1.0
@@ -30,7 +30,7 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
-CORNER_HIDDEN_M = 0.12  # a hand this close to a towel's corner (horizontally) hides it
+CORNER_HIDDEN_M = 0.12  # a hand this close to a towel's corner (horizontally) hides it, or a resting object
 EMPTY_GRASP_FRACTION = 0.4  # of the demo's opening, when that is thin: a pinched towel (4-5 mm)
 EDGE_GRASP_FRACTION = 0.8  # of the demo's opening, on the demo's object: the pads met a chord off its middle
 EDGE_GRASP_FRACTION_OTHER = 0.5  # on an object that looks different (a novel instance, another side)
@@ -38,7 +38,6 @@ EDGE_GRASP_MARGIN_M = 0.015  # ... and at least this much narrower than the demo
 EDGE_GRASP_MIN_WIDTH_M = 0.04  # grasps the demo's fingers held narrower are not judged (a pen, a handle)
 SAME_SIZE_TOL = 0.12  # extents within this share of the demo's: the object looks like the demo's
 TABLE_Z_M = 0.0
-RESTING_TOL_M = 1e-6  # a resting object's robust bottom is the table height itself (see anchors.height_range)
 OCCLUDED_TALLER_FRACTION = 0.15  # a resting object seen this much taller than at first: something is over it
 OCCLUDED_SEEN_FRACTION = 0.8  # ... or seen with fewer than this share of its last clear view's points
 OCCLUDED_FOOTPRINT_MARGIN_M = 0.015  # ... while its centroid lies within the clear view's footprint (+ this)
@@ -88,18 +87,6 @@ class SkillLeaf(py_trees.behaviour.Behaviour):
         raise NotImplementedError
 
 
-def _times_held_before(tree: TreeIR, skill: SkillIR) -> int:
-    """How many skills before ``skill`` held its object (or the object it is part of) in a gripper.
-
-    A gripper may turn what it holds (a lying bottle set upright), so the object's size along
-    the world axes is measured anew once it was held.
-    """
-    obj = tree.object(skill.object)
-    holders = {obj.name, obj.part_of} - {None}
-    index = [s.name for s in tree.skills].index(skill.name)
-    return sum(1 for s in tree.skills[:index] if holders & set(s.bound_objects.values()))
-
-
 def forget_clear_views(object_name: str) -> None:
     """Forget an object's clear views and first size (every hold count's), so that its next
     grounding is taken as seen.
@@ -142,12 +129,6 @@ def bottom_hidden(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
     return same_top and as_wide and within_footprint(seen, clear)
 
 
-def _rests_on_table(anchor: ObjectAnchor) -> bool:
-    """Whether a centroid anchor's object was seen resting on the table (its bottom at the table)."""
-    z_bottom_m = float(anchor.position_m[2] - 0.5 * anchor.extent_m[2])
-    return abs(z_bottom_m - TABLE_Z_M) <= RESTING_TOL_M and anchor.position_m[2] > TABLE_Z_M + RESTING_TOL_M
-
-
 def object_part(skill: SkillIR) -> str:
     """The blackboard name of what a skill's object anchor is: the object, or its corner
     (``towel/near_right``) for an object anchored at its corners."""
@@ -168,7 +149,7 @@ class Ground(SkillLeaf):
 
     def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
         super().__init__(name, ctx, skill)
-        held_before = _times_held_before(ctx.tree, skill)
+        held_before = times_held_before(ctx.tree, skill)
         part = object_part(skill)
         self._object_key = f"/objects/{part}/anchor"
         self._extent_key = f"/objects/{part}/extent/{held_before}"
@@ -192,22 +173,46 @@ class Ground(SkillLeaf):
             return self._ground()
         except ObjectLostError as exc:
             if self.ctx.io.time_s - self._t0 >= LOST_PATIENCE_S:
+                if self._hidden_by_hand():
+                    return self._keep_clear_view(f"not seen, {self._hidden_by_hand()}")
                 raise
             self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
             self.feedback_message = f"looking for {obj.name} again: {exc}"
             return Status.RUNNING
 
     def _ground(self) -> Status:
-        seen = self.ctx.perceive(*object_and_corner(self.skill))
+        seen = self.ctx.perceive_for(self.skill)
         occluded = self._occlusion(seen)
         if occluded:
             anchor: ObjectAnchor = self.bb.get(self._clear_key)
             self.feedback_message = f"{self.skill.object}: {occluded}; its last clear view kept"
         else:
             anchor = self._first_size(seen)
-            if _rests_on_table(seen) or self.skill.corner is not None:
+            if rests_on_table(seen) or self.skill.corner is not None:
                 self.bb.set(self._clear_key, anchor)
             self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
+        self.bb.anchor = anchor
+        self.bb.set(self._object_key, anchor)
+        return Status.SUCCESS
+
+    def _hidden_by_hand(self) -> str:
+        """Which of the skill's hands stands over the object's last clear view (empty: none, or no
+        clear view): its own joint state says it hides the object (P2's right hand over a lying
+        mug at the grasp left nothing of it in the head camera's image, upright seeds 2, 5, 7)."""
+        if not self.bb.exists(self._clear_key):
+            return ""
+        clear: ObjectAnchor = self.bb.get(self._clear_key)
+        for arm in self.skill.arms:
+            p_tcp = self.ctx.kinematics[arm].fk(self.ctx.io.arm_q(arm))[:3, 3]
+            near_m = float(np.linalg.norm(p_tcp[:2] - clear.position_m[:2]))
+            if near_m < CORNER_HIDDEN_M:
+                return f"the {arm} hand {near_m * 100:.0f} cm from it"
+        return ""
+
+    def _keep_clear_view(self, why: str) -> Status:
+        """Take the object's last clear view as this skill's anchor."""
+        anchor: ObjectAnchor = self.bb.get(self._clear_key)
+        self.feedback_message = f"{self.skill.object}: {why}; its last clear view kept"
         self.bb.anchor = anchor
         self.bb.set(self._object_key, anchor)
         return Status.SUCCESS
@@ -240,7 +245,7 @@ class Ground(SkillLeaf):
         if not self.bb.exists(self._clear_key):
             return ""
         clear: ObjectAnchor = self.bb.get(self._clear_key)
-        if not _rests_on_table(seen):
+        if not rests_on_table(seen):
             if not bottom_hidden(seen, clear):
                 return ""
             bottom_mm = 1000 * (seen.position_m[2] - 0.5 * seen.extent_m[2])
@@ -248,7 +253,9 @@ class Ground(SkillLeaf):
         taller = seen.extent_m[2] / clear.extent_m[2] - 1.0
         if taller > OCCLUDED_TALLER_FRACTION:
             return f"seen {100 * taller:.0f} % taller than at first (something is over it)"
-        if seen.n_points < OCCLUDED_SEEN_FRACTION * clear.n_points and within_footprint(seen, clear):
+        if seen.n_points < clear.seen_fraction(OCCLUDED_SEEN_FRACTION) * clear.n_points and within_footprint(
+            seen, clear
+        ):
             return f"{seen.n_points} of its {clear.n_points} points seen"
         return ""
 
@@ -279,14 +286,14 @@ class Ground(SkillLeaf):
         scaled the dip's heights by 1.36. Its centroid stays at the middle of that height
         (contact-point anchors, which lie on the table plane, are left as seen). Once a
         gripper held the object (and may have turned it), its next resting sighting sets its
-        size anew (see :func:`_times_held_before`).
+        size anew (see :func:`~vlbc.runtime.tree.context.times_held_before`).
         An object seen off the table (held by the other arm, as reorient+unscrew's cap on the
         presented bottle) is measured afresh each time: keeping the cap's size from the
         approach's view made 6 of 6 of its episodes fail (seeds 0-2).
         The demo's anchors keep the demo's first-frame size likewise (see
         :func:`~vlbc.runtime.tree.context.demo_anchors`).
         """
-        if not _rests_on_table(anchor):
+        if not rests_on_table(anchor):
             return anchor
         if not self.bb.exists(self._extent_key):
             self.bb.set(self._extent_key, anchor.extent_m)
@@ -316,7 +323,7 @@ class Adapt(SkillLeaf):
         if self.skill.holds_object:
             change: StateChange = self.bb.get(self._object_key)
             return change
-        demo = self.ctx.demo_anchors[self.skill.name]
+        demo = self.ctx.demo_anchors[self.skill.name].like(self.bb.anchor)
         aware = self.ctx.options.state_aware
         tol = self.ctx.tree.settings.geometry_m if aware else np.inf
         change = state_change(demo, self.bb.anchor, tol, use_yaw=aware)

@@ -25,7 +25,7 @@ from py_trees.common import Access, Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
-from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, object_and_corner, xyz
+from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
 
 log = logging.getLogger(__name__)
 
@@ -128,7 +128,7 @@ class ReObserve(py_trees.decorators.Decorator):
             self.feedback_message = f"re-observation skipped: {exc}"
             return Status.RUNNING
         self.bb.observed_anchor = observed
-        if observed.n_points < MIN_SEEN_FRACTION * planned.n_points:
+        if observed.n_points < planned.seen_fraction(MIN_SEEN_FRACTION) * planned.n_points:
             seen = f"{observed.n_points} of the plan's {planned.n_points} points"
             self.feedback_message = f"re-observation skipped: {self.skill.object} mostly hidden ({seen})"
             return Status.RUNNING
@@ -211,7 +211,7 @@ class ReObserve(py_trees.decorators.Decorator):
         return True
 
     def _observe(self) -> ObjectAnchor:
-        return self.ctx.perceive(*object_and_corner(self.skill))
+        return self.ctx.perceive_for(self.skill)
 
     def _repair(self, planned: ObjectAnchor, observed: ObjectAnchor, deviation: float) -> None:
         repair = Repair(

@@ -14,6 +14,7 @@ import pytest
 from numpy.typing import NDArray
 
 from vlbc.runtime.perception.anchors import (
+    MASK_ANCHOR_SEEN_FRACTION,
     birdseye_mask,
     centroid_anchor,
     compute_anchor,
@@ -24,6 +25,8 @@ from vlbc.runtime.perception.anchors import (
     object_points,
     orientation_from_mask,
     rectangle_corners,
+    resting_anchor,
+    resting_plane_anchor,
     yaw_from_points,
 )
 from vlbc.runtime.perception.errors import ObjectLostError
@@ -676,3 +679,54 @@ def test_a_lying_pens_axis_and_tip_survive_stereo_depth_noise() -> None:
 def test_a_tall_object_under_stereo_depth_keeps_its_depth_footprint() -> None:
     obs, ids = render({1: mug((0.0, 0.0), 0.0)})
     assert not object_point_sets(ids == 1, _noisy_stereo(obs, 0.002)).on_plane
+
+
+# --------------------------------------------------------------------------- an occluded lens
+
+
+def _lying_bottle() -> list[Box | Cylinder]:
+    """A lying bottle-sized box (20 x 8 x 8 cm) turned 30 deg, resting on the table."""
+    return [Box((0.05, 0.02, 0.04), (0.10, 0.04, 0.04), yaw_rad=np.radians(30.0))]
+
+
+def _occluded_in_the_other_lens(obs: CameraObservation, mask: NDArray[np.bool_]) -> CameraObservation:
+    """Stereo depth where the other lens saw an arm in front of the object: its mask's far half
+    takes the arm's depth, 0.35 m nearer the camera."""
+    depth = obs.depth_m.copy()
+    rows = np.nonzero(mask.any(axis=1))[0]
+    far_half = mask & (np.arange(H)[:, None] < np.median(rows))
+    depth[far_half] -= 0.35
+    return CameraObservation(depth, obs.K, obs.T_world_cam, 0.0, stereo_errors=StereoDepthErrors())
+
+
+def test_a_resting_objects_mask_on_the_plane_of_its_mid_height_finds_its_centre_and_axis() -> None:
+    obs, ids = render({1: _lying_bottle()})
+    anchor = resting_plane_anchor(ids == 1, obs, 0.08, True)
+    assert anchor.from_mask and anchor.extent_m[2] == 0.08 and anchor.position_m[2] == pytest.approx(0.04)
+    assert np.linalg.norm(anchor.position_m[:2] - [0.05, 0.02]) < 0.006
+    assert min(abs(angle_diff_deg(np.degrees(anchor.yaw_rad), a)) for a in (30.0, -150.0)) < 6.0
+
+
+def test_a_resting_objects_stereo_anchor_through_an_occluder_gives_way_to_its_mask_on_a_plane() -> None:
+    obs, ids = render({1: _lying_bottle()})
+    occluded = _occluded_in_the_other_lens(obs, ids == 1)
+    stereo = compute_anchor(ids == 1, occluded, "centroid", True)
+    assert np.linalg.norm(stereo.position_m[:2] - [0.05, 0.02]) > 0.03  # the arm's depth pulls it off
+    chosen = resting_anchor(stereo, ids == 1, occluded, 0.08, True)
+    assert chosen.from_mask and np.linalg.norm(chosen.position_m[:2] - [0.05, 0.02]) < 0.006
+
+
+def test_a_resting_objects_stereo_anchor_is_kept_where_both_lenses_see_it() -> None:
+    obs, ids = render({1: _lying_bottle()})
+    stereo_obs = _noisy_stereo(obs, 0.002)
+    stereo = compute_anchor(ids == 1, stereo_obs, "centroid", True)
+    assert resting_anchor(stereo, ids == 1, stereo_obs, 0.08, True) is stereo
+
+
+def test_an_anchor_from_the_mask_alone_asks_later_views_to_show_nearly_all_of_it() -> None:
+    obs, ids = render({1: _lying_bottle()})
+    from_mask = resting_plane_anchor(ids == 1, obs, 0.08, False)
+    stereo = compute_anchor(ids == 1, obs, "centroid", False)
+    assert from_mask.seen_fraction(0.6) == MASK_ANCHOR_SEEN_FRACTION and stereo.seen_fraction(0.6) == 0.6
+    demo = replace(stereo, mask_view=from_mask)
+    assert demo.like(from_mask) is from_mask and demo.like(stereo) is demo

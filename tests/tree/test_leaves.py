@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 import py_trees
@@ -12,6 +13,7 @@ from py_trees.common import Status
 from vlbc.compiler.geometry import make_transform
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.tree import leaves
 from vlbc.runtime.tree.context import RuntimeContext, skill_pose
@@ -50,7 +52,7 @@ def test_ground_keeps_the_objects_first_seen_size_and_resting_height(
 
 
 def _seen_as(ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch, anchor: ObjectAnchor) -> None:
-    monkeypatch.setattr(ctx, "perceive", lambda name: anchor)
+    monkeypatch.setattr(ctx, "perceive_for", lambda skill: anchor)
 
 
 @pytest.mark.parametrize(
@@ -210,6 +212,31 @@ def test_an_object_the_grounder_cannot_find_is_a_perception_failure_after_lookin
     assert status == Status.FAILURE
     assert ground.feedback_message.startswith("perception: object 'the teapot' lost")
     assert sim.time_s - t0_s == pytest.approx(leaves.LOST_PATIENCE_S, abs=0.25)
+
+
+def test_an_object_hidden_by_the_skills_own_hand_keeps_its_last_clear_view(
+    ctx: RuntimeContext, sim: Simulation, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    skill = ctx.tree.skill("approach_bottle")
+    first = leaves.Ground("ground bottle", ctx, skill)
+    assert _tick(first) == Status.SUCCESS
+    clear = first.bb.anchor
+    arm = skill.arms[0]
+    p_tcp = ctx.kinematics[arm].fk(ctx.io.arm_q(arm))[:3, 3]
+    hand_over = replace(clear, position_m=np.array([p_tcp[0] + 0.05, p_tcp[1], clear.position_m[2]]))
+    first.bb.set("/objects/bottle/clear_view/0", hand_over)  # as if the bottle stood 5 cm from the hand
+
+    def unseen(skill: object) -> ObjectAnchor:
+        raise ObjectLostError("the bottle", "the object is not visible from the camera")
+
+    monkeypatch.setattr(ctx, "perceive_for", unseen)
+    later = leaves.Ground("ground bottle under the hand", ctx, skill)
+    status = _tick(later)
+    while status == Status.RUNNING:
+        sim.step(0.02)
+        status = _tick(later)
+    assert status == Status.SUCCESS and np.array_equal(later.bb.anchor.position_m, hand_over.position_m)
+    assert f"the {arm} hand 5 cm from it" in later.feedback_message
 
 
 def test_closing_on_nothing_is_a_grasp_failure(ctx: RuntimeContext, sim: Simulation) -> None:

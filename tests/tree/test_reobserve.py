@@ -54,7 +54,7 @@ def test_a_re_observation_that_sees_too_little_of_the_object_is_not_trusted(
     moved = ObjectAnchor(seen.position_m + np.array([0.0, 0.05, 0.0]), None, seen.extent_m, seen.n_points)
     hidden = dataclasses.replace(moved, n_points=int(0.4 * seen.n_points))  # an arm in front of it
     views = iter([seen, hidden, moved])
-    monkeypatch.setattr(ctx, "perceive", lambda name: next(views))
+    monkeypatch.setattr(ctx, "perceive_for", lambda skill: next(views))
     node_id, node = next(
         (i, n)
         for i, n in node_ids(ctx.tree.root).items()
