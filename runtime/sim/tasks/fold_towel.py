@@ -56,7 +56,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull
 
@@ -69,7 +68,7 @@ from vlbc.runtime.sim.tasks import demo_steps as steps
 from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
 from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
-from vlbc.runtime.sim.tasks.predicates import ARM_PREFIXES
+from vlbc.runtime.sim.tasks.predicates import flex_touching_arms
 
 MAX_CORNER_GAP_M = 0.03
 FOOTPRINT_RANGE = (0.40, 0.65)
@@ -167,24 +166,6 @@ def judge_fold(state: FoldState, shape: TowelShape) -> Outcome:
 def footprint_ratio(vertices_m: Array, shape: TowelShape) -> float:
     """The area of the vertices' convex hull seen from above over the flat towel's area."""
     return float(ConvexHull(vertices_m[:, :2]).volume / shape.area_m2)
-
-
-def flex_touching_arms(sim: Simulation, flex_name: str) -> tuple[str, ...]:
-    """Which arms have a geom in contact with the flex (the simulator's contacts: privileged)."""
-    model, data = sim.model, sim.data
-    flex = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, flex_name)
-    arms: set[str] = set()
-    for i in range(data.ncon):
-        contact = data.contact[i]
-        if flex not in (int(contact.flex[0]), int(contact.flex[1])):
-            continue
-        for geom in (int(contact.geom[0]), int(contact.geom[1])):
-            if geom < 0:
-                continue
-            root = model.body_rootid[model.geom_bodyid[geom]]
-            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, root) or ""
-            arms.update(p.rstrip("/") for p in ARM_PREFIXES if name.startswith(p))
-    return tuple(sorted(arms))
 
 
 # --------------------------------------------------------------------------- the teacher

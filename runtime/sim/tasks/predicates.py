@@ -58,3 +58,21 @@ def resting_flat(T_world_object: Array, max_height_m: float, max_tilt_deg: float
     """
     tilt_deg = float(np.degrees(tilt_rad(T_world_object)))
     return float(T_world_object[2, 3]) <= max_height_m and tilt_deg <= max_tilt_deg
+
+
+def flex_touching_arms(sim: Simulation, flex_name: str) -> tuple[str, ...]:
+    """Which arms have a geom in contact with the flex (the simulator's contacts: privileged)."""
+    model, data = sim.model, sim.data
+    flex = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, flex_name)
+    arms: set[str] = set()
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        if flex not in (int(contact.flex[0]), int(contact.flex[1])):
+            continue
+        for geom in (int(contact.geom[0]), int(contact.geom[1])):
+            if geom < 0:
+                continue
+            root = model.body_rootid[model.geom_bodyid[geom]]
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, root) or ""
+            arms.update(p.rstrip("/") for p in ARM_PREFIXES if name.startswith(p))
+    return tuple(sorted(arms))

@@ -1,0 +1,233 @@
+"""Coil the cable (VLBiMan++ deformables, platform P2): lay a cable in a coil with both arms.
+
+DOCSTRING-PENDING
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from vlbc.compiler.geometry import Array, make_transform
+from vlbc.runtime.sim.physics import Simulation
+from vlbc.runtime.sim.props import cables
+from vlbc.runtime.sim.props.cables import CABLES, CableShape
+from vlbc.runtime.sim.scene import SceneElement, SceneSpec
+from vlbc.runtime.sim.tasks import demo_steps as steps
+from vlbc.runtime.sim.tasks.base import ObjectPlacement, Outcome, Placement
+from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclaration
+from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
+from vlbc.runtime.sim.tasks.predicates import flex_touching_arms
+
+MIN_TURNING_DEG = 300.0
+MAX_COIL_RADIUS_M = 0.12
+MAX_HEIGHT_M = 0.03
+SETTLE_S = 1.0
+TIME_LIMIT_S = 60.0
+DEMO_XY_M = (0.0, 0.0)
+DEMO_YAW_RAD = float(-np.pi / 2)  # quantile 0 on the robot's left (+y), quantile 1 on its right
+TRIAL_CENTRE_XY_M = DEMO_XY_M
+
+GRASP_TILT_RAD = float(np.deg2rad(30.0))
+PAD_CLEARANCE_M = 0.001
+LEAN_XY = {"left": (1.0, -1.0), "right": (1.0, 1.0)}  # forward and inwards, as a towel's pinches
+GRASP_QUANTILE = {"left": 0.04, "right": 0.96}  # each arm pinches its end, this far along the cable
+COIL_RADIUS_M = 0.055
+ARC_DEG = (50.0, 90.0, 130.0, 165.0)  # each arm's waypoints on its half of the coil, from the middle
+HANG_FRACTION = 0.8  # each waypoint's height: this fraction of the cable still to lay
+RETREAT_UP_M = 0.08
+
+
+# --------------------------------------------------------------------------- the start states
+
+
+def start_state(xy_m: tuple[float, float], yaw_rad: float) -> cables.Bend | None:
+    """A trial's starting bend, drawn from its own placement (None: the demo's straight cable)."""
+    if (xy_m, yaw_rad) == (DEMO_XY_M, DEMO_YAW_RAD):
+        return None
+    key = [round(abs(v) * 1e6) for v in (*xy_m, yaw_rad)]
+    rng = np.random.default_rng(key)
+    return cables.Bend(
+        curvature_rad_m=float(rng.uniform(-2.0, 2.0)),
+        wave_rad=float(rng.uniform(-0.35, 0.35)),
+    )
+
+
+def cable_with_start(name: str, xy_m: tuple[float, float], yaw_rad: float, shape: CableShape) -> SceneElement:
+    """The cable at its placement, with the trial's start state (:func:`start_state`)."""
+    return cables.cable(name, xy_m, yaw_rad, shape, start_state(xy_m, yaw_rad))
+
+
+CABLE = Prop(
+    "cable",
+    cable_with_start,
+    CABLES,
+    ("cable", "rope", "wire"),
+    ObjectPlacement(DEMO_XY_M, DEMO_YAW_RAD),
+    start=ObjectPlacement(TRIAL_CENTRE_XY_M, DEMO_YAW_RAD),
+    approached_by="right",
+)
+
+
+# --------------------------------------------------------------------------- the success predicate
+
+
+@dataclass(frozen=True)
+class CoilState:
+    """What the evaluator reads of the cable at the end: its vertices (n, 3) in order, the touching arms."""
+
+    vertices_m: Array
+    touching: tuple[str, ...]
+
+
+def total_turning_deg(vertices_m: Array) -> float:
+    """The signed total turning (deg) of the cable's tangent seen from above: the sum of the
+    angles between its successive edges (a straight cable 0, a U 180, one loop 360)."""
+    edges = np.diff(vertices_m[:, :2], axis=0)
+    angles = np.arctan2(edges[:, 1], edges[:, 0])
+    turns = (np.diff(angles) + np.pi) % (2.0 * np.pi) - np.pi
+    return float(np.degrees(turns.sum()))
+
+
+def judge_coil(state: CoilState, shape: CableShape) -> Outcome:
+    """The success predicate (see the module's docstring) on the cable's final vertices."""
+    v = state.vertices_m
+    turning = abs(total_turning_deg(v))
+    centre = v[:, :2].mean(axis=0)
+    radius = float(np.max(np.linalg.norm(v[:, :2] - centre, axis=1)))
+    height = float(np.max(v[:, 2]))
+    released = "released" if not state.touching else f"touched by the {' and '.join(state.touching)} arm"
+    checks = {
+        f"turns {turning:.0f} deg (min {MIN_TURNING_DEG:.0f})": turning >= MIN_TURNING_DEG,
+        f"within {radius * 100:.1f} cm of its centre (max {MAX_COIL_RADIUS_M * 100:.0f})": radius
+        <= MAX_COIL_RADIUS_M,
+        f"highest vertex {height * 100:.1f} cm (max {MAX_HEIGHT_M * 100:.0f})": height <= MAX_HEIGHT_M,
+        f"cable {released}": not state.touching,
+    }
+    ok = all(checks.values())
+    reason = "; ".join(checks) if ok else "; ".join(k for k, v in checks.items() if not v)
+    metrics = {"turning_deg": turning, "coil_radius_m": radius, "max_height_m": height}
+    return Outcome(ok, ("coiled: " if ok else "not coiled: ") + reason, metrics)
+
+
+# --------------------------------------------------------------------------- the teacher
+
+
+def pad_depth_m(R: Array, pad_half_m: Array, open_half_m: float) -> float:
+    """How far below the TCP the open pads' lowest corner lies for the tool orientation ``R``
+    (3, 3), each pad ``open_half_m`` off the TCP along the closing direction."""
+    hx, hy, hz = pad_half_m
+    corners = [np.array([sx * hx, sy * (open_half_m + hy), hz]) for sx in (-1, 1) for sy in (-1, 1)]
+    return float(-min((R @ c)[2] for c in corners))
+
+
+def point_at(vertices_m: Array, quantile: float) -> tuple[Array, Array]:
+    """The point (3,) at arc-length fraction ``quantile`` of a polyline (n, 3) and its unit tangent (2,)."""
+    seg = np.linalg.norm(np.diff(vertices_m, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    target = quantile * s[-1]
+    i = int(np.clip(np.searchsorted(s, target) - 1, 0, len(seg) - 1))
+    t = (target - s[i]) / seg[i]
+    point = (1 - t) * vertices_m[i] + t * vertices_m[i + 1]
+    tangent = vertices_m[i + 1, :2] - vertices_m[i, :2]
+    return point, tangent / np.linalg.norm(tangent)
+
+
+def pinch_pose(point_m: Array, arm: str, pad_half_m: Array) -> Array:
+    """A pinch (4, 4) of the cable at ``point_m`` by ``arm``: leaning :data:`GRASP_TILT_RAD`
+    forward and inwards (:data:`LEAN_XY`), the fingers closing horizontally across the lean
+    (the cable passes between the pads at a slant), the pads just above the table."""
+    R = steps.leaning_grasp_rotation(np.asarray(LEAN_XY[arm]), GRASP_TILT_RAD)
+    z = pad_depth_m(R, pad_half_m, 0.0) + PAD_CLEARANCE_M
+    return make_transform(np.array([point_m[0], point_m[1], z]), R)
+
+
+def coil_waypoints(
+    middle_m: Array, tangent_xy: Array, arm: str, to_lay_m: float, z0_m: float, R: Array
+) -> list[Array]:
+    """One arm's carry (4, 4) poses: around its half of a circle of :data:`COIL_RADIUS_M` through
+    the cable's middle ``middle_m``, tangent to it there, on the far side (+x) of it; each
+    waypoint :data:`HANG_FRACTION` of the cable still to lay above the table (of ``to_lay_m``
+    from the middle to the pinch), so that the hanging cable touches down on the circle."""
+    normal = np.array([-tangent_xy[1], tangent_xy[0]])
+    if normal[0] < 0:
+        normal = -normal
+    centre = middle_m[:2] + COIL_RADIUS_M * normal
+    u0 = -normal  # from the centre to the middle
+    side = 1.0 if arm == "left" else -1.0
+    along = tangent_xy if float(np.dot(tangent_xy, [0.0, side])) > 0 else -tangent_xy  # towards the arm's end
+    sense = 1.0 if (u0[0] * along[1] - u0[1] * along[0]) > 0 else -1.0
+    poses = []
+    for deg in ARC_DEG:
+        phi = sense * np.deg2rad(deg)
+        c, s = np.cos(phi), np.sin(phi)
+        u = np.array([c * u0[0] - s * u0[1], s * u0[0] + c * u0[1]])
+        hang = HANG_FRACTION * max(to_lay_m - COIL_RADIUS_M * np.deg2rad(deg), 0.0)
+        poses.append(make_transform(np.array([*(centre + COIL_RADIUS_M * u), z0_m + hang]), R))
+    return poses
+
+
+def coil_demo_script(vertices_m: Array, pad_half_m: Array) -> list[DemoStep]:
+    """The teacher's steps for the cable at ``vertices_m`` (n, 3), quantile 0 first: both arms
+    pinch their ends, lift them and lay the cable around a circle from its middle outwards,
+    each its half, the left arm first; they let go and back off."""
+    middle, tangent = point_at(vertices_m, 0.5)
+    length = float(np.sum(np.linalg.norm(np.diff(vertices_m, axis=0), axis=1)))
+    grasp, carry = {}, {}
+    for arm, q in GRASP_QUANTILE.items():
+        p, _ = point_at(vertices_m, q)
+        grasp[arm] = pinch_pose(p, arm, pad_half_m)
+        R = grasp[arm][:3, :3]
+        carry[arm] = coil_waypoints(middle, tangent, arm, abs(q - 0.5) * length, grasp[arm][2, 3], R)
+    pregrasp = {arm: steps.backed_off(T[:3, 3], T[:3, :3], 0.08) for arm, T in grasp.items()}
+    script: list[DemoStep] = [*steps.approach_and_grasp(pregrasp, grasp, 2.2, 1.4)]
+    for i in range(len(ARC_DEG)):
+        script += [MoveTo({arm: c[i] for arm, c in carry.items()}, 1.2 if i == 0 else 0.8), Hold(0.3)]
+    script += [Grip({arm: False for arm in carry}, 0.8)]
+    retreat = {arm: steps.backed_off(c[-1][:3, 3], c[-1][:3, :3], RETREAT_UP_M) for arm, c in carry.items()}
+    script += steps.move_and_hold(retreat, 1.0, 1.0)
+    return script
+
+
+# --------------------------------------------------------------------------- the task
+
+
+def _teacher(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
+    """The teacher's script for the demo's cable, straight where the demo placement puts it."""
+    from vlbc.robots.description import load_robot
+
+    del poses
+    pad = np.asarray(load_robot("p2").gripper.pad.half_m, float)
+    at = CABLE.demo
+    vertices = cables.flat_vertices_m(at.xy_m, at.yaw_rad, CABLE.variants.demo, None)
+    return coil_demo_script(vertices, pad)
+
+
+class CoilCableTask(DeclaredTask):
+    """Lay the cable in a coil with both arms (see the module's docstring)."""
+
+    declaration = TaskDeclaration(
+        "coil_cable",
+        (CABLE,),
+        None,
+        _teacher,
+        time_limit_s=TIME_LIMIT_S,
+        settle_s=SETTLE_S,
+        jitter_m=0.04,
+        jitter_yaw_rad=float(np.deg2rad(15.0)),
+    )
+
+    def build_scene(self, placement: Placement) -> SceneSpec:
+        """The cable's scene, integrated with :data:`~vlbc.runtime.sim.props.cables.CABLE_INTEGRATOR`."""
+        return SceneSpec(bodies=(CABLE.element(placement),), integrator=cables.CABLE_INTEGRATOR)
+
+    def evaluate(self, sim: Simulation, placement: Placement) -> Outcome:
+        """:func:`judge_coil` on the cable's vertices and contacts (read as the evaluator)."""
+        with sim.privileged("evaluator"):
+            state = CoilState(sim.flex_vertices_m("cable"), flex_touching_arms(sim, "cable"))
+        return judge_coil(state, CABLE.shape(placement))
+
+
+TASK = CoilCableTask
