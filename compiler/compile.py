@@ -27,7 +27,16 @@ from vlbc.compiler.demo import Demo, load_demo
 from vlbc.compiler.errors import SourceLocation, SpecError
 from vlbc.compiler.spec import ARMS, SkillType
 from vlbc.compiler.spec_document import LoadedSpec
-from vlbc.compiler.tree_ir import EitherIR, NodeIR, ObjectIR, PoseSample, Settings, SkillIR, TreeIR
+from vlbc.compiler.tree_ir import (
+    EitherIR,
+    NodeIR,
+    ObjectIR,
+    PoseSample,
+    Settings,
+    SkillIR,
+    TreeIR,
+    quantile_part,
+)
 
 
 def compile_spec(loaded: LoadedSpec) -> TreeIR:
@@ -159,16 +168,19 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
     segments = decomposition.segments
     paces = {skill.name: skill.pace for skill in loaded.spec.skills}
     corners = {skill.name: skill.corner.value for skill in loaded.spec.skills if skill.corner is not None}
-    seen: dict[str, set[str]] = {}  # per arm, the corners measured since its last grasp
+    quantiles = {skill.name: skill.quantile for skill in loaded.spec.skills if skill.quantile is not None}
+    seen: dict[str, set[str]] = {}  # per arm, the corners (or quantile points) measured since its last grasp
     out = []
     for i, seg in enumerate(segments):
         sc = seg.skill_type is SkillType.STATE_CONDITIONED
         holds_nothing = all(seg.bound_objects.get(a) is None for a in seg.arms)
         corner = corners.get(seg.skill)
+        quantile = quantiles.get(seg.skill)
+        part = corner if quantile is None else quantile_part(quantile)  # as SkillIR.part
         held = seg.object in seg.bound_objects.values()
         holders = [a for a in seg.arms if seg.bound_objects.get(a) == seg.object]
-        if held and corner is not None:  # a towel held by one corner: another corner is seen anew, once
-            held = all(corner in seen.get(a, set()) for a in holders)
+        if held and part is not None:  # a towel held by one corner: another corner is seen anew, once
+            held = all(part in seen.get(a, set()) for a in holders)
         out.append(
             SkillIR(
                 name=seg.skill,
@@ -186,13 +198,14 @@ def _skills(loaded: LoadedSpec, demo: Demo, decomposition: Decomposition) -> lis
                 holds_object=held,
                 min_duration_s=seg.end_s - seg.start_s if paces.get(seg.skill) == "demonstrated" else 0.0,
                 corner=corner,
+                quantile=quantile,
             )
         )
         for a in holders:
-            seen.setdefault(a, set()).update({corner} if corner is not None else set())
+            seen.setdefault(a, set()).update({part} if part is not None else set())
         for a, event in seg.gripper_events.items():
             if event == "close":
-                seen[a] = {corner} if corner is not None else set()
+                seen[a] = {part} if part is not None else set()
     return out
 
 

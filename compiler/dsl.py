@@ -49,7 +49,7 @@ DSL_SUFFIX: Final = ".vlb"
 # --------------------------------------------------------------------------- grammar
 
 _KIND_WORDS: Final = ("rigid", "articulated", "deformable")
-_ANCHOR_WORDS: Final = ("centroid", "contact_point", "corner")
+_ANCHOR_WORDS: Final = ("centroid", "contact_point", "corner", "quantile")
 _ARM_WORDS: Final = ("left", "right", "both", "either")
 _TYPE_WORDS: Final = {"SI": "state_invariant", "SC": "state_conditioned"}
 _PACE_WORDS: Final = ("optimal", "demonstrated")
@@ -142,6 +142,7 @@ skill_prop: ({_words(_ARM_WORDS)})            -> arm
           | KW_SEGMENT NUMBER KW_TO NUMBER    -> segment_span
           | KW_PACE ({_words(_PACE_WORDS)})    -> pace
           | KW_CORNER word                    -> corner
+          | KW_QUANTILE NUMBER                -> quantile
           | KW_AS word                        -> rename
 
 REF.2: /{REF_PATTERN.pattern}/
@@ -455,7 +456,9 @@ class _Builder:
             return _Field("segment", "auto", first, tokens[1])
         if kind == "pace":
             return _Field("pace", str(tokens[1]), first, tokens[1])
-        key = {"rename": "name", "part_of": "part_of", "corner": "corner"}.get(kind, "object")
+        key = {"rename": "name", "part_of": "part_of", "corner": "corner", "quantile": "quantile"}.get(
+            kind, "object"
+        )
         return _Field(key, self.value(tokens[1]), first, tokens[1])
 
     def settings(self, kind: str, keyword: lark.Token, parts: Sequence[object]) -> None:
@@ -618,6 +621,8 @@ def _skill_line(entry: Mapping[str, Any]) -> str:
         parts.append(f"pace {entry['pace']}")
     if entry.get("corner") is not None:
         parts.append(f"corner {_bare_or_quoted(entry['corner'])}")
+    if entry.get("quantile") is not None:
+        parts.append(f"quantile {entry['quantile']}")
     return " ".join(parts)
 
 

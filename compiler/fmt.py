@@ -41,7 +41,7 @@ _TOP_LEVEL: Final = (
 )
 _ENTRY_FIELDS: Final = {
     "objects": ("use", "name", "prompt", "kind", "anchor", "orientation", "part_of"),
-    "skills": ("use", "name", "arm", "type", "object", "segment", "after", "pace", "corner"),
+    "skills": ("use", "name", "arm", "type", "object", "segment", "after", "pace", "corner", "quantile"),
 }
 _SETTING_FIELDS: Final = {
     "tolerances": ("reobserve_m", "geometry_m"),

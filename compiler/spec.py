@@ -49,6 +49,9 @@ class AnchorType(str, Enum):
     CONTACT_POINT = "contact_point"
     CORNER = "corner"
     """A rectangular deformable object's corner (Alg. 2); each skill names its corner."""
+    QUANTILE = "quantile"
+    """A linear deformable object's point at an arc-length fraction (Alg. 2); each skill names its
+    quantile."""
 
 
 class Corner(str, Enum):
@@ -205,6 +208,13 @@ class SkillSpec(_Model):
         description="for an object anchored at `corner` (a towel): the corner whose change adapts the skill"
         " (grasp this corner, put it on that one)",
     )
+    quantile: float | None = Field(
+        default=None,
+        ge=0.0,
+        le=1.0,
+        description="for an object anchored at `quantile` (a cable): the arc-length fraction, from the"
+        " end on the robot's left (0) to the other (1), whose point's change adapts the skill",
+    )
 
 
 class Tolerances(_Model):
@@ -293,8 +303,11 @@ class TaskSpec(_Model):
     def _check_corners(self) -> TaskSpec:
         # Located at the skill's ``corner`` (or ``object``), as the loader reports field errors.
         anchors = {o.name: o.anchor for o in self.objects}
-        for loc, message in corner_problems(self.skills, anchors):
-            error = PydanticCustomError("corner", "{message}", {"message": message})
+        found = (("corner", corner_problems), ("quantile", quantile_problems))
+        for kind, loc, message in (
+            (k, loc, m) for k, check in found for loc, m in check(self.skills, anchors)
+        ):
+            error = PydanticCustomError(kind, "{message}", {"message": message})
             raise ValidationError.from_exception_data(
                 "TaskSpec", [InitErrorDetails(type=error, loc=("skills", *loc), input=None)]
             )
@@ -339,6 +352,33 @@ def corner_problems(
                 (i, "corner"),
                 f"'{skill.name}' names corner {skill.corner.value} of {skill.object}, whose anchor is"
                 f" {anchor.value}; a corner only applies to an object declared `anchor: corner`",
+            )
+            return
+
+
+def quantile_problems(
+    skills: Sequence[SkillSpec], anchors: Mapping[str, AnchorType]
+) -> Iterator[tuple[tuple[str | int, ...], str]]:
+    """What is wrong with the skills' ``quantile``: (location, message) of the first problem.
+
+    A skill on an object anchored at ``quantile`` names its quantile (a fraction of the cable's
+    length, 0 to 1); a skill on any other object names none.
+    """
+    for i, skill in enumerate(skills):
+        anchor = anchors.get(skill.object)
+        if anchor is AnchorType.QUANTILE and skill.quantile is None:
+            yield (
+                (i, "object"),
+                f"'{skill.name}' acts on {skill.object}, which is anchored at quantile points along"
+                " it, but names no quantile; expected `quantile:` a number from 0.0 (the end on the"
+                " robot's left) to 1.0 (the other end)",
+            )
+            return
+        if anchor is not None and anchor is not AnchorType.QUANTILE and skill.quantile is not None:
+            yield (
+                (i, "quantile"),
+                f"'{skill.name}' names quantile {skill.quantile:g} of {skill.object}, whose anchor is"
+                f" {anchor.value}; a quantile only applies to an object declared `anchor: quantile`",
             )
             return
 

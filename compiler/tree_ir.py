@@ -136,6 +136,8 @@ class SkillIR(_Model):
         min_duration_s: the shortest its timed motion may last (the demo segment's duration for
             a skill declared ``pace: demonstrated``; 0: as fast as the limits allow).
         corner: the corner of its object (anchored at ``corner``) whose change adapts it.
+        quantile: the arc-length fraction of its object (anchored at ``quantile``, a cable)
+            whose point's change adapts it.
     """
 
     name: str
@@ -153,6 +155,20 @@ class SkillIR(_Model):
     holds_object: bool = False
     min_duration_s: float = 0.0
     corner: str | None = None
+    quantile: float | None = None
+
+    @property
+    def part(self) -> str | None:
+        """The part of its object whose anchor adapts it: its corner, or its quantile point
+        (``q0_5``: no dot, a blackboard key's separator); None: the object's own anchor."""
+        if self.corner is not None:
+            return self.corner
+        return None if self.quantile is None else quantile_part(self.quantile)
+
+
+def quantile_part(quantile: float) -> str:
+    """The name of a linear object's point at ``quantile`` (``q0_04``) among its parts."""
+    return f"q{quantile:g}".replace(".", "_")
 
 
 class EitherIR(_Model):

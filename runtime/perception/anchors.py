@@ -85,7 +85,7 @@ __all__ = [
     "yaw_from_points",
 ]
 
-ANCHOR_KINDS = ("centroid", "contact_point", "corner")
+ANCHOR_KINDS = ("centroid", "contact_point", "corner", "quantile")
 BELOW_TABLE_TOLERANCE_M = 0.005
 RESTING_BAND_M = 0.01  # an object seen this close to the table rests on it
 OUTLIER_GAP_M = 0.03  # an empty slab this wide separates outliers from the object (> point spacing)
@@ -401,9 +401,11 @@ def compute_anchor(
     prompt: str = "",
     footprint_from: str | None = None,
     corner: str | None = None,
+    quantile: float | None = None,
 ) -> ObjectAnchor:
     """Anchor of a rigid object from its mask in one depth frame (or of a rectangular deformable
-    one's ``corner``: see :func:`corner_anchor`).
+    one's ``corner``: see :func:`corner_anchor`; of a linear one's point at ``quantile``: see
+    :func:`quantile_anchor`).
 
     Args:
         mask: (H, W) bool object mask from the grounder.
@@ -416,6 +418,7 @@ def compute_anchor(
         prompt: object prompt, only used in error messages.
         footprint_from: how a stereo footprint is made (see :func:`object_point_sets`).
         corner: for ``anchor="corner"``: which corner (near_left, near_right, far_left, far_right).
+        quantile: for ``anchor="quantile"``: the arc-length fraction along the cable (0 to 1).
 
     Raises:
         ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
@@ -425,6 +428,8 @@ def compute_anchor(
         raise ValueError(f"unknown anchor kind '{anchor}'; valid choices: {', '.join(ANCHOR_KINDS)}")
     if anchor == "corner":
         return corner_anchor(mask, observation, corner, min_points, prompt, table_z_m)
+    if anchor == "quantile":
+        return quantile_anchor(mask, observation, quantile, min_points, prompt, table_z_m)
     sets = object_point_sets(mask, observation, table_z_m, min_points, prompt, footprint_from)
     points, footprint = sets.heights, sets.footprint  # (N, 3), (M, 3)
     if anchor == "centroid":
@@ -478,3 +483,40 @@ def corner_anchor(
     extent = np.array([length_m, width_m, max(state.top_z_m - table_z_m, 1e-3)])
     position = np.array([c[corner][0], c[corner][1], table_z_m])  # the table under the corner
     return ObjectAnchor(position, state.yaw_rad, extent, int(mask.sum()), True)
+
+
+def quantile_anchor(
+    mask: Mask,
+    observation: CameraObservation,
+    quantile: float | None,
+    min_points: int = 30,
+    prompt: str = "",
+    table_z_m: float = 0.0,
+) -> ObjectAnchor:
+    """A linear deformable object's point at arc-length fraction ``quantile`` as an anchor (Alg. 2,
+    linear prior, on the mask of its current state).
+
+    The position is the point of the table under the principal curve at that fraction
+    (:func:`~vlbc.runtime.perception.deformable.linear_state`; quantile 0 the end on the robot's
+    left): a contact point, lifted by Eq. 7 by half the change of the cable's thickness; the yaw
+    is the curve's tangent there (towards quantile 1: Eq. 7 turns the goals with the cable's
+    local direction about the point), the extent the curve's length and the height of the
+    cable's top (as its width: a round cable).
+
+    Raises:
+        ObjectLostError: when the mask has fewer than ``min_points`` valid points.
+        ValueError: when ``quantile`` is missing or outside [0, 1].
+    """
+    from vlbc.runtime.perception.deformable import linear_state
+
+    if quantile is None or not 0.0 <= quantile <= 1.0:
+        raise ValueError(f"a quantile anchor needs a quantile in [0, 1], got {quantile!r}")
+    try:
+        state = linear_state(mask, observation, min_points)
+    except ObjectLostError as exc:
+        raise ObjectLostError(prompt, exc.reason) from exc
+    point, yaw_rad = state.at(quantile)
+    height_m = max(state.top_z_m - table_z_m, 1e-3)
+    extent = np.array([state.length_m, height_m, height_m])  # a round cable: as wide as high
+    position = np.array([point[0], point[1], table_z_m])
+    return ObjectAnchor(position, yaw_rad, extent, int(mask.sum()), True)

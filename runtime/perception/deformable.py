@@ -167,10 +167,7 @@ def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
     """
     if k < 1:
         raise ValueError(f"k must be at least 1, got {k}")
-    from skimage.morphology import skeletonize  # imported on first use: only linear objects need it
-
-    path = smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)), method="zhang")))
-    return arc_length_quantiles(path, k, endpoint)
+    return arc_length_quantiles(cable_path_px(mask), k, endpoint)
 
 
 CORNER_ROLES = ("near_right", "near_left", "far_right", "far_left")
@@ -236,3 +233,80 @@ def rectangle_state(mask: Mask, observation: CameraObservation, min_points: int 
         corners[role] = on_plane[int(np.argmax(on_plane[:, 0] * dx + on_plane[:, 1] * dy))]
     along = (corners["far_right"] - corners["near_right"]) + (corners["far_left"] - corners["near_left"])
     return RectangleState(corners, float(np.arctan2(along[1], along[0])), top_z_m)
+
+
+@dataclass(frozen=True)
+class LinearState:
+    """A linear deformable object (a cable) on the table, from one mask (Alg. 2, linear prior).
+
+    Attributes:
+        path_m: its principal curve (N, 3) in the world, on the plane of its top surface,
+            quantile 0 first: the end on the robot's left (world +y; see :func:`linear_state`).
+        path_px: the same curve (N, 2) ``(x, y)`` in the image.
+        top_z_m: the height of its top surface (the median height of its masked points).
+    """
+
+    path_m: Array
+    path_px: Array
+    top_z_m: float
+
+    @property
+    def length_m(self) -> float:
+        """The curve's length."""
+        return float(np.sum(np.linalg.norm(np.diff(self.path_m, axis=0), axis=1)))
+
+    def at(self, quantile: float) -> tuple[Array, float]:
+        """The point (3,) at arc-length fraction ``quantile`` of the curve and the yaw (rad) of its
+        tangent there (towards quantile 1), the tangent taken over a chord of 2 cm about it."""
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.path_m, axis=0), axis=1))])
+        target = float(np.clip(quantile, 0.0, 1.0)) * s[-1]
+        point = np.array([np.interp(target, s, self.path_m[:, i]) for i in range(3)])
+        lo, hi = max(target - TANGENT_HALF_CHORD_M, 0.0), min(target + TANGENT_HALF_CHORD_M, s[-1])
+        a = np.array([np.interp(lo, s, self.path_m[:, i]) for i in range(2)])
+        b = np.array([np.interp(hi, s, self.path_m[:, i]) for i in range(2)])
+        return point, float(np.arctan2(b[1] - a[1], b[0] - a[0]))
+
+
+TANGENT_HALF_CHORD_M = 0.01
+"""Half the chord over which :meth:`LinearState.at` measures a cable's tangent."""
+
+
+def cable_path_px(mask: Mask) -> Array:
+    """Alg. 2 (linear prior) up to the curve: the smoothed principal path (N, 2) ``(x, y)`` of a
+    cable-like mask's skeleton (as :func:`linear_quantiles` samples it).
+
+    Raises:
+        ObjectLostError: when the mask is empty.
+    """
+    from skimage.morphology import skeletonize  # imported on first use: only linear objects need it
+
+    return smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)), method="zhang")))
+
+
+def linear_state(mask: Mask, observation: CameraObservation, min_points: int = 30) -> LinearState:
+    """A cable's principal curve in the world from its mask in one depth frame.
+
+    Alg. 2 (linear prior): the skeleton's diameter path (:func:`cable_path_px`), its pixels
+    carried along their camera rays onto the plane of the cable's top surface (the median height
+    of the mask's 3-D points). The curve is ordered so that quantile 0 is the end on the robot's
+    left (the larger world y): the image's own order (from the end nearer its origin) turns with
+    the camera, the world's does not. A cable that crosses itself gives the longest simple path
+    of its skeleton (no junction decoupling): once coiled, the crossing's shortcut.
+
+    Raises:
+        ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
+    """
+    points = lift_mask(mask, observation)
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) < min_points:
+        raise ObjectLostError("", f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
+    top_z_m = float(np.median(points[:, 2]))
+    path_px = cable_path_px(mask)
+    path_m = rays_to_plane(path_px, top_z_m, observation)
+    finite = np.isfinite(path_m).all(axis=1)
+    path_px, path_m = path_px[finite], path_m[finite]
+    if len(path_m) < 2:
+        raise ObjectLostError("", "the cable's skeleton has fewer than 2 points on the table")
+    if path_m[0, 1] < path_m[-1, 1]:
+        path_px, path_m = path_px[::-1], path_m[::-1]
+    return LinearState(path_m, path_px, top_z_m)

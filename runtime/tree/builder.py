@@ -183,6 +183,8 @@ def _grasp_before(node: NodeIR, ctx: RuntimeContext) -> SkillIR | None:
     skill = ctx.tree.skill(node.skill)
     if len(skill.arms) != 1 or skill.bound_objects.get(skill.arms[0]) != skill.object:
         return None
+    if ctx.tree.object(skill.object).anchor == "quantile":  # a cable lifted by its end: most stays down
+        return None
     arm = skill.arms[0]
     skills = ctx.tree.skills
     index = next(i for i, s in enumerate(skills) if s.name == skill.name)
@@ -324,7 +326,8 @@ def final_places(ctx: RuntimeContext) -> list[Place]:
             taking = _taking_of(skill, arm, ctx) if event == "open" and held is not None else None
             handed = any(e == "close" for a, e in skill.gripper_events.items() if a != arm)
             again = any(held in s.bound_objects.values() for s in skills[i + 1 :])
-            if taking is not None and held is not None and not handed and not again:
+            laid = held is not None and ctx.tree.object(held).anchor == "quantile"  # a cable: no rest pose
+            if taking is not None and held is not None and not handed and not again and not laid:
                 places.append(Place(skill, arm, held, taking[1]))
     return places
 

@@ -179,9 +179,12 @@ class RuntimeContext:
     failures: list[LeafFailure] = field(default_factory=list)
     arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
 
-    def perceive(self, object_name: str, corner: str | None = None) -> ObjectAnchor:
+    def perceive(
+        self, object_name: str, corner: str | None = None, quantile: float | None = None
+    ) -> ObjectAnchor:
         """Observe, ground the object by its prompt and extract its anchor (its footprint made as
-        :attr:`footprint_from` says; for an object anchored at its corners, ``corner``'s).
+        :attr:`footprint_from` says; for an object anchored at its corners, ``corner``'s; for one
+        anchored at quantile points, the point at ``quantile``).
 
         Raises:
             ObjectLostError: when the object is not seen.
@@ -195,6 +198,7 @@ class RuntimeContext:
             prompt=obj.prompt,
             footprint_from=self.footprint_from.get(obj.name),
             corner=corner,
+            quantile=quantile,
         )
 
     def perceive_points(self, object_name: str) -> ObjectPoints:
@@ -227,9 +231,11 @@ class RuntimeContext:
         return np.tile(self.description.accel_limits_rad_s2, len(arms)) * self.options.speed_scale
 
 
-def object_and_corner(skill: SkillIR) -> tuple[str, ...]:
+def object_and_corner(skill: SkillIR) -> tuple[str, ...] | tuple[str, str | None, float | None]:
     """The arguments of :meth:`~vlbc.runtime.tree.context.RuntimeContext.perceive` for a skill:
-    its object, and its corner when it names one."""
+    its object, and its corner (or quantile) when it names one."""
+    if skill.quantile is not None:
+        return (skill.object, None, skill.quantile)
     return (skill.object,) if skill.corner is None else (skill.object, skill.corner)
 
 
@@ -281,15 +287,21 @@ def demo_anchors(
             f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
         )
         for o in tree.objects
-        if o.anchor != "corner"
+        if o.anchor not in ("corner", "quantile")
     }
     moved = {o.name: np.eye(4) for o in tree.objects}  # (4, 4) demo motion of each object so far
     anchors = {}
     for skill in tree.skills:
-        if skill.corner is not None:  # a deformable object's corner: as first seen (it does not move rigidly)
+        if skill.part is not None:  # a deformable object's corner (or quantile point): as first seen
             obj = tree.object(skill.object)
             anchors[skill.name] = compute_anchor(
-                f0.masks[obj.name], obs, obj.anchor, obj.orientation, prompt=obj.prompt, corner=skill.corner
+                f0.masks[obj.name],
+                obs,
+                obj.anchor,
+                obj.orientation,
+                prompt=obj.prompt,
+                corner=skill.corner,
+                quantile=skill.quantile,
             )
             continue
         anchors[skill.name] = carry_anchor(first[skill.object], moved[skill.object])

@@ -150,8 +150,9 @@ def _rests_on_table(anchor: ObjectAnchor) -> bool:
 
 def object_part(skill: SkillIR) -> str:
     """The blackboard name of what a skill's object anchor is: the object, or its corner
-    (``towel/near_right``) for an object anchored at its corners."""
-    return skill.object if skill.corner is None else f"{skill.object}/{skill.corner}"
+    (``towel/near_right``) for an object anchored at its corners, or its quantile point
+    (``cable/q0.5``)."""
+    return skill.object if skill.part is None else f"{skill.object}/{skill.part}"
 
 
 class Ground(SkillLeaf):
@@ -173,7 +174,7 @@ class Ground(SkillLeaf):
         self._object_key = f"/objects/{part}/anchor"
         self._extent_key = f"/objects/{part}/extent/{held_before}"
         # a towel's corner keeps its clear view through its holds (a hand over it hides it)
-        self._clear_key = f"/objects/{part}/clear_view/{held_before if skill.corner is None else 'corner'}"
+        self._clear_key = f"/objects/{part}/clear_view/{held_before if skill.part is None else 'corner'}"
         for key in (self._object_key, self._extent_key, self._clear_key):
             self.bb.register_key(key=key, access=Access.WRITE)
 
@@ -205,7 +206,7 @@ class Ground(SkillLeaf):
             self.feedback_message = f"{self.skill.object}: {occluded}; its last clear view kept"
         else:
             anchor = self._first_size(seen)
-            if _rests_on_table(seen) or self.skill.corner is not None:
+            if _rests_on_table(seen) or self.skill.part is not None:
                 self.bb.set(self._clear_key, anchor)
             self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
         self.bb.anchor = anchor
@@ -235,7 +236,7 @@ class Ground(SkillLeaf):
         up (169 mm at first), Eq. 7 scaled the head's grasp by 0.44 and the right arm took the
         bottle by its body 7 cm high instead of its head.
         """
-        if self.skill.corner is not None:
+        if self.skill.part is not None:  # a towel's corner, a cable's quantile point
             return self._corner_occlusion(seen)
         if not self.bb.exists(self._clear_key):
             return ""

@@ -203,7 +203,7 @@ class ReObserve(py_trees.decorators.Decorator):
     def _tcp_far_from(self, anchor: ObjectAnchor) -> bool:
         """Whether every arm of the skill is far enough not to occlude the object (every arm of the
         robot for a towel's corner: either hand over it hides it, and a pinch moves it)."""
-        arms = self.skill.arms if self.skill.corner is None else tuple(self.ctx.kinematics)
+        arms = self.skill.arms if self.skill.part is None else tuple(self.ctx.kinematics)
         for arm in arms:
             p_tcp = self.ctx.kinematics[arm].fk(self.ctx.io.arm_q(arm))[:3, 3]
             if np.linalg.norm(p_tcp[:2] - anchor.position_m[:2]) < self.ctx.options.monitor_min_distance_m:

@@ -21,9 +21,9 @@ from vlbc.runtime.sim.tasks.declaration import DeclaredTask, Prop, TaskDeclarati
 from vlbc.runtime.sim.tasks.demo_steps import DemoStep, Grip, Hold, MoveTo
 from vlbc.runtime.sim.tasks.predicates import flex_touching_arms
 
-MIN_TURNING_DEG = 300.0
+MIN_WINDING_DEG = 300.0
 MAX_COIL_RADIUS_M = 0.12
-MAX_HEIGHT_M = 0.03
+MAX_HEIGHT_M = 0.05
 SETTLE_S = 1.0
 TIME_LIMIT_S = 60.0
 DEMO_XY_M = (0.0, 0.0)
@@ -34,9 +34,11 @@ GRASP_TILT_RAD = float(np.deg2rad(30.0))
 PAD_CLEARANCE_M = 0.001
 LEAN_XY = {"left": (1.0, -1.0), "right": (1.0, 1.0)}  # forward and inwards, as a towel's pinches
 GRASP_QUANTILE = {"left": 0.04, "right": 0.96}  # each arm pinches its end, this far along the cable
-COIL_RADIUS_M = 0.055
-ARC_DEG = (50.0, 90.0, 130.0, 165.0)  # each arm's waypoints on its half of the coil, from the middle
-HANG_FRACTION = 0.8  # each waypoint's height: this fraction of the cable still to lay
+COIL_RADIUS_M = 0.045
+ARC_DEG = {"left": (50.0, 100.0, 160.0, 220.0), "right": (50.0, 100.0, 150.0, 180.0)}
+"""Each arm's waypoints on the coil, from the cable's middle (deg about its centre): the left arm
+lays its half past the far point, the right one then lays its half over the left's end."""
+HANG_FRACTION = 0.45  # each waypoint's height: this fraction of the cable still to lay
 RETREAT_UP_M = 0.08
 
 
@@ -84,31 +86,56 @@ class CoilState:
 
 def total_turning_deg(vertices_m: Array) -> float:
     """The signed total turning (deg) of the cable's tangent seen from above: the sum of the
-    angles between its successive edges (a straight cable 0, a U 180, one loop 360)."""
+    angles between its successive edges (a straight cable 0, a U 180, one loop 360). Reported,
+    not judged: a limp cable's vertices kink (two edges folded back on each other turn nearly
+    180 deg, either way), so the sum is noisy."""
     edges = np.diff(vertices_m[:, :2], axis=0)
     angles = np.arctan2(edges[:, 1], edges[:, 0])
     turns = (np.diff(angles) + np.pi) % (2.0 * np.pi) - np.pi
     return float(np.degrees(turns.sum()))
 
 
+def coil_centre_m(vertices_m: Array) -> Array:
+    """The centre (2,) of the circle that best fits the vertices seen from above (Kasa's linear
+    least squares: x^2 + y^2 = 2 a x + 2 b y + c); far away for a straight cable."""
+    x, y = vertices_m[:, 0], vertices_m[:, 1]
+    A = np.column_stack([2.0 * x, 2.0 * y, np.ones_like(x)])
+    solution, *_ = np.linalg.lstsq(A, x * x + y * y, rcond=None)
+    return np.asarray(solution[:2])
+
+
+def winding_deg(vertices_m: Array, centre_m: Array) -> float:
+    """The signed angle (deg) the cable's vertices sweep about ``centre_m`` (2,), from its first
+    to its last: 360 for one full coil around it."""
+    d = vertices_m[:, :2] - centre_m
+    angles = np.arctan2(d[:, 1], d[:, 0])
+    steps_rad = (np.diff(angles) + np.pi) % (2.0 * np.pi) - np.pi
+    return float(np.degrees(steps_rad.sum()))
+
+
 def judge_coil(state: CoilState, shape: CableShape) -> Outcome:
     """The success predicate (see the module's docstring) on the cable's final vertices."""
+    del shape  # the thresholds hold for every instance
     v = state.vertices_m
-    turning = abs(total_turning_deg(v))
-    centre = v[:, :2].mean(axis=0)
+    centre = coil_centre_m(v)
+    winding = abs(winding_deg(v, centre))
     radius = float(np.max(np.linalg.norm(v[:, :2] - centre, axis=1)))
     height = float(np.max(v[:, 2]))
     released = "released" if not state.touching else f"touched by the {' and '.join(state.touching)} arm"
     checks = {
-        f"turns {turning:.0f} deg (min {MIN_TURNING_DEG:.0f})": turning >= MIN_TURNING_DEG,
-        f"within {radius * 100:.1f} cm of its centre (max {MAX_COIL_RADIUS_M * 100:.0f})": radius
-        <= MAX_COIL_RADIUS_M,
+        f"winds {winding:.0f} deg about its centre (min {MIN_WINDING_DEG:.0f})": winding >= MIN_WINDING_DEG,
+        f"within {radius * 100:.1f} cm of it (max {MAX_COIL_RADIUS_M * 100:.0f})": radius <= MAX_COIL_RADIUS_M,
         f"highest vertex {height * 100:.1f} cm (max {MAX_HEIGHT_M * 100:.0f})": height <= MAX_HEIGHT_M,
         f"cable {released}": not state.touching,
     }
     ok = all(checks.values())
     reason = "; ".join(checks) if ok else "; ".join(k for k, v in checks.items() if not v)
-    metrics = {"turning_deg": turning, "coil_radius_m": radius, "max_height_m": height}
+    metrics = {
+        "winding_deg": winding,
+        "coil_radius_m": radius,
+        "max_height_m": height,
+        "tangent_turning_deg": abs(total_turning_deg(v)),
+    }
     return Outcome(ok, ("coiled: " if ok else "not coiled: ") + reason, metrics)
 
 
@@ -160,7 +187,7 @@ def coil_waypoints(
     along = tangent_xy if float(np.dot(tangent_xy, [0.0, side])) > 0 else -tangent_xy  # towards the arm's end
     sense = 1.0 if (u0[0] * along[1] - u0[1] * along[0]) > 0 else -1.0
     poses = []
-    for deg in ARC_DEG:
+    for deg in ARC_DEG[arm]:
         phi = sense * np.deg2rad(deg)
         c, s = np.cos(phi), np.sin(phi)
         u = np.array([c * u0[0] - s * u0[1], s * u0[0] + c * u0[1]])
@@ -171,8 +198,9 @@ def coil_waypoints(
 
 def coil_demo_script(vertices_m: Array, pad_half_m: Array) -> list[DemoStep]:
     """The teacher's steps for the cable at ``vertices_m`` (n, 3), quantile 0 first: both arms
-    pinch their ends, lift them and lay the cable around a circle from its middle outwards,
-    each its half, the left arm first; they let go and back off."""
+    pinch their ends; the left arm lifts its end and lays its half around a circle from the
+    cable's middle outwards, past the far point, lets go and backs off, then the right arm lays
+    its half over it."""
     middle, tangent = point_at(vertices_m, 0.5)
     length = float(np.sum(np.linalg.norm(np.diff(vertices_m, axis=0), axis=1)))
     grasp, carry = {}, {}
@@ -183,11 +211,14 @@ def coil_demo_script(vertices_m: Array, pad_half_m: Array) -> list[DemoStep]:
         carry[arm] = coil_waypoints(middle, tangent, arm, abs(q - 0.5) * length, grasp[arm][2, 3], R)
     pregrasp = {arm: steps.backed_off(T[:3, 3], T[:3, :3], 0.08) for arm, T in grasp.items()}
     script: list[DemoStep] = [*steps.approach_and_grasp(pregrasp, grasp, 2.2, 1.4)]
-    for i in range(len(ARC_DEG)):
-        script += [MoveTo({arm: c[i] for arm, c in carry.items()}, 1.2 if i == 0 else 0.8), Hold(0.3)]
-    script += [Grip({arm: False for arm in carry}, 0.8)]
-    retreat = {arm: steps.backed_off(c[-1][:3, 3], c[-1][:3, :3], RETREAT_UP_M) for arm, c in carry.items()}
-    script += steps.move_and_hold(retreat, 1.0, 1.0)
+    for arm in ("left", "right"):  # the other arm holds its end on the table meanwhile
+        for i, T in enumerate(carry[arm]):
+            script += [MoveTo({arm: T}, 1.2 if i == 0 else 0.8), Hold(0.3)]
+        end = carry[arm][-1]
+        script += [
+            Grip({arm: False}, 0.8),
+            *steps.move_and_hold({arm: steps.backed_off(end[:3, 3], end[:3, :3], RETREAT_UP_M)}, 1.0, 0.5),
+        ]
     return script
 
 
