@@ -124,7 +124,8 @@ def judge_coil(state: CoilState, shape: CableShape) -> Outcome:
     released = "released" if not state.touching else f"touched by the {' and '.join(state.touching)} arm"
     checks = {
         f"winds {winding:.0f} deg about its centre (min {MIN_WINDING_DEG:.0f})": winding >= MIN_WINDING_DEG,
-        f"within {radius * 100:.1f} cm of it (max {MAX_COIL_RADIUS_M * 100:.0f})": radius <= MAX_COIL_RADIUS_M,
+        f"within {radius * 100:.1f} cm of it (max {MAX_COIL_RADIUS_M * 100:.0f})": radius
+        <= MAX_COIL_RADIUS_M,
         f"highest vertex {height * 100:.1f} cm (max {MAX_HEIGHT_M * 100:.0f})": height <= MAX_HEIGHT_M,
         f"cable {released}": not state.touching,
     }
