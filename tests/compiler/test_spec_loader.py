@@ -224,7 +224,7 @@ def test_duplicate_skill_name_is_located_at_the_second_declaration(tmp_path: Pat
             "anchor: centroid\n    orientation",
             "anchor: middle\n    orientation",
             "middle",
-            ("centroid", "contact_point", "corner"),
+            ("centroid", "contact_point", "corner", "quantile"),
         ),
         (
             "kind: rigid\n    anchor: centroid\n    orientation",
