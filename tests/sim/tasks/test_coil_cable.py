@@ -1,4 +1,4 @@
-"""Coil the cable (P2, a MuJoCo 1-D flex): the scene, the start states, the predicate, the teacher, an episode."""
+"""Coil the cable (P2, a MuJoCo 1-D flex): scene, start states, predicate, teacher, an episode."""
 
 from __future__ import annotations
 
