@@ -361,12 +361,14 @@ def quantile_problems(
 ) -> Iterator[tuple[tuple[str | int, ...], str]]:
     """What is wrong with the skills' ``quantile``: (location, message) of the first problem.
 
-    A skill on an object anchored at ``quantile`` names its quantile (a fraction of the cable's
-    length, 0 to 1); a skill on any other object names none.
+    A state-conditioned skill on an object anchored at ``quantile`` names its quantile (a
+    fraction of the cable's length, 0 to 1; a state-invariant one, replayed, needs none); a
+    skill on any other object names none.
     """
     for i, skill in enumerate(skills):
         anchor = anchors.get(skill.object)
-        if anchor is AnchorType.QUANTILE and skill.quantile is None:
+        adapted = skill.type is SkillType.STATE_CONDITIONED
+        if anchor is AnchorType.QUANTILE and skill.quantile is None and adapted:
             yield (
                 (i, "object"),
                 f"'{skill.name}' acts on {skill.object}, which is anchored at quantile points along"

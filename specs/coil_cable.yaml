@@ -3,7 +3,7 @@
 # its half around a 4.5 cm circle from the cable's middle outwards, past the far point (four
 # waypoints, descending as the cable touches down), lets go and backs off, while the right arm
 # holds its end on the table; then the right arm lays its half the other way round, over the
-# left half's end: one coil that crosses itself.
+# left half's end: one coil that crosses itself. Each arm, done, parks at home.
 # One recorded demo: coil_cable_demo.npz (record it again with
 # `vlbc demo record coil_cable --robot p2 -o specs/coil_cable_demo.npz`).
 # The cable is anchored at quantile points (Alg. 2 on its mask: the skeleton's principal curve,
@@ -35,12 +35,15 @@ skills:
   - {name: lay_3_left, arm: left, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated}
   - {name: lay_4_left, arm: left, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated}
   - {name: withdraw_left, arm: left, type: state_conditioned, object: cable, quantile: 0.5}
+  # Home, out of the camera's view of the coil.
+  - {name: park_left, arm: left, type: state_invariant, object: cable}
   # Then the right half, over the left half's end.
-  - {name: lay_1_right, arm: right, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated, after: withdraw_left}
+  - {name: lay_1_right, arm: right, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated, after: park_left}
   - {name: lay_2_right, arm: right, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated}
   - {name: lay_3_right, arm: right, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated}
   - {name: lay_4_right, arm: right, type: state_conditioned, object: cable, quantile: 0.5, pace: demonstrated}
   - {name: withdraw_right, arm: right, type: state_conditioned, object: cable, quantile: 0.5}
+  - {name: park_right, arm: right, type: state_invariant, object: cable}
 tolerances:
   reobserve_m: 0.010
   geometry_m: 0.010

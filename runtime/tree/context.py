@@ -304,6 +304,8 @@ def demo_anchors(
                 quantile=skill.quantile,
             )
             continue
+        if skill.object not in first:  # on a towel or a cable, naming no part of it: replayed
+            continue
         anchors[skill.name] = carry_anchor(first[skill.object], moved[skill.object])
         for arm in skill.arms:
             held = skill.bound_objects.get(arm)

@@ -1,6 +1,53 @@
 """Coil the cable (VLBiMan++ deformables, platform P2): lay a cable in a coil with both arms.
 
-DOCSTRING-PENDING
+A cable (:mod:`vlbc.runtime.sim.props.cables`, a MuJoCo 1-D flex: 22 vertices, 42 cm, 7 mm
+radius) lies across the table in front of the robot, quantile 0 (its end on the robot's left,
++y) to quantile 1. Both arms pinch their ends (quantiles 0.04 and 0.96), leaning 30 deg
+forward and inwards, the fingers closing horizontally, the pads just above the table. Then,
+while the right arm holds its end on the table, the left arm lifts its end and lays its half
+around a circle of :data:`COIL_RADIUS_M` (4.5 cm) that passes through the cable's middle,
+tangent to it there, on the far side: four waypoints from the middle outwards, 50 to 220 deg
+round (past the far point), each at :data:`HANG_FRACTION` of the cable still to lay above the
+table, so that the hanging cable touches down on the circle; it lets go, backs off along its
+approach and parks at home. Then the right arm lays its half the other way round (50 to 180
+deg), over the left half's end, lets go, backs off and parks. The coil crosses itself. A pinch
+is a friction grasp: nothing attaches a vertex to a finger.
+
+Trials jitter the cable +-4 cm and +-15 deg about the demo's spot; OOD trials draw a longer
+(48 cm), a shorter (36 cm), a thicker (9 mm radius) or a thinner (5.5 mm) cable. Every trial
+starts from its own state: a bend (a constant curvature of up to +-2 rad/m plus an S-wave of
+up to +-0.35 rad, drawn from a generator seeded by the trial's own jittered placement, so each
+seed starts differently and reproducibly); the demo's cable lies straight. The cable may be
+disturbed as the right arm approaches (``--interference``: its vertices slide, as a towel's).
+
+Success (:func:`judge_coil`, from the flex's vertex positions after the settle time):
+
+- the vertices, seen from above, wind at least :data:`MIN_WINDING_DEG` (300 deg) about the
+  centre of the circle that best fits them (:func:`coil_centre_m`, Kasa's least squares;
+  :func:`winding_deg`: the signed sum of the angles between successive vertices about it);
+- every vertex lies within :data:`MAX_COIL_RADIUS_M` (12 cm) of that centre: one compact coil
+  (a straight cable's fitted centre lies far away, a U winds about 180 deg);
+- no vertex is higher than :data:`MAX_HEIGHT_M` (5 cm: the cable lies on the table or on
+  itself where it crosses, nothing holds it up);
+- no arm touches the cable (released).
+
+The tangent's total turning (the sum of the angles between successive edges) is reported
+(``tangent_turning_deg``), not judged: the limp chain's vertices kink (two edges folded back
+on each other turn nearly 180 deg, either way), so that sum is noise on a laid cable.
+
+Simplifications: MuJoCo 4's 1-D flex has stretching elasticity only, no bending
+(``elastic2d``/``elastic3d`` are for 2-D and 3-D flexes; the composite cable and its plugin
+are gone), so the cable is limp, a rope whose edges keep their length by the flex's own edge
+constraint (``<edge equality="true"/>``, an equality between the flex's own vertices, the
+scene's only one); it is thick (14 mm) so that the position-controlled pads squeeze it; its
+contacts are a towel's (the stiffest the 2 ms step integrates, winning over the pads'); the
+scene uses MuJoCo's ``discrete`` integrator (as a towel's). The teacher plans on the demo's
+straight cable (the true one after the settle differs by a fraction of a millimetre). Its
+parameters (radius, heights, arcs) were found by trying on the demo: with both halves laid
+at once to 165 deg each the halves were pulled into chords (180-300 deg); laid one after the
+other, the right arm holding its end meanwhile, 300-360 deg.
+
+Measured: see docs/results.md ("Deformables: coil the cable").
 """
 
 from __future__ import annotations
@@ -40,6 +87,7 @@ ARC_DEG = {"left": (50.0, 100.0, 160.0, 220.0), "right": (50.0, 100.0, 150.0, 18
 lays its half past the far point, the right one then lays its half over the left's end."""
 HANG_FRACTION = 0.45  # each waypoint's height: this fraction of the cable still to lay
 RETREAT_UP_M = 0.08
+PARK_S = 1.5  # each arm, done, goes back to its home pose in this time
 
 
 # --------------------------------------------------------------------------- the start states
@@ -197,11 +245,14 @@ def coil_waypoints(
     return poses
 
 
-def coil_demo_script(vertices_m: Array, pad_half_m: Array) -> list[DemoStep]:
+def coil_demo_script(
+    vertices_m: Array, pad_half_m: Array, park: Mapping[str, Array] | None = None
+) -> list[DemoStep]:
     """The teacher's steps for the cable at ``vertices_m`` (n, 3), quantile 0 first: both arms
     pinch their ends; the left arm lifts its end and lays its half around a circle from the
     cable's middle outwards, past the far point, lets go and backs off, then the right arm lays
-    its half over it."""
+    its half over it. Each arm, done, goes to its ``park`` pose (4, 4) (if given: out of the head
+    camera's view of the coil)."""
     middle, tangent = point_at(vertices_m, 0.5)
     length = float(np.sum(np.linalg.norm(np.diff(vertices_m, axis=0), axis=1)))
     grasp, carry = {}, {}
@@ -220,6 +271,8 @@ def coil_demo_script(vertices_m: Array, pad_half_m: Array) -> list[DemoStep]:
             Grip({arm: False}, 0.8),
             *steps.move_and_hold({arm: steps.backed_off(end[:3, 3], end[:3, :3], RETREAT_UP_M)}, 1.0, 0.5),
         ]
+        if park is not None:
+            script += steps.move_and_hold({arm: park[arm]}, PARK_S, 0.5)
     return script
 
 
@@ -229,12 +282,15 @@ def coil_demo_script(vertices_m: Array, pad_half_m: Array) -> list[DemoStep]:
 def _teacher(poses: Mapping[str, Array]) -> Sequence[DemoStep]:
     """The teacher's script for the demo's cable, straight where the demo placement puts it."""
     from vlbc.robots.description import load_robot
+    from vlbc.runtime.motion.kinematics import ArmKinematics
 
     del poses
-    pad = np.asarray(load_robot("p2").gripper.pad.half_m, float)
+    robot = load_robot("p2")
+    pad = np.asarray(robot.gripper.pad.half_m, float)
+    park = {a: ArmKinematics(robot, a).fk(np.asarray(robot.arms[a].home_rad)) for a in robot.arms}
     at = CABLE.demo
     vertices = cables.flat_vertices_m(at.xy_m, at.yaw_rad, CABLE.variants.demo, None)
-    return coil_demo_script(vertices, pad)
+    return coil_demo_script(vertices, pad, park)
 
 
 class CoilCableTask(DeclaredTask):
