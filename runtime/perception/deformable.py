@@ -156,11 +156,12 @@ def linear_quantiles(mask: Mask, k: int, endpoint: bool = False) -> Array:
     """Alg. 2 (linear prior): K ordered anchors (K, 2) ``(x, y)`` along a cable-like mask.
 
     Smooth the mask, keep its largest component, thin it (Zhang–Suen, scikit-image), take the skeleton
-    graph's diameter path (starting at the end nearer the image origin), densify and smooth
-    it, and sample it at arc-length fractions ``(k - 1) / K`` as in the paper — the first
-    anchor is an endpoint, the far endpoint is not sampled. With ``endpoint=True`` the
-    fractions are ``(k - 1) / (K - 1)``, so both endpoints are returned. Crossing decoupling
-    at junctions is not implemented: a self-crossing cable gives its longest simple path.
+    graph's principal curve through its crossings (junction decoupling by tangent pairing,
+    :func:`~vlbc.runtime.perception.cable_curve.principal_curve`; starting at the end nearer
+    the image origin), densify and smooth it, and sample it at arc-length fractions
+    ``(k - 1) / K`` as in the paper — the first anchor is an endpoint, the far endpoint is
+    not sampled. With ``endpoint=True`` the fractions are ``(k - 1) / (K - 1)``, so both
+    endpoints are returned.
 
     Raises:
         ObjectLostError: when the mask is empty.
@@ -272,15 +273,20 @@ TANGENT_HALF_CHORD_M = 0.01
 
 
 def cable_path_px(mask: Mask) -> Array:
-    """Alg. 2 (linear prior) up to the curve: the smoothed principal path (N, 2) ``(x, y)`` of a
-    cable-like mask's skeleton (as :func:`linear_quantiles` samples it).
+    """Alg. 2 (linear prior) up to the curve: the smoothed principal curve (N, 2) ``(x, y)`` of a
+    cable-like mask's skeleton, through its crossings (junction decoupling by tangent pairing,
+    :func:`~vlbc.runtime.perception.cable_curve.principal_curve`), as :func:`linear_quantiles`
+    samples it.
 
     Raises:
         ObjectLostError: when the mask is empty.
     """
     from skimage.morphology import skeletonize  # imported on first use: only linear objects need it
 
-    return smooth_path(principal_path(skeletonize(largest_component(smooth_mask(mask)), method="zhang")))
+    from vlbc.runtime.perception.cable_curve import principal_curve
+
+    cable = largest_component(smooth_mask(mask))
+    return smooth_path(principal_curve(cable, skeletonize(cable, method="zhang")))
 
 
 def linear_state(mask: Mask, observation: CameraObservation, min_points: int = 30) -> LinearState:
@@ -290,8 +296,8 @@ def linear_state(mask: Mask, observation: CameraObservation, min_points: int = 3
     carried along their camera rays onto the plane of the cable's top surface (the median height
     of the mask's 3-D points). The curve is ordered so that quantile 0 is the end on the robot's
     left (the larger world y): the image's own order (from the end nearer its origin) turns with
-    the camera, the world's does not. A cable that crosses itself gives the longest simple path
-    of its skeleton (no junction decoupling): once coiled, the crossing's shortcut.
+    the camera, the world's does not. A cable that crosses itself is followed through its
+    crossings (:func:`cable_path_px`).
 
     Raises:
         ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
