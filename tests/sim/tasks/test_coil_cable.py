@@ -111,3 +111,8 @@ def test_one_realistic_episode_coils_the_cable() -> None:
     tree = compile_spec(load_spec(SPECS / "coil_cable.yaml"))
     result = run_episode(tree, EpisodeConfig(seed=100))
     assert result.success, result.reason
+
+
+def test_the_cable_may_be_disturbed_as_the_right_arm_approaches() -> None:
+    (spec,) = CoilCableTask().interference
+    assert (spec.body, spec.arm) == ("cable", "right")
