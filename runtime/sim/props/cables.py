@@ -61,10 +61,10 @@ class CableShape:
 
 CABLES: Variants[CableShape] = Variants(
     CableShape(0.42),
-    long=Novel(CableShape(0.48, count=25, mass_kg=0.057), "length_m", "+14 % length (48 cm)"),
-    short=Novel(CableShape(0.36, count=19, mass_kg=0.043), "length_m", "-14 % length (36 cm)"),
+    long=Novel(CableShape(0.53, count=27, mass_kg=0.063), "length_m", "+26 % length (53 cm)"),
+    short=Novel(CableShape(0.31, count=17, mass_kg=0.037), "length_m", "-26 % length (31 cm)"),
     thick=Novel(CableShape(0.42, radius_m=0.009, mass_kg=0.08), "radius_m", "+29 % radius (9 mm)"),
-    thin=Novel(CableShape(0.42, radius_m=0.0055, mass_kg=0.035), "radius_m", "-21 % radius (5.5 mm)"),
+    thin=Novel(CableShape(0.42, radius_m=0.005, mass_kg=0.03), "radius_m", "-29 % radius (5 mm)"),
 )
 """Cables: a 42 cm one of 7 mm radius in the demo; novel ones longer, shorter, thicker, thinner."""
 

@@ -14,7 +14,7 @@ deg), over the left half's end, lets go, backs off and parks. The coil crosses i
 is a friction grasp: nothing attaches a vertex to a finger.
 
 Trials jitter the cable +-4 cm and +-15 deg about the demo's spot; OOD trials draw a longer
-(48 cm), a shorter (36 cm), a thicker (9 mm radius) or a thinner (5.5 mm) cable. Every trial
+(53 cm), a shorter (31 cm), a thicker (9 mm radius) or a thinner (5 mm) cable. Every trial
 starts from its own state: a bend (a constant curvature of up to +-2 rad/m plus an S-wave of
 up to +-0.35 rad, drawn from a generator seeded by the trial's own jittered placement, so each
 seed starts differently and reproducibly); the demo's cable lies straight. The cable may be
