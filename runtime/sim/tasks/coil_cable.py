@@ -47,12 +47,12 @@ parameters (radius, heights, arcs) were found by trying on the demo: with both h
 at once to 165 deg each the halves were pulled into chords (180-300 deg); laid one after the
 other, the right arm holding its end meanwhile, 300-360 deg.
 
-Measured (2-core machine shared with other jobs, one worker, realistic perception, at
-1d2884f), seeds 100-104: ``vlbc eval specs/coil_cable.yaml --trials 5 --seed 100 --setting
-id,ood``: ID 4/5, OOD 3/5, 16-31 s wall per episode (mean 24 s; 21-22 s simulated);
-``--method replay``: ID 0/5, OOD 0/5. The teacher's demo: 23.8 s simulated, 16-22 s wall. The
-failures wind 214-279 deg (the laid cable dragged into chords). See docs/results.md
-("Deformables: coil the cable").
+Measured (2-core machine shared with other jobs, one worker, realistic perception), seeds
+100-104: ``vlbc eval specs/coil_cable.yaml --trials 5 --seed 100 --setting id,ood``: ID 4/5
+(at 1d2884f), OOD 3/5 (at 4f8da64, these OOD cables), 13-31 s wall per episode (21-22 s
+simulated); ``--method replay``: ID 0/5, OOD 0/5. The teacher's demo: 23.8 s simulated, 16-22
+s wall. The failures wind 178-255 deg (the laid cable dragged into chords). See
+docs/results.md ("Deformables: coil the cable").
 """
 
 from __future__ import annotations
