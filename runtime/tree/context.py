@@ -182,32 +182,37 @@ class RuntimeContext:
     failures: list[LeafFailure] = field(default_factory=list)
     arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
 
-    def perceive(self, object_name: str, corner: str | None = None) -> ObjectAnchor:
+    def perceive(
+        self, object_name: str, corner: str | None = None, quantile: float | None = None
+    ) -> ObjectAnchor:
         """Observe, ground the object by its prompt and extract its anchor (its footprint made as
-        :attr:`footprint_from` says; for an object anchored at its corners, ``corner``'s).
+        :attr:`footprint_from` says; for an object anchored at its corners, ``corner``'s; for one
+        anchored at quantile points, the point at ``quantile``).
 
         Raises:
             ObjectLostError: when the object is not seen.
         """
         mask, obs, obj = self._ground(object_name)
-        return self._anchor(mask, obs, obj, corner)
+        return self._anchor(mask, obs, obj, corner, quantile)
 
     def perceive_for(self, skill: SkillIR) -> ObjectAnchor:
-        """:meth:`perceive` a skill's object (its corner, where it names one); where the object
-        should rest on the table (:func:`resting_height_m`), its stereo anchor is checked against
-        its mask on a plane (:func:`~vlbc.runtime.perception.anchors.resting_anchor`).
+        """:meth:`perceive` a skill's object (its corner or quantile point, where it names one);
+        where the object should rest on the table (:func:`resting_height_m`), its stereo anchor is
+        checked against its mask on a plane (:func:`~vlbc.runtime.perception.anchors.resting_anchor`).
 
         Raises:
             ObjectLostError: when the object is not seen.
         """
         mask, obs, obj = self._ground(skill.object)
-        seen = self._anchor(mask, obs, obj, skill.corner)
+        seen = self._anchor(mask, obs, obj, skill.corner, skill.quantile)
         height_m = resting_height_m(self.tree, self.demo_anchors, skill)
         if height_m is None or obs.stereo_errors is None or obj.anchor != "centroid":
             return seen
         return resting_anchor(seen, mask, obs, height_m, obj.orientation, prompt=obj.prompt)
 
-    def _anchor(self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None) -> ObjectAnchor:
+    def _anchor(
+        self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None, quantile: float | None
+    ) -> ObjectAnchor:
         return compute_anchor(
             mask,
             obs,
@@ -216,6 +221,7 @@ class RuntimeContext:
             prompt=obj.prompt,
             footprint_from=self.footprint_from.get(obj.name),
             corner=corner,
+            quantile=quantile,
         )
 
     def perceive_points(self, object_name: str) -> ObjectPoints:
@@ -266,7 +272,7 @@ def resting_height_m(tree: TreeIR, demo_anchors: Mapping[str, ObjectAnchor], ski
     the skill's start rests on the table; None for any other."""
     obj = tree.object(skill.object)
     demo = demo_anchors.get(skill.name)
-    if demo is None or obj.part_of is not None or skill.corner is not None:
+    if demo is None or obj.part_of is not None or skill.part is not None:
         return None
     if times_held_before(tree, skill) or not rests_on_table(demo):
         return None
@@ -322,15 +328,23 @@ def demo_anchors(
             f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
         )
         for o in tree.objects
-        if o.anchor != "corner"
+        if o.anchor not in ("corner", "quantile")
     }
     moved = {o.name: np.eye(4) for o in tree.objects}  # (4, 4) demo motion of each object so far
     for skill in tree.skills:
-        if skill.corner is not None:  # a deformable object's corner: as first seen (it does not move rigidly)
+        if skill.part is not None:  # a deformable object's corner (or quantile point): as first seen
             obj = tree.object(skill.object)
             anchors[skill.name] = compute_anchor(
-                f0.masks[obj.name], obs, obj.anchor, obj.orientation, prompt=obj.prompt, corner=skill.corner
+                f0.masks[obj.name],
+                obs,
+                obj.anchor,
+                obj.orientation,
+                prompt=obj.prompt,
+                corner=skill.corner,
+                quantile=skill.quantile,
             )
+            continue
+        if skill.object not in first:  # on a towel or a cable, naming no part of it: replayed
             continue
         anchors[skill.name] = carry_anchor(first[skill.object], moved[skill.object])
         for arm in skill.arms:
