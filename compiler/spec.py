@@ -101,7 +101,9 @@ class ObjectSpec(_Model):
         anchor: representative point used for the position change.
         orientation: estimate the principal-axis orientation (Alg. 1) and adapt yaw.
         part_of: the declared object this one is a part of (a bottle's cap): its demo anchor is
-            carried along with that object's demo motion, as the object's own is.
+            carried along with that object's demo motion, as the object's own is. A part with
+            ``orientation: true`` takes its yaw from Alg. 1 on that object's mask (a pen bag's
+            zipper pull moves along the bag's long side).
     """
 
     name: str = Field(
@@ -120,7 +122,10 @@ class ObjectSpec(_Model):
     )
     part_of: str | None = Field(
         default=None,
-        description="the declared object this one is part of: its demo anchor moves along with that one's",
+        description=(
+            "the declared object this one is part of: its demo anchor moves along with that one's;"
+            " with orientation: true, its yaw is that object's (Alg. 1 on the whole's mask)"
+        ),
     )
 
 

@@ -77,7 +77,10 @@ class SimGrounder:
         self._noise_px = noise_px
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._errors = errors
-        self._objects = tuple(sim.body_id(b.name) for b in sim.scene.bodies)
+        roots = tuple(sim.body_id(b.name) for b in sim.scene.bodies)
+        # labels of child bodies (a pen bag's zipper pull) are parts segmented on their own
+        self._parts = frozenset(sim.body_id(b.body) for b in self._labels) - set(roots)
+        self._objects = (*roots, *sorted(self._parts))
         self._colours = {i: _mean_colour(sim, i) for i in self._objects} if errors is not None else {}
         self._largest_px: dict[int, int] = {}
         self._distractors = tuple(distractors)
@@ -100,7 +103,7 @@ class SimGrounder:
             ObjectLostError: the prompt names nothing in the scene, or the object is not visible.
         """
         label = self._match(prompt)
-        body_ids = self._sim.render_body_ids(self._camera)
+        body_ids = self._sim.render_body_ids(self._camera, self._parts)
         if self._distractors:
             label = self._detect(prompt, label, body_ids, observation)
         target = self._sim.body_id(label.body)
@@ -191,7 +194,8 @@ def _touching_parts(
 def _mean_colour(sim: Simulation, body_id: int) -> Rgb:
     """The mean RGB of the geoms of a root body (what a look-alike is judged by)."""
     model = sim.model
-    geoms = model.body_rootid[model.geom_bodyid] == body_id
+    owner = model.body_rootid if model.body_rootid[body_id] == body_id else np.arange(model.nbody)
+    geoms = owner[model.geom_bodyid] == body_id  # a part (a child body): its own geoms
     if geoms.any():
         r, g, b = model.geom_rgba[geoms, :3].mean(axis=0)
     else:  # a flex (a towel): its vertices' root body has no geoms

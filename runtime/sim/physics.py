@@ -12,7 +12,7 @@ which forwards joint state, commands and camera images, nothing else.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Collection, Iterator, Sequence
 from contextlib import contextmanager
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -195,13 +195,20 @@ class Simulation:
         renderer, camera_id = self._renderer(camera)
         return renderer.depth_m(self.data, camera_id)
 
-    def render_body_ids(self, camera: str) -> NDArray[np.int32]:
-        """Per-pixel root-body id (H, W) (-1 for background) from the segmentation render."""
+    def render_body_ids(self, camera: str, parts: Collection[int] = ()) -> NDArray[np.int32]:
+        """Per-pixel root-body id (H, W) (-1 for background) from the segmentation render.
+
+        The geoms of the bodies in ``parts`` (ids of child bodies: a pen bag's zipper pull) show
+        as those bodies, not as their root: a segmenter asked for a part of an object segments it.
+        """
         renderer, camera_id = self._renderer(camera)
         seg = renderer.segmentation(self.data, camera_id)
         ids, obj_types = seg[..., 0], seg[..., 1]
         is_geom = (obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)) & (ids >= 0)
         body_of_geom = self.model.body_rootid[self.model.geom_bodyid]
+        if parts:
+            own = np.isin(self.model.geom_bodyid, np.fromiter(parts, dtype=np.int64))
+            body_of_geom = np.where(own, self.model.geom_bodyid, body_of_geom)
         out = np.where(is_geom, body_of_geom[np.clip(ids, 0, None)], -1).astype(np.int32)
         if self.model.nflex:  # a flex (a towel) shows as its own object type: its vertices' root body
             is_flex = (obj_types == int(mujoco.mjtObj.mjOBJ_FLEX)) & (ids >= 0)

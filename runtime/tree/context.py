@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -187,15 +187,27 @@ class RuntimeContext:
             ObjectLostError: when the object is not seen.
         """
         mask, obs, obj = self._ground(object_name)
-        return compute_anchor(
+        whole = part_whole(self.tree, obj)
+        anchor = compute_anchor(
             mask,
             obs,
             obj.anchor,
-            obj.orientation,
+            obj.orientation and whole is None,
             prompt=obj.prompt,
             footprint_from=self.footprint_from.get(obj.name),
             corner=corner,
         )
+        if whole is None:
+            return anchor
+        seen = compute_anchor(
+            self.io.ground(whole.prompt, obs),
+            obs,
+            whole.anchor,
+            True,
+            prompt=whole.prompt,
+            footprint_from=self.footprint_from.get(whole.name),
+        )
+        return with_yaw_of(anchor, seen)
 
     def perceive_points(self, object_name: str) -> ObjectPoints:
         """Observe and ground the object by its prompt; its world points (no anchor made).
@@ -276,13 +288,20 @@ def demo_anchors(
     f0 = demo.frame0
     obs = observation if observation is not None else demo_observation(f0, None)
     modes = footprint_from or {}
-    first = {
-        o.name: compute_anchor(
-            f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
+
+    def first_anchor(o: ObjectIR, orientation: bool) -> ObjectAnchor:
+        return compute_anchor(
+            f0.masks[o.name], obs, o.anchor, orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
         )
-        for o in tree.objects
-        if o.anchor != "corner"
-    }
+
+    first = {}
+    for o in tree.objects:
+        if o.anchor == "corner":
+            continue
+        whole = part_whole(tree, o)
+        first[o.name] = first_anchor(o, o.orientation and whole is None)
+        if whole is not None:
+            first[o.name] = with_yaw_of(first[o.name], first_anchor(whole, True))
     moved = {o.name: np.eye(4) for o in tree.objects}  # (4, 4) demo motion of each object so far
     anchors = {}
     for skill in tree.skills:
@@ -300,6 +319,20 @@ def demo_anchors(
                 for name in (held, *(o.name for o in tree.objects if o.part_of == held and o.name != held)):
                     moved[name] = T_delta @ moved[name]
     return anchors
+
+
+def part_whole(tree: TreeIR, obj: ObjectIR) -> ObjectIR | None:
+    """The object whose yaw a part's anchor takes: for an object declared ``part_of`` another and
+    ``orientation: true``, that other (a zipper pull's direction is its track's, the long side of
+    the bag's mask, not the small pull's own outline); None for any other object."""
+    if not obj.orientation or obj.part_of is None:
+        return None
+    return tree.object(obj.part_of)
+
+
+def with_yaw_of(anchor: ObjectAnchor, whole: ObjectAnchor) -> ObjectAnchor:
+    """A part's anchor with its whole's yaw (Alg. 1 on the whole's mask) and front decision."""
+    return replace(anchor, yaw_rad=whole.yaw_rad, front_decided=whole.front_decided)
 
 
 def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:

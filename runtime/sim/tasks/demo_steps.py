@@ -89,6 +89,13 @@ def horizontal_axis(T_world_object: Array) -> Array:
     return axis
 
 
+def pad_depth_m(R: Array, pad_half_m: Array) -> float:
+    """How far below the TCP the pads' lowest corner lies for the tool orientation ``R`` (3, 3)
+    (pads centred on the TCP, half sizes ``pad_half_m`` (3,) in the tool frame)."""
+    corners = np.array([[sx, sy, 1.0] for sx in (-1, 1) for sy in (-1, 1)]) * pad_half_m
+    return float(-min((R @ c)[2] for c in corners))
+
+
 def backed_off(pos_m: Array, R: Array, distance_m: float) -> Array:
     """The pose (4, 4) ``distance_m`` back along the tool's approach (tool -z) from ``pos_m``."""
     return make_transform(pos_m - distance_m * R[:, 2], R)

@@ -196,12 +196,6 @@ def pinch_rotation(inward_xy: Array) -> Array:
     return steps.leaning_grasp_rotation(inward_xy, GRASP_TILT_RAD)
 
 
-def pad_depth_m(R: Array, pad_half_m: Array) -> float:
-    """How far below the TCP the pads' lowest corner lies for the tool orientation ``R`` (3, 3)."""
-    corners = np.array([[sx, sy, 1.0] for sx in (-1, 1) for sy in (-1, 1)]) * pad_half_m
-    return float(-min((R @ c)[2] for c in corners))
-
-
 def arm_plan(T_world_towel: Array, shape: TowelShape, arm: str, pad_half_m: Array) -> dict[str, list[Array]]:
     """One arm's teacher poses (4, 4) for the flat towel at ``T_world_towel``: ``grasp`` (pregrasp,
     grasp, lifted), ``carry`` (the arc's waypoints, over the far corner, set down) and
@@ -214,7 +208,7 @@ def arm_plan(T_world_towel: Array, shape: TowelShape, arm: str, pad_half_m: Arra
     inward = (ex - side * ey) / np.sqrt(2.0)  # from the near corner along its diagonal
     R = pinch_rotation(inward[:2])
     pinch = near + GRASP_INSET_M * inward
-    tcp_offset = np.array([0.0, 0.0, pad_depth_m(R, pad_half_m) + PAD_CLEARANCE_M - pinch[2]])
+    tcp_offset = np.array([0.0, 0.0, steps.pad_depth_m(R, pad_half_m) + PAD_CLEARANCE_M - pinch[2]])
     T_grasp = make_transform(pinch + tcp_offset, R)
     centre = T_world_towel[:3, 3].copy()
     centre[2] = pinch[2]

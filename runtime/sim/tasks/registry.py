@@ -65,6 +65,7 @@ TASK_MODULES = (
     "place_bottle_mug",
     "place_fork_spoon",
     "fold_towel",
+    "zip_penbag",
 )
 
 PLUGIN_ENV_VAR = "VLBC_TASKS"
