@@ -20,6 +20,7 @@ from vlbc.runtime.perception.anchors import (
     object_point_sets,
 )
 from vlbc.runtime.perception.demo_view import demo_observation
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.robot.io import RobotIO
 
@@ -188,19 +189,35 @@ class RuntimeContext:
         """
         mask, obs, obj = self._ground(object_name)
         whole = part_whole(self.tree, obj)
-        anchor = compute_anchor(
+        if whole is not None:
+            return self._part_anchor(mask, obs, obj, whole)
+        return compute_anchor(
             mask,
             obs,
             obj.anchor,
-            obj.orientation and whole is None,
+            obj.orientation,
             prompt=obj.prompt,
             footprint_from=self.footprint_from.get(obj.name),
             corner=corner,
         )
-        if whole is None:
-            return anchor
+
+    def _part_anchor(
+        self, mask: Array, obs: CameraObservation, obj: ObjectIR, whole: ObjectIR
+    ) -> ObjectAnchor:
+        """A part's anchor (its own mask's point, its whole's yaw: :func:`part_whole`), the whole
+        grounded in the same frame.
+
+        Raises:
+            ObjectLostError: the part's segment is its whole's (:data:`PART_MAX_AREA_FRACTION`).
+        """
+        whole_mask = self.io.ground(whole.prompt, obs)
+        if mask.sum() > PART_MAX_AREA_FRACTION * whole_mask.sum():
+            raise ObjectLostError(obj.prompt, f"its segment is as large as {whole.prompt!r}'s: merged")
+        anchor = compute_anchor(
+            mask, obs, obj.anchor, False, prompt=obj.prompt, footprint_from=self.footprint_from.get(obj.name)
+        )
         seen = compute_anchor(
-            self.io.ground(whole.prompt, obs),
+            whole_mask,
             obs,
             whole.anchor,
             True,
@@ -319,6 +336,13 @@ def demo_anchors(
                 for name in (held, *(o.name for o in tree.objects if o.part_of == held and o.name != held)):
                     moved[name] = T_delta @ moved[name]
     return anchors
+
+
+PART_MAX_AREA_FRACTION = 0.5
+"""A part's segment (of a part that takes its whole's yaw, :func:`part_whole`) larger than this share
+of its whole's is the whole's, merged with it (a segmenter asked for a zipper pull returned the
+whole bag: in zip_penbag, seed 100, 13 merged frames moved the pull's anchor 3 cm onto the bag's
+centre); it is not the part, and the part counts as not seen in that frame."""
 
 
 def part_whole(tree: TreeIR, obj: ObjectIR) -> ObjectIR | None:
