@@ -142,10 +142,18 @@ def bottom_hidden(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
     return same_top and as_wide and within_footprint(seen, clear)
 
 
-def _rests_on_table(anchor: ObjectAnchor) -> bool:
+def rests_on_table(anchor: ObjectAnchor) -> bool:
     """Whether a centroid anchor's object was seen resting on the table (its bottom at the table)."""
     z_bottom_m = float(anchor.position_m[2] - 0.5 * anchor.extent_m[2])
     return abs(z_bottom_m - TABLE_Z_M) <= RESTING_TOL_M and anchor.position_m[2] > TABLE_Z_M + RESTING_TOL_M
+
+
+def seen_taller(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
+    """Whether a resting object's ``clear`` view is followed by a ``seen`` one more than
+    :data:`OCCLUDED_TALLER_FRACTION` taller: something is over it (an arm, a held object)."""
+    return (
+        rests_on_table(clear) and float(seen.extent_m[2] / clear.extent_m[2]) - 1.0 > OCCLUDED_TALLER_FRACTION
+    )
 
 
 def object_part(skill: SkillIR) -> str:
@@ -205,7 +213,7 @@ class Ground(SkillLeaf):
             self.feedback_message = f"{self.skill.object}: {occluded}; its last clear view kept"
         else:
             anchor = self._first_size(seen)
-            if _rests_on_table(seen) or self.skill.corner is not None:
+            if rests_on_table(seen) or self.skill.corner is not None:
                 self.bb.set(self._clear_key, anchor)
             self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
         self.bb.anchor = anchor
@@ -240,7 +248,7 @@ class Ground(SkillLeaf):
         if not self.bb.exists(self._clear_key):
             return ""
         clear: ObjectAnchor = self.bb.get(self._clear_key)
-        if not _rests_on_table(seen):
+        if not rests_on_table(seen):
             if not bottom_hidden(seen, clear):
                 return ""
             bottom_mm = 1000 * (seen.position_m[2] - 0.5 * seen.extent_m[2])
@@ -286,7 +294,7 @@ class Ground(SkillLeaf):
         The demo's anchors keep the demo's first-frame size likewise (see
         :func:`~vlbc.runtime.tree.context.demo_anchors`).
         """
-        if not _rests_on_table(anchor):
+        if not rests_on_table(anchor):
             return anchor
         if not self.bb.exists(self._extent_key):
             self.bb.set(self._extent_key, anchor.extent_m)

@@ -26,6 +26,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, object_and_corner, xyz
+from vlbc.runtime.tree.leaves import seen_taller
 
 log = logging.getLogger(__name__)
 
@@ -131,6 +132,14 @@ class ReObserve(py_trees.decorators.Decorator):
         if observed.n_points < MIN_SEEN_FRACTION * planned.n_points:
             seen = f"{observed.n_points} of the plan's {planned.n_points} points"
             self.feedback_message = f"re-observation skipped: {self.skill.object} mostly hidden ({seen})"
+            return Status.RUNNING
+        if self.skill.corner is None and seen_taller(observed, planned):
+            # Ground keeps the clear view of such a view, so a repair would plan on the same anchor
+            # again (zip_penbag, seed 102: the left hand over the bag's end, 11 cm from its centroid,
+            # lent it stereo points; its grasp was rebuilt 210 times, 3.5 cm each, until the time limit)
+            self.feedback_message = (
+                f"re-observation skipped: {self.skill.object} seen taller (something over it)"
+            )
             return Status.RUNNING
         deviation = float(np.linalg.norm(observed.position_m[:2] - planned.position_m[:2]))
         self.feedback_message = f"deviation {deviation * 1000:.1f} mm"

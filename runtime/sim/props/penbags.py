@@ -47,13 +47,16 @@ class PenBagShape:
     Attributes:
         length_m: along the track (x).
         width_m: across it (y).
-        height_m: the box's height (the track on its top).
+        height_m: the box's height (the track on its top); at most 3 cm, so that realistic
+            perception takes its footprint from its mask carried onto a plane (a 4 cm bag's
+            stereo footprint moved its centroid 1-3 cm between frames, and the left arm's
+            grasp was rebuilt 184 times in one episode, seed 102).
         mass_kg: the bag with its pens (heavy enough that the pull does not drag it).
     """
 
     length_m: float = 0.30
     width_m: float = 0.06
-    height_m: float = 0.04
+    height_m: float = 0.028
     mass_kg: float = 1.2
 
     @property
