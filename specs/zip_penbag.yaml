@@ -37,7 +37,8 @@ skills:
   - {name: grasp_pull, arm: right, type: state_conditioned, object: pen_bag_pull, after: grasp_bag}
   # The stroke ends at the track's end, wherever the end loop is seen (the gripper opens there).
   - {name: zip, arm: right, type: state_conditioned, object: pen_bag_end}
-  - {name: withdraw_pull, arm: right, type: state_conditioned, object: pen_bag_end}
+  # Back off from the let-go pull: with the bag (the hand over the stroke's end hides the loop and the pull).
+  - {name: withdraw_pull, arm: right, type: state_conditioned, object: pen_bag}
   # The left hand lets go only once the zip is done: it lifts the held end a little, opens, backs off.
   - {name: lift_end, arm: left, type: state_conditioned, object: pen_bag, after: zip}
   - {name: withdraw_bag, arm: left, type: state_conditioned, object: pen_bag}

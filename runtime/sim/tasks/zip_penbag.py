@@ -24,10 +24,11 @@ their own masks' centroids. The grasp of the tab adapts to the pull's anchor; th
 the end loop's (Eq. 7: the goal moves and turns with the track's end), so a longer or shorter
 bag gets a longer or shorter stroke, and a turned bag a turned one.
 
-Trials jitter the bag +-5 cm and +-25 deg about :data:`TRIAL_CENTRE_XY_M`, 5 cm from the demo's
-spot towards the held end: the replayed pinch then mostly misses the tab, whose pads cover it
-within about 2.7 cm along the track (trials jittered +-4 cm, +-20 deg about the demo spot were
-zipped by the replay in 5 of 5 ID trials, seeds 100-104); OOD trials draw a shorter
+Trials jitter the bag +-5 cm and +-25 deg about :data:`TRIAL_CENTRE_XY_M`, 8 cm from the demo's
+spot towards the held end: the replayed pinch then misses the tab, whose pads catch it within
+about 2.7 cm along the track (the fingers open 11 cm across it). Measured on seeds 100-104, the
+replay zipped ID 5/5 with trials jittered +-4 cm, +-20 deg about the demo spot, and ID 2/5, OOD
+3/5 (every short bag: the demo's stroke overshoots its track) about a spot 5 cm off; OOD trials draw a shorter
 (26 cm, an 11.5 cm track), a longer (34 cm, a 19.5 cm track) or a wider and longer bag (32 x
 7.5 cm, a 17.5 cm track) instead of the demo's 30 x 6 cm bag with its 15.5 cm track.
 Interference (``--interference K``) moves the bag (its slider and loop with it) during the left
@@ -66,7 +67,7 @@ SETTLE_S = 0.5
 TIME_LIMIT_S = 45.0
 DEMO_XY_M = (0.03, 0.0)
 DEMO_YAW_RAD = -np.pi / 2  # the track runs from the left (+y) end to the right one
-TRIAL_CENTRE_XY_M = (0.03, 0.05)  # trials jitter about this spot, 5 cm towards the held end
+TRIAL_CENTRE_XY_M = (0.03, 0.08)  # trials jitter about this spot, 8 cm towards the held end
 
 HOLD_TILT_RAD = float(np.deg2rad(45.0))  # the left pinch leans this far from vertical along the track
 # (at 30 deg a bag turned -25 deg put the left's straight grasp line through a joint flip)
