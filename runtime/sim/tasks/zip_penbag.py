@@ -39,6 +39,14 @@ least :data:`MIN_TRAVEL_FRACTION` (90 %) of its track (the slide joint's positio
 frame, read by the evaluator), and no arm touches the bag, its slider or its loop (both grippers
 released).
 
+Measured (2-core machine shared with other jobs, one worker, realistic perception), seeds
+100-104, at 1b3524d: ``vlbc eval specs/zip_penbag.yaml --trials 5 --seed 100 --setting id,ood``:
+ID 5/5, OOD 5/5 (96-100 % of the track; 8-25 s wall, 7.5-9.2 s simulated, 0-3 repairs);
+``--method replay``: ID 0/5, OOD 1/5 (a short bag: the demo's stroke overshoots its track).
+``--interference 1``: ID 5/5, OOD 4/5 (6 of 10 strikes skipped: no free spot for the 30 cm bag
+within the trial region; OOD seed 102, the long bag, stopped at 24 %). The teacher's demo:
+14.2 s simulated, 100 % of the track.
+
 Simplifications: the bag is a rigid box, not a soft pouch, and the zipper a slide joint with
 constant friction (no teeth, no closing of a mouth); the pen-inside part of the task is left out
 (the bag starts with its pens inside, as its mass); the end loop is welded to the bag (one body

@@ -126,7 +126,7 @@ def test_the_teacher_zips_the_bag_by_friction() -> None:
 
 
 def test_one_realistic_episode_zips_the_bag() -> None:
-    """Seed 100 (about 50 s wall; the first run: 17 s simulated, 38 repairs, 13 merged masks)."""
+    """Seed 100 (about 20 s wall, 8 s simulated on the 2-core machine)."""
     tree = compile_spec(load_spec(SPECS / "zip_penbag.yaml"))
     result = run_episode(tree, EpisodeConfig(seed=100))
     assert result.success, result.reason
