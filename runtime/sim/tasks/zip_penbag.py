@@ -40,10 +40,12 @@ frame, read by the evaluator), and no arm touches the bag, its slider or its loo
 released).
 
 Measured (2-core machine shared with other jobs, one worker, realistic perception), seeds
-100-104, at 1b3524d: ``vlbc eval specs/zip_penbag.yaml --trials 5 --seed 100 --setting id,ood``:
-ID 5/5, OOD 5/5 (96-100 % of the track; 8-25 s wall, 7.5-9.2 s simulated, 0-3 repairs);
-``--method replay``: ID 0/5, OOD 1/5 (a short bag: the demo's stroke overshoots its track).
-``--interference 1``: ID 5/5, OOD 4/5 (6 of 10 strikes skipped: no free spot for the 30 cm bag
+100-104: ``vlbc eval specs/zip_penbag.yaml --trials 5 --seed 100 --setting id,ood``: ID 5/5,
+OOD 5/5 (91-100 % of the track; 11-21 s wall, 7.6-9.1 s simulated, 0-3 repairs);
+``--method replay``: ID 0/5, OOD 1/5 (a short bag: the demo's stroke overshoots its track);
+seeds 105-114 (``--trials 10 --seed 105``): ID 10/10, OOD 8/10 (the left gripper closed on
+nothing at the long and the wide bag's end). With the earlier 2.4 x 2 cm end loop (1b3524d):
+``--interference 1`` ID 5/5, OOD 4/5 (6 of 10 strikes skipped: no free spot for the 30 cm bag
 within the trial region; OOD seed 102, the long bag, stopped at 24 %). The teacher's demo:
 14.2 s simulated, 100 % of the track.
 
