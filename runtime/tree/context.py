@@ -23,6 +23,7 @@ from vlbc.runtime.perception.anchors import (
     rests_on_table,
 )
 from vlbc.runtime.perception.demo_view import demo_observation
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.robot.io import RobotIO
 
@@ -213,6 +214,9 @@ class RuntimeContext:
     def _anchor(
         self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None, quantile: float | None
     ) -> ObjectAnchor:
+        whole = part_whole(self.tree, obj)
+        if whole is not None:
+            return self._part_anchor(mask, obs, obj, whole)
         return compute_anchor(
             mask,
             obs,
@@ -223,6 +227,31 @@ class RuntimeContext:
             corner=corner,
             quantile=quantile,
         )
+
+    def _part_anchor(
+        self, mask: Array, obs: CameraObservation, obj: ObjectIR, whole: ObjectIR
+    ) -> ObjectAnchor:
+        """A part's anchor (its own mask's point, its whole's yaw: :func:`part_whole`), the whole
+        grounded in the same frame.
+
+        Raises:
+            ObjectLostError: the part's segment is its whole's (:data:`PART_MAX_AREA_FRACTION`).
+        """
+        whole_mask = self.io.ground(whole.prompt, obs)
+        if mask.sum() > PART_MAX_AREA_FRACTION * whole_mask.sum():
+            raise ObjectLostError(obj.prompt, f"its segment is as large as {whole.prompt!r}'s: merged")
+        anchor = compute_anchor(
+            mask, obs, obj.anchor, False, prompt=obj.prompt, footprint_from=self.footprint_from.get(obj.name)
+        )
+        seen = compute_anchor(
+            whole_mask,
+            obs,
+            whole.anchor,
+            True,
+            prompt=whole.prompt,
+            footprint_from=self.footprint_from.get(whole.name),
+        )
+        return with_yaw_of(anchor, seen)
 
     def perceive_points(self, object_name: str) -> ObjectPoints:
         """Observe and ground the object by its prompt; its world points (no anchor made).
@@ -323,13 +352,20 @@ def demo_anchors(
     obs = observation if observation is not None else demo_observation(f0, None)
     modes = footprint_from or {}
     anchors: dict[str, ObjectAnchor] = {}
-    first = {
-        o.name: compute_anchor(
-            f0.masks[o.name], obs, o.anchor, o.orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
+
+    def first_anchor(o: ObjectIR, orientation: bool) -> ObjectAnchor:
+        return compute_anchor(
+            f0.masks[o.name], obs, o.anchor, orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
         )
-        for o in tree.objects
-        if o.anchor not in ("corner", "quantile")
-    }
+
+    first = {}
+    for o in tree.objects:
+        if o.anchor in ("corner", "quantile"):
+            continue
+        whole = part_whole(tree, o)
+        first[o.name] = first_anchor(o, o.orientation and whole is None)
+        if whole is not None:
+            first[o.name] = with_yaw_of(first[o.name], first_anchor(whole, True))
     moved = {o.name: np.eye(4) for o in tree.objects}  # (4, 4) demo motion of each object so far
     for skill in tree.skills:
         if skill.part is not None:  # a deformable object's corner (or quantile point): as first seen
@@ -369,6 +405,27 @@ def with_mask_view(
     mask = demo.frame0.masks[obj.name]
     view = resting_plane_anchor(mask, obs, height_m, obj.orientation, prompt=obj.prompt)
     return replace(anchor, mask_view=view)
+
+
+PART_MAX_AREA_FRACTION = 0.5
+"""A part's segment (of a part that takes its whole's yaw, :func:`part_whole`) larger than this share
+of its whole's is the whole's, merged with it (a segmenter asked for a zipper pull returned the
+whole bag: in zip_penbag, seed 100, 13 merged frames moved the pull's anchor 3 cm onto the bag's
+centre); it is not the part, and the part counts as not seen in that frame."""
+
+
+def part_whole(tree: TreeIR, obj: ObjectIR) -> ObjectIR | None:
+    """The object whose yaw a part's anchor takes: for an object declared ``part_of`` another and
+    ``orientation: true``, that other (a zipper pull's direction is its track's, the long side of
+    the bag's mask, not the small pull's own outline); None for any other object."""
+    if not obj.orientation or obj.part_of is None:
+        return None
+    return tree.object(obj.part_of)
+
+
+def with_yaw_of(anchor: ObjectAnchor, whole: ObjectAnchor) -> ObjectAnchor:
+    """A part's anchor with its whole's yaw (Alg. 1 on the whole's mask) and front decision."""
+    return replace(anchor, yaw_rad=whole.yaw_rad, front_decided=whole.front_decided)
 
 
 def carry_anchor(anchor: ObjectAnchor, T_motion: Array) -> ObjectAnchor:

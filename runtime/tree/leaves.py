@@ -129,6 +129,14 @@ def bottom_hidden(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
     return same_top and as_wide and within_footprint(seen, clear)
 
 
+def seen_taller(seen: ObjectAnchor, clear: ObjectAnchor) -> bool:
+    """Whether a resting object's ``clear`` view is followed by a ``seen`` one more than
+    :data:`OCCLUDED_TALLER_FRACTION` taller: something is over it (an arm, a held object)."""
+    return (
+        rests_on_table(clear) and float(seen.extent_m[2] / clear.extent_m[2]) - 1.0 > OCCLUDED_TALLER_FRACTION
+    )
+
+
 def object_part(skill: SkillIR) -> str:
     """The blackboard name of what a skill's object anchor is: the object, or its corner
     (``towel/near_right``) for an object anchored at its corners, or its quantile point

@@ -66,6 +66,7 @@ TASK_MODULES = (
     "place_fork_spoon",
     "fold_towel",
     "coil_cable",
+    "zip_penbag",
 )
 
 PLUGIN_ENV_VAR = "VLBC_TASKS"
