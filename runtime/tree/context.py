@@ -389,7 +389,7 @@ def demo_anchors(
                 T_delta = skill_pose(skill, arm, -1) @ invert_transform(skill_pose(skill, arm, 0))
                 for name in (held, *(o.name for o in tree.objects if o.part_of == held and o.name != held)):
                     moved[name] = T_delta @ moved[name]
-    return {s.name: with_mask_view(tree, anchors, s, demo, obs) for s in tree.skills}
+    return {name: with_mask_view(tree, anchors, tree.skill(name), demo, obs) for name in anchors}
 
 
 def with_mask_view(
