@@ -206,6 +206,19 @@ CORNER_DIRECTIONS = {
 sides turn less than 45 deg from the world axes)."""
 
 
+def top_height_m(mask: Mask, observation: CameraObservation, min_points: int = 30) -> float:
+    """The height of a deformable object's top surface: the median height of its mask's valid 3-D points.
+
+    Raises:
+        ObjectLostError: when the mask has fewer than ``min_points`` valid points.
+    """
+    points = lift_mask(mask, observation)
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) < min_points:
+        raise ObjectLostError("", f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
+    return float(np.median(points[:, 2]))
+
+
 def rectangle_state(mask: Mask, observation: CameraObservation, min_points: int = 30) -> RectangleState:
     """A rectangular object's corners in the world from its mask in one depth frame.
 
@@ -220,11 +233,7 @@ def rectangle_state(mask: Mask, observation: CameraObservation, min_points: int 
     Raises:
         ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
     """
-    points = lift_mask(mask, observation)
-    points = points[np.isfinite(points).all(axis=1)]
-    if len(points) < min_points:
-        raise ObjectLostError("", f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
-    top_z_m = float(np.median(points[:, 2]))
+    top_z_m = top_height_m(mask, observation, min_points)
     rows, cols = np.nonzero(smooth_mask(mask))
     uv_px = np.column_stack([cols, rows]).astype(np.float64)  # (N, 2)
     on_plane = rays_to_plane(uv_px, top_z_m, observation)  # (N, 3)
@@ -302,11 +311,7 @@ def linear_state(mask: Mask, observation: CameraObservation, min_points: int = 3
     Raises:
         ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
     """
-    points = lift_mask(mask, observation)
-    points = points[np.isfinite(points).all(axis=1)]
-    if len(points) < min_points:
-        raise ObjectLostError("", f"only {len(points)} valid 3-D point(s) in the mask, need {min_points}")
-    top_z_m = float(np.median(points[:, 2]))
+    top_z_m = top_height_m(mask, observation, min_points)
     path_px = cable_path_px(mask)
     path_m = rays_to_plane(path_px, top_z_m, observation)
     finite = np.isfinite(path_m).all(axis=1)
