@@ -14,16 +14,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 
+from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.orientation import Array, Mask
+
+if TYPE_CHECKING:
+    from scipy.sparse import coo_array
 
 TANGENT_SPAN_PX = 10
 """How far back along a segment its end's tangent is taken."""
 
 _NEIGHBOUR_KERNEL = np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], np.uint8)
+_NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))  # (d_row, d_col)
 
 
 @dataclass(frozen=True)
@@ -41,6 +47,53 @@ class Port:
     end: int
     junction: int
     direction_xy: Array
+
+
+def _skeleton_graph(skeleton: Mask) -> tuple[Array, coo_array]:
+    """Pixel graph of a skeleton: node coordinates (N, 2) ``(x, y)`` and the (N, N) 8-neighbour distances."""
+    rows, cols = np.nonzero(skeleton)
+    index = -np.ones(skeleton.shape, int)
+    index[rows, cols] = np.arange(len(rows))
+    padded = np.pad(index, 1, constant_values=-1)
+    edges_i, edges_j, weights = [], [], []
+    for dr, dc in _NEIGHBOURS:
+        neighbours = padded[rows + 1 + dr, cols + 1 + dc]  # (N,) -1 where no skeleton pixel
+        has = neighbours >= 0
+        edges_i.append(np.nonzero(has)[0])
+        edges_j.append(neighbours[has])
+        weights.append(np.full(int(has.sum()), np.hypot(dr, dc)))
+    from scipy.sparse import coo_array  # imported on first use: vlbc run need not pay for it
+
+    shape = (len(rows), len(rows))
+    graph = coo_array((np.concatenate(weights), (np.concatenate(edges_i), np.concatenate(edges_j))), shape)
+    return np.column_stack([cols, rows]).astype(np.float64), graph
+
+
+def _farthest(dist: Array) -> int:
+    """The node farthest from the source among those it reaches."""
+    return int(np.argmax(np.where(np.isfinite(dist), dist, -1.0)))
+
+
+def principal_path(skeleton: Mask) -> Array:
+    """The skeleton's longest shortest path (N, 2) ``(x, y)``: diameter by a double Dijkstra sweep.
+
+    The path starts at the end nearer the image origin.
+
+    Raises:
+        ObjectLostError: when the skeleton is empty.
+    """
+    from scipy.sparse.csgraph import dijkstra  # imported on first use
+
+    nodes, graph = _skeleton_graph(skeleton)
+    if len(nodes) == 0:
+        raise ObjectLostError("", "the mask has no skeleton")
+    a = _farthest(dijkstra(graph, indices=0))
+    dist, parent = dijkstra(graph, indices=a, return_predecessors=True)
+    chain = [_farthest(dist)]
+    while parent[chain[-1]] >= 0:  # scipy marks the source's predecessor with a negative value
+        chain.append(int(parent[chain[-1]]))
+    path = nodes[chain]
+    return path if np.linalg.norm(path[0]) <= np.linalg.norm(path[-1]) else path[::-1]
 
 
 def skeleton_degree(skeleton: Mask) -> Array:
@@ -77,8 +130,6 @@ def junction_regions(skeleton: Mask, radius_px: int) -> tuple[Array, Array]:
 
 def _ordered_pixels(component: Mask) -> Array:
     """A thin component's pixels (N, 2) ``(x, y)`` in order from one end to the other (its diameter path)."""
-    from vlbc.runtime.perception.deformable import principal_path
-
     return principal_path(component)
 
 
@@ -210,8 +261,6 @@ def principal_curve(mask: Mask, skeleton: Mask) -> Array:
     Raises:
         ObjectLostError: when the skeleton is empty.
     """
-    from vlbc.runtime.perception.deformable import principal_path
-
     width_px = stroke_width_px(mask, skeleton)
     junctions, _ = junction_regions(skeleton, max(2, round(width_px)))
     if junctions.max() == 0:

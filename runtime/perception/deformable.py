@@ -10,21 +10,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from vlbc.runtime.perception.cable_curve import principal_curve
+from vlbc.runtime.perception.cable_curve import principal_path as principal_path  # re-exported
 from vlbc.runtime.perception.errors import ObjectLostError
 from vlbc.runtime.perception.observation import CameraObservation
 from vlbc.runtime.perception.orientation import Array, Mask, largest_contour
 from vlbc.runtime.perception.pointcloud import lift_mask, rays_to_plane
-
-if TYPE_CHECKING:
-    from scipy.sparse import coo_array
-
-_NEIGHBOURS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))  # (d_row, d_col)
 
 
 def smooth_mask(mask: Mask, close_px: int = 2, blur_sigma_px: float = 1.5) -> Mask:
@@ -78,53 +74,6 @@ def largest_component(mask: Mask) -> Mask:
     if n <= 1:
         return mask.copy()
     return np.asarray(labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA])))
-
-
-def _skeleton_graph(skeleton: Mask) -> tuple[Array, coo_array]:
-    """Pixel graph of a skeleton: node coordinates (N, 2) ``(x, y)`` and the (N, N) 8-neighbour distances."""
-    rows, cols = np.nonzero(skeleton)
-    index = -np.ones(skeleton.shape, int)
-    index[rows, cols] = np.arange(len(rows))
-    padded = np.pad(index, 1, constant_values=-1)
-    edges_i, edges_j, weights = [], [], []
-    for dr, dc in _NEIGHBOURS:
-        neighbours = padded[rows + 1 + dr, cols + 1 + dc]  # (N,) -1 where no skeleton pixel
-        has = neighbours >= 0
-        edges_i.append(np.nonzero(has)[0])
-        edges_j.append(neighbours[has])
-        weights.append(np.full(int(has.sum()), np.hypot(dr, dc)))
-    from scipy.sparse import coo_array  # imported on first use: vlbc run need not pay for it
-
-    shape = (len(rows), len(rows))
-    graph = coo_array((np.concatenate(weights), (np.concatenate(edges_i), np.concatenate(edges_j))), shape)
-    return np.column_stack([cols, rows]).astype(np.float64), graph
-
-
-def _farthest(dist: Array) -> int:
-    """The node farthest from the source among those it reaches."""
-    return int(np.argmax(np.where(np.isfinite(dist), dist, -1.0)))
-
-
-def principal_path(skeleton: Mask) -> Array:
-    """The skeleton's longest shortest path (N, 2) ``(x, y)``: diameter by a double Dijkstra sweep.
-
-    The path starts at the end nearer the image origin.
-
-    Raises:
-        ObjectLostError: when the skeleton is empty.
-    """
-    from scipy.sparse.csgraph import dijkstra  # imported on first use
-
-    nodes, graph = _skeleton_graph(skeleton)
-    if len(nodes) == 0:
-        raise ObjectLostError("", "the mask has no skeleton")
-    a = _farthest(dijkstra(graph, indices=0))
-    dist, parent = dijkstra(graph, indices=a, return_predecessors=True)
-    chain = [_farthest(dist)]
-    while parent[chain[-1]] >= 0:  # scipy marks the source's predecessor with a negative value
-        chain.append(int(parent[chain[-1]]))
-    path = nodes[chain]
-    return path if np.linalg.norm(path[0]) <= np.linalg.norm(path[-1]) else path[::-1]
 
 
 def smooth_path(path_xy: Array, sigma_px: float = 2.0, step_px: float = 0.5) -> Array:
@@ -291,8 +240,6 @@ def cable_path_px(mask: Mask) -> Array:
         ObjectLostError: when the mask is empty.
     """
     from skimage.morphology import skeletonize  # imported on first use: only linear objects need it
-
-    from vlbc.runtime.perception.cable_curve import principal_curve
 
     cable = largest_component(smooth_mask(mask))
     return smooth_path(principal_curve(cable, skeletonize(cable, method="zhang")))

@@ -73,9 +73,9 @@ class PenBagShape:
 PEN_BAGS: Variants[PenBagShape] = Variants(
     PenBagShape(),
     short=Novel(
-        PenBagShape(length_m=0.26), "length_m", "-13 % length: 26 cm, an 11.5 cm track (15.5 in the demo)"
+        PenBagShape(length_m=0.26), "track_m", "-26 % track: 11.5 cm (the demo 15.5), the bag 26 cm (-13 %)"
     ),
-    long=Novel(PenBagShape(length_m=0.34), "length_m", "+13 % length: 34 cm, a 19.5 cm track"),
+    long=Novel(PenBagShape(length_m=0.34), "track_m", "+26 % track: 19.5 cm, the bag 34 cm long (+13 %)"),
     wide=Novel(
         PenBagShape(length_m=0.32, width_m=0.075, mass_kg=1.4),
         "width_m",

@@ -99,6 +99,7 @@ BAG = Prop(
     ObjectPlacement(DEMO_XY_M, DEMO_YAW_RAD),
     start=ObjectPlacement(TRIAL_CENTRE_XY_M, DEMO_YAW_RAD),
     approached_by="left",
+    carries=(penbags.pull_name("pen_bag"), penbags.end_name("pen_bag")),  # its parts move with it
 )
 PULL_LABEL = GroundingLabel(penbags.pull_name(BAG.name), ("pull", "slider", "tab"))
 END_LABEL = GroundingLabel(penbags.end_name(BAG.name), ("loop", "end"))
