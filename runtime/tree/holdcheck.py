@@ -10,8 +10,17 @@ gripper, lift clear, approach again, grasp again, lift again), a bounded number 
 (``RunOptions.grasp_retries``), each a :class:`~vlbc.runtime.tree.context.Repair` with cause
 ``"slipped"``; with none left the skill fails as a named grasp failure.
 
+Stereo can fail to see the grasped object at all: with the hand over it, one lens may see only
+the arm (P2's right arm before its head camera's right lens), and the object's points then take
+the arm's depth, tens of centimetres above where it rests. Where the object's points at the
+lift's start stand higher than :data:`IMPLAUSIBLE_ABOVE_FRACTION` above its demo top at that
+point (and at least :data:`IMPLAUSIBLE_ABOVE_M`), they are not the object's, and the check judges
+by the fingers instead: they stopped on something and still stand apart after the lift
+(between :func:`~vlbc.runtime.tree.leaves.empty_grasp_m` and :data:`OPEN_FRACTION` of the open
+gripper) -- as a gripper that lost its object would have closed onto nothing.
+
 It reads only what the runtime may: camera observations through the grounder and the arm's
-joint state (its TCP by forward kinematics).
+joint state (its TCP by forward kinematics, its fingers' positions).
 """
 
 from __future__ import annotations
@@ -27,7 +36,9 @@ from py_trees.common import Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
+from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
+from vlbc.runtime.tree.leaves import empty_grasp_m
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +46,12 @@ MIN_LIFT_M = 0.03
 """A skill whose demo raises the TCP less than this is not a lift: nothing is judged."""
 MIN_RISE_FRACTION = 0.5
 """The object must rise at least this share of the TCP's rise to count as held."""
+IMPLAUSIBLE_ABOVE_M = 0.03
+IMPLAUSIBLE_ABOVE_FRACTION = 0.5
+"""A resting object's points whose median stands over its demo top by more than this share of
+that top's height (and :data:`IMPLAUSIBLE_ABOVE_M`) are not its own (an occluded lens)."""
+OPEN_FRACTION = 0.9
+"""Fingers this open (a share of the open gripper's opening) hold nothing between them."""
 SLIPPED = "slipped"
 """The repair cause of a grasp whose object stayed behind."""
 
@@ -107,6 +124,9 @@ class HoldCheck(py_trees.decorators.Decorator):
             return Status.SUCCESS
         rise = Rise(now[0] - self._start[0], now[1] - self._start[1])
         log.debug("hold check %s: start %s, now %s", self.skill.name, self._start, now)
+        bound_m = implausible_height_m(self.ctx.demo_anchors.get(self.skill.name))
+        if self._start[1] > bound_m:
+            return self._judged_by_fingers(rise, self._start[1], bound_m)
         if rise.held:
             self.feedback_message = f"{self.skill.object} rose {rise.object_m * 1000:.0f} mm with the gripper"
             return Status.SUCCESS
@@ -121,11 +141,25 @@ class HoldCheck(py_trees.decorators.Decorator):
             return None
         return float(self._tcp_m()[2]), float(np.median(points.heights[:, 2]))
 
+    def _judged_by_fingers(self, rise: Rise, start_m: float, bound_m: float) -> Status:
+        """The object's points at the start were not its own: held if the fingers still hold something."""
+        gap_m = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
+        why = (
+            f"{self.skill.object}'s points stood {start_m * 1000:.0f} mm high as the lift began (a resting "
+            f"{self.skill.object} reaches {bound_m * 1000:.0f} at most): judged by the {self.arm} fingers, "
+            f"{gap_m * 1000:.0f} mm apart"
+        )
+        open_m = 2.0 * self.ctx.description.gripper.open_m
+        if empty_grasp_m(self.ctx.tree, self.arm) <= gap_m < OPEN_FRACTION * open_m:
+            self.feedback_message = why
+            return Status.SUCCESS
+        return self._slipped(rise, f"{self.skill.object} is not in the {self.arm} gripper: {why}")
+
     def _tcp_m(self) -> Array:
         return self.ctx.kinematics[self.arm].fk(self.ctx.io.arm_q(self.arm))[:3, 3]
 
-    def _slipped(self, rise: Rise) -> Status:
-        message = (
+    def _slipped(self, rise: Rise, message: str | None = None) -> Status:
+        message = message or (
             f"{self.skill.object} did not come up with the {self.arm} gripper: it rose "
             f"{rise.object_m * 1000:.0f} mm while the gripper rose {rise.tcp_m * 1000:.0f} mm"
         )
@@ -158,6 +192,16 @@ class HoldCheck(py_trees.decorators.Decorator):
 
     def _can_retry(self) -> bool:
         return self.ctx.options.retries_left(self.attempts)
+
+
+def implausible_height_m(demo: ObjectAnchor | None) -> float:
+    """The height above which an object's points at a lift's start are not its own: its demo
+    anchor's top there plus :data:`IMPLAUSIBLE_ABOVE_FRACTION` of it (at least
+    :data:`IMPLAUSIBLE_ABOVE_M`); infinite without a demo anchor."""
+    if demo is None:
+        return float("inf")
+    top_m = float(demo.position_m[2] + 0.5 * demo.extent_m[2])
+    return top_m + max(IMPLAUSIBLE_ABOVE_M, IMPLAUSIBLE_ABOVE_FRACTION * top_m)
 
 
 class Note(py_trees.behaviour.Behaviour):
