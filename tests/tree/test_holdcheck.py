@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
+import numpy as np
 import py_trees
+import pytest
 from py_trees.common import Status
 
 from vlbc.compiler.tree_ir import node_ids
+from vlbc.runtime.perception.anchors import ObjectAnchor, ObjectPoints
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.tree import leaves
 from vlbc.runtime.tree.builder import build_behaviour
 from vlbc.runtime.tree.context import RunOptions, RuntimeContext, skill_pose
-from vlbc.runtime.tree.holdcheck import HoldCheck, Rise
+from vlbc.runtime.tree.holdcheck import HoldCheck, Rise, implausible_height_m
 
 ContextFactory = Callable[[RunOptions], RuntimeContext]  # the make_context fixture (conftest.py)
 
@@ -90,3 +94,48 @@ def test_an_object_is_held_when_it_rose_with_the_gripper_or_too_little_was_lifte
     assert Rise(tcp_m=0.12, object_m=0.11).held
     assert not Rise(tcp_m=0.12, object_m=0.004).held
     assert Rise(tcp_m=0.01, object_m=0.0).held
+
+
+def _seen_with_an_occluded_lens(ctx: RuntimeContext, monkeypatch: pytest.MonkeyPatch, above_m: float) -> None:
+    """The object's points from now on stand ``above_m`` higher than they are (as when one lens
+    sees only the arm over the object and stereo gives them the arm's depth)."""
+    perceive = ctx.perceive_points
+
+    def lifted(name: str) -> ObjectPoints:
+        points = perceive(name)
+        return replace(points, heights=points.heights + np.array([0.0, 0.0, above_m]))
+
+    monkeypatch.setattr(ctx, "perceive_points", lifted)
+
+
+def test_an_object_seen_far_above_its_rest_is_judged_by_the_fingers_that_hold_it(
+    make_context: ContextFactory, sim: Simulation, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ctx = make_context(RunOptions(grasp_retries=0))
+    _open_hand_at_the_bottle(ctx, sim)
+    sim.set_gripper("right", True)
+    sim.step(1.0)
+    _seen_with_an_occluded_lens(ctx, monkeypatch, above_m=0.30)
+    lift = _lift(ctx)
+    assert _run(lift, sim, until_s=10.0) == Status.SUCCESS, lift.feedback_message
+    assert "judged by the right fingers" in lift.feedback_message and not ctx.repairs
+    with sim.privileged("evaluator"):
+        assert sim.object_pose("bottle")[2, 3] > 0.1  # it was held: the fingers were right
+
+
+def test_an_object_seen_far_above_its_rest_with_open_fingers_did_not_come_up(
+    make_context: ContextFactory, sim: Simulation, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ctx = make_context(RunOptions(grasp_retries=0))
+    _open_hand_at_the_bottle(ctx, sim)  # the fingers never close
+    _seen_with_an_occluded_lens(ctx, monkeypatch, above_m=0.30)
+    assert _run(_lift(ctx), sim, until_s=10.0) == Status.FAILURE
+    assert "bottle is not in the right gripper" in ctx.failures[-1].message
+
+
+def test_points_are_implausible_above_half_again_the_demo_top_and_never_without_a_demo_anchor() -> None:
+    mug = ObjectAnchor(np.array([0.0, 0.2, 0.056]), None, np.array([0.12, 0.09, 0.112]), 500)
+    assert implausible_height_m(mug) == pytest.approx(0.112 + 0.056)
+    low = ObjectAnchor(np.array([0.0, 0.2, 0.01]), None, np.array([0.12, 0.09, 0.02]), 500)
+    assert implausible_height_m(low) == pytest.approx(0.02 + 0.03)  # at least 3 cm over its top
+    assert implausible_height_m(None) == float("inf")
