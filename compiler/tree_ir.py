@@ -60,13 +60,14 @@ is the object's state change of Eq. 7, for traces). The runtime's leaf classes d
 LEAF_READS: dict[str, tuple[str, ...]] = {
     "adapt": ("anchor",),
     "compensate": ("goal",),
-    "plan_approach": ("goal",),
+    "plan_approach": ("goal", "change"),
     "time": ("waypoints",),
     "follow": ("trajectory",),
     "wait": ("done",),
 }
 """The skill's blackboard entries each leaf kind reads; an ``adapt`` of a skill that holds its object
-reuses the change measured before the grasp instead of an anchor (see :func:`leaf_reads`)."""
+reuses the change measured before the grasp instead of an anchor (see :func:`leaf_reads`); a
+``plan_approach`` reads the change to place the skills ahead of a pre-grasp (its IK branch)."""
 
 _CONSUMED_BY = {"goal": "plan_approach", "waypoints": "time", "trajectory": "follow"}
 _CROSS_LANE = ("done",)

@@ -34,6 +34,7 @@ from vlbc.compiler.geometry import Array, matrix_to_quat, quat_to_matrix
 from vlbc.compiler.spec import ARMS
 from vlbc.compiler.tree_ir import NodeIR, PoseSample, SkillIR, TreeIR
 from vlbc.runtime.motion.adaptation import adapt_pose, compensate, state_change
+from vlbc.runtime.motion.branches import ik_branches
 from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
 from vlbc.runtime.motion.mirror import MirrorPlane
 from vlbc.runtime.perception.anchors import ObjectAnchor
@@ -197,7 +198,23 @@ def first_goals(
 
 
 def unreachable_goal(kin: ArmKinematics, q_now: Array, goals: Sequence[tuple[str, Array]]) -> str | None:
-    """The first goal's skill that ``kin`` finds no IK for, chained from ``q_now`` (None: all reached)."""
+    """The first goal's skill that ``kin`` finds no IK for, chained from ``q_now`` (None: all reached).
+
+    Where the chain from the first goal's natural solution misses a later goal, the first goal's
+    other IK branches are tried (:func:`~vlbc.runtime.motion.branches.ik_branches`), as the
+    pre-grasp approach would (:func:`~vlbc.runtime.motion.branches.approach_for`).
+    """
+    missed = _first_missed(kin, q_now, goals)
+    if missed is None or missed == goals[0][0]:
+        return missed
+    for q_first in ik_branches(kin, goals[0][1], q_now):
+        if _first_missed(kin, q_first, goals[1:]) is None:
+            return None
+    return missed
+
+
+def _first_missed(kin: ArmKinematics, q_now: Array, goals: Sequence[tuple[str, Array]]) -> str | None:
+    """The first goal's skill with no IK, each goal solved from the previous solution."""
     q = q_now
     for skill, T_goal in goals:
         try:

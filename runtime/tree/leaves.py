@@ -18,6 +18,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
+from vlbc.runtime.motion.branches import approach_for
 from vlbc.runtime.motion.kinematics import approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import ObjectAnchor, rests_on_table
@@ -370,24 +371,66 @@ class PlanApproach(SkillLeaf):
     """Eq. 8: n interpolated Cartesian waypoints from the current TCP to the goal, IK each.
 
     A pre-grasp approach whose straight line only passes through a joint flip goes through
-    joint space instead (:func:`~vlbc.runtime.motion.kinematics.approach_path`).
+    joint space instead (:func:`~vlbc.runtime.motion.kinematics.approach_path`), and one whose
+    end would leave the grasp and the lift ahead (:func:`skills_ahead`) no path without a flip
+    ends on another IK branch (:func:`~vlbc.runtime.motion.branches.approach_for`).
     """
 
-    reads = ("goal",)
+    reads = ("goal", "change")
     writes = ("waypoints",)
     failure_class = "planning/IK"
 
     def act(self) -> Status:
         n = self.ctx.interpolation_n
-        plan = approach_path if self.skill.pregrasp else progressive_ik
         waypoints = {}
         for arm in self.skill.arms:
             kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
-            path = plan(kin, kin.fk(q_now), self.bb.goal[arm], n, q_now)  # (n, 6)
+            T_now, T_goal = kin.fk(q_now), self.bb.goal[arm]
+            if self.skill.pregrasp:
+                path = approach_for(kin, T_now, T_goal, n, q_now, self._goals_ahead(arm))  # (n, 6)
+            else:
+                path = progressive_ik(kin, T_now, T_goal, n, q_now)  # (n, 6)
             waypoints[arm] = np.vstack([q_now, path])
         self.bb.waypoints = waypoints
         self.feedback_message = f"{n} waypoints"
         return Status.SUCCESS
+
+    def _goals_ahead(self, arm: str) -> list[Array]:
+        """The goals (4, 4) of the skills ahead for ``arm``, moved by this skill's change."""
+        ahead = skills_ahead(self.ctx.tree, self.skill, arm)
+        if not ahead or not self.bb.exists("change"):
+            return []
+        return [adapt_pose(self.bb.change, skill_pose(s, arm, -1)) for s in ahead]
+
+
+AHEAD_SKILLS = 2
+"""How many skills past a pre-grasp approach its branch is chosen for (the grasp and the lift)."""
+
+
+def _anchor_point(skill: SkillIR) -> tuple[str | None, str | None, float | None, str | None]:
+    """What a skill is anchored at: its object and the corner, quantile or part it names."""
+    return (skill.object, skill.corner, skill.quantile, skill.part)
+
+
+def skills_ahead(tree: TreeIR, skill: SkillIR, arm: str) -> list[SkillIR]:
+    """The state-conditioned skills that ``arm`` performs right after ``skill`` on the same object
+    and the same anchor point (corner, quantile, part), at most :data:`AHEAD_SKILLS`; another
+    arm's skills between them are passed over."""
+    names = [s.name for s in tree.skills]
+    ahead: list[SkillIR] = []
+    for s in tree.skills[names.index(skill.name) + 1 :]:
+        if arm not in s.arms:
+            continue
+        same = (s.object, s.corner, s.quantile, s.part) == (
+            skill.object,
+            skill.corner,
+            skill.quantile,
+            skill.part,
+        )
+        if s.type != "SC" or not same or len(ahead) == AHEAD_SKILLS:
+            break
+        ahead.append(s)
+    return ahead
 
 
 class PlanRetreat(SkillLeaf):

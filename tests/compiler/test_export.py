@@ -228,6 +228,7 @@ def test_xml_hands_each_blackboard_entry_from_its_writer_to_its_readers(pouring_
         ("Ground", "Adapt"),  # anchor
         ("Adapt", "Compensate"),  # goal
         ("Compensate", "PlanApproach"),  # goal, after the clearance
+        ("Adapt", "PlanApproach"),  # change (the skills ahead of the pre-grasp)
         ("PlanApproach", "TimeTrajectory"),  # waypoints
         ("TimeTrajectory", "Follow"),  # trajectory
     ]
