@@ -392,8 +392,6 @@ def _place_again(ctx: RuntimeContext, place: Place) -> list[Behaviour] | str:
 
 READY_TOL_RAD = 0.05
 """An arm whose joints all lie this close to its ready (home) posture starts from it."""
-OPEN_FRACTION = 0.9
-"""A gripper whose fingers stand at least this fraction of its full opening apart starts open."""
 
 
 def build_tree(ctx: RuntimeContext) -> py_trees.trees.BehaviourTree:
@@ -465,7 +463,7 @@ def away_from_ready(ctx: RuntimeContext, arm: str) -> bool:
     """Whether ``arm``'s measured joints are off its ready posture or its gripper is not open."""
     q_rad, home_rad = ctx.io.arm_q(arm), ctx.kinematics[arm].home_rad
     opening_m = float(sum(ctx.io.finger_positions_m(arm)))
-    is_open = opening_m >= OPEN_FRACTION * 2 * ctx.description.gripper.open_m
+    is_open = opening_m >= leaves.open_gripper_m(ctx.description)
     return bool(max(abs(q_rad - home_rad)) > READY_TOL_RAD) or not is_open
 
 

@@ -16,8 +16,9 @@ the arm's depth, tens of centimetres above where it rests. Where the object's po
 lift's start stand higher than :data:`IMPLAUSIBLE_ABOVE_FRACTION` above its demo top at that
 point (and at least :data:`IMPLAUSIBLE_ABOVE_M`), they are not the object's, and the check judges
 by the fingers instead: they stopped on something and still stand apart after the lift
-(between :func:`~vlbc.runtime.tree.leaves.empty_grasp_m` and :data:`OPEN_FRACTION` of the open
-gripper) -- as a gripper that lost its object would have closed onto nothing.
+(between :func:`~vlbc.runtime.tree.leaves.empty_grasp_m` and
+:func:`~vlbc.runtime.tree.leaves.open_gripper_m`), as a gripper that lost its object would
+have closed onto nothing.
 
 It reads only what the runtime may: camera observations through the grounder and the arm's
 joint state (its TCP by forward kinematics, its fingers' positions).
@@ -38,7 +39,7 @@ from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
-from vlbc.runtime.tree.leaves import empty_grasp_m
+from vlbc.runtime.tree.leaves import empty_grasp_m, open_gripper_m
 
 log = logging.getLogger(__name__)
 
@@ -50,8 +51,6 @@ IMPLAUSIBLE_ABOVE_M = 0.03
 IMPLAUSIBLE_ABOVE_FRACTION = 0.5
 """A resting object's points whose median stands over its demo top by more than this share of
 that top's height (and :data:`IMPLAUSIBLE_ABOVE_M`) are not its own (an occluded lens)."""
-OPEN_FRACTION = 0.9
-"""Fingers this open (a share of the open gripper's opening) hold nothing between them."""
 SLIPPED = "slipped"
 """The repair cause of a grasp whose object stayed behind."""
 
@@ -149,8 +148,7 @@ class HoldCheck(py_trees.decorators.Decorator):
             f"{self.skill.object} reaches {bound_m * 1000:.0f} at most): judged by the {self.arm} fingers, "
             f"{gap_m * 1000:.0f} mm apart"
         )
-        open_m = 2.0 * self.ctx.description.gripper.open_m
-        if empty_grasp_m(self.ctx.tree, self.arm) <= gap_m < OPEN_FRACTION * open_m:
+        if empty_grasp_m(self.ctx.tree, self.arm) <= gap_m < open_gripper_m(self.ctx.description):
             self.feedback_message = why
             return Status.SUCCESS
         return self._slipped(rise, f"{self.skill.object} is not in the {self.arm} gripper: {why}")

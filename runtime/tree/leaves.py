@@ -17,6 +17,7 @@ from py_trees.common import Access, Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
+from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
 from vlbc.runtime.motion.branches import approach_for
 from vlbc.runtime.motion.kinematics import approach_path, ik_path, joint_line, progressive_ik
@@ -550,6 +551,15 @@ def edge_grasp_below_m(demo_opening_m: float, looks_like_demo: bool = True) -> f
 def looks_like(demo: ObjectAnchor, now: ObjectAnchor, tol: float = SAME_SIZE_TOL) -> bool:
     """Whether an object's extents along x, y and z are each within ``tol`` of the demo's."""
     return bool(np.all(np.abs(now.extent_m - demo.extent_m) <= tol * demo.extent_m))
+
+
+OPEN_FRACTION = 0.9
+"""Fingers standing at least this share of the gripper's full opening apart hold nothing: it is open."""
+
+
+def open_gripper_m(description: RobotDescription) -> float:
+    """The finger opening (the sum of both strokes) at or above which a gripper stands open."""
+    return OPEN_FRACTION * 2.0 * description.gripper.open_m
 
 
 def empty_grasp_m(tree: TreeIR, arm: str) -> float:
