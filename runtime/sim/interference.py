@@ -3,17 +3,20 @@
 As the paper defines it, **one interference disturbs every object of the task once**;
 ``--interference K`` disturbs each declared object K times. Each object's strikes fire at
 seeded random points of the approach of the arm that will take it (the fraction of that
-arm's initial distance to the object it has covered, uniform in ``[0, max_progress]``),
-so they land while the object still rests before the approach begins, early or late in it,
-not bunched at the start; two strikes on one object are at least
-:data:`MIN_GAP_S` apart, so each can be seen.
+arm's initial distance to the object's nearest point that it has covered, uniform in
+``[0, max_progress]``), so they land while the object still rests before the approach
+begins, early or late in it, not bunched at the start; two strikes on one object are at
+least :data:`MIN_GAP_S` apart, so each can be seen.
 
 A strike moves the object (and what it carries, e.g. the water in a bottle) 4–8 cm in a
 seeded random direction, on the table top, only while the object rests (slower than
 :data:`REST_SPEED_M_S`) and has not been touched by a gripper, and only to a spot that stays
 on the table, inside the region the task's trial placements of that object are drawn from
 (where the task declares its robot able to work, so a strike never pushes an object out of
-the arm's reach), clear of the other objects and of the grippers. A strike
+the arm's reach), clear of the other objects and of the grippers. Clearance is judged on
+footprints: the convex hull of each object's geoms on the table (:mod:`~vlbc.runtime.sim.footprint`;
+until stop 26 a bounding circle about its origin, which left P2's long fork and spoon and its large
+mat almost never movable). A strike
 that finds no such spot, or whose object was taken first, is recorded as skipped.
 
 It is part of the evaluator, not of the runtime: it reads true poses (the
@@ -30,6 +33,7 @@ import numpy as np
 
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
+from vlbc.runtime.sim.footprint import point_distance_m, polygon_distance_m
 from vlbc.runtime.sim.mjcf import TABLE_HALF_XY_M
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.base import InterferenceSpec, ObjectPlacement
@@ -40,7 +44,12 @@ REST_SPEED_M_S = 0.02
 """An object moving faster is not at rest and is not struck."""
 EDGE_MARGIN_M = 0.02
 CLEARANCE_M = 0.01
-GRIPPER_CLEARANCE_M = 0.04
+"""Least gap (m) between a displaced object's footprint and another object's."""
+GRIPPER_CLEARANCE_M = 0.07
+"""Least distance (m) in xy from a low gripper's TCP to a displaced object's footprint: the open
+fingers reach 5.5 cm from it (``open_m`` of every robot here), and 1.5 cm more."""
+GRIPPER_ABOVE_M = 0.04
+"""A gripper whose TCP is this far (m) above an object's top lets it slide beneath."""
 OFFSET_TRIES = 200  # random offsets tried before a strike is skipped (30 skipped 61 of 250 at K = 5)
 
 
@@ -89,10 +98,11 @@ class Workspace:
         x, y = start.xy_m
         return Workspace((x - jitter_m, y - jitter_m), (x + jitter_m, y + jitter_m))
 
-    def contains(self, xy_m: Array, radius_m: float) -> bool:
-        """Whether a footprint of ``radius_m`` at ``xy_m`` is inside the workspace and on the table."""
-        table = np.asarray(TABLE_HALF_XY_M) - radius_m - EDGE_MARGIN_M
-        inside_table = bool(np.all(np.abs(xy_m) <= table))
+    def contains(self, xy_m: Array, footprint_xy: Array) -> bool:
+        """Whether an object whose origin lands at ``xy_m`` (2,) is inside the workspace, with its
+        footprint (k, 2), in world xy, on the table (:data:`EDGE_MARGIN_M` from its edges)."""
+        table = np.asarray(TABLE_HALF_XY_M) - EDGE_MARGIN_M
+        inside_table = bool(np.all(np.abs(footprint_xy) <= table))
         return inside_table and bool(np.all(xy_m >= self.lo_xy_m) and np.all(xy_m <= self.hi_xy_m))
 
 
@@ -153,11 +163,10 @@ class Injector:
         if target.taken:
             self._skip_all(sim, target, "the object was already taken by a gripper")
             return
-        dist_m = float(np.linalg.norm(sim.tcp_pose(spec.arm)[:3, 3] - sim.object_pose(spec.body)[:3, 3]))
+        dist_m = _reach_distance_m(sim, spec.body, sim.tcp_pose(spec.arm)[:3, 3])
         if target.start_dist_m is None:
             start_m = self.approach_from_m.get(spec.arm)
-            p_object = sim.object_pose(spec.body)[:3, 3]
-            target.start_dist_m = dist_m if start_m is None else float(np.linalg.norm(start_m - p_object))
+            target.start_dist_m = dist_m if start_m is None else _reach_distance_m(sim, spec.body, start_m)
         progress = 1.0 - dist_m / target.start_dist_m
         due = progress >= target.progress[0] and sim.time_s - target.last_strike_s >= MIN_GAP_S
         if due and sim.body_speed_m_s(spec.body) < REST_SPEED_M_S:
@@ -178,35 +187,30 @@ class Injector:
         """A random 4–8 cm horizontal offset that lands the object on a free spot (None: none found)."""
         spec = target.spec
         xy_m = sim.object_pose(spec.body)[:2, 3]
-        radius_m = sim.footprint_radius_m(spec.body)
-        obstacles = self._obstacles(sim, spec, radius_m)
+        footprint_xy, top_z_m = sim.footprint_xy(spec.body)  # (k, 2)
+        obstacles = self._obstacles(sim, spec, top_z_m)
         for _ in range(OFFSET_TRIES):
             angle = self.rng.uniform(-np.pi, np.pi)
             length = self.rng.uniform(spec.min_offset_m, spec.max_offset_m)
             offset = np.array([length * np.cos(angle), length * np.sin(angle), 0.0])
-            new_xy = xy_m + offset[:2]
-            if target.workspace.contains(new_xy, radius_m) and _clear(new_xy, obstacles):
+            moved_xy = footprint_xy + offset[:2]
+            if target.workspace.contains(xy_m + offset[:2], moved_xy) and _clear(moved_xy, obstacles):
                 return offset
         return None
 
     def _obstacles(
-        self, sim: Simulation, spec: InterferenceSpec, radius_m: float
+        self, sim: Simulation, spec: InterferenceSpec, top_z_m: float
     ) -> list[tuple[Array, float]]:
-        """What the moved footprint must keep clear of: (xy (2,), least centre distance) per other
-        object and per gripper low enough to touch the object."""
+        """What the moved footprint must keep clear of: (polygon (k, 2), least distance) per other
+        object's footprint, and per gripper low enough to touch an object whose top is at ``top_z_m``
+        (its TCP, a point)."""
         obstacles = [
-            (
-                sim.object_pose(o.spec.body)[:2, 3],
-                radius_m + sim.footprint_radius_m(o.spec.body) + CLEARANCE_M,
-            )
-            for o in self._targets
-            if o.spec.body != spec.body
+            (sim.footprint_xy(o.spec.body)[0], CLEARANCE_M) for o in self._targets if o.spec.body != spec.body
         ]
-        top_z_m = sim.object_pose(spec.body)[2, 3] + 2 * radius_m
         for arm in (spec.arm, _other(spec.arm)):
             p_tcp = sim.tcp_pose(arm)[:3, 3]
-            if p_tcp[2] < top_z_m + GRIPPER_CLEARANCE_M:
-                obstacles.append((p_tcp[:2], radius_m + GRIPPER_CLEARANCE_M))
+            if p_tcp[2] < top_z_m + GRIPPER_ABOVE_M:
+                obstacles.append((p_tcp[None, :2], GRIPPER_CLEARANCE_M))
         return obstacles
 
     def _skip_all(self, sim: Simulation, target: _Target, why: str) -> None:
@@ -218,9 +222,21 @@ class Injector:
         self.skipped.append(InterferenceEvent(sim.time_s, (0.0, 0.0, 0.0), body, why))
 
 
-def _clear(new_xy: Array, obstacles: list[tuple[Array, float]]) -> bool:
-    """Whether a footprint centred at ``new_xy`` keeps its distance from every obstacle."""
-    return all(np.linalg.norm(xy - new_xy) >= distance_m for xy, distance_m in obstacles)
+def _reach_distance_m(sim: Simulation, body: str, p_tcp_m: Array) -> float:
+    """How far (m) a TCP at ``p_tcp_m`` (3,) is from touching ``body``: from the nearest point of its
+    footprint in xy, and from its top in height.
+
+    Not from the body's origin: a hand reaches a long spoon's handle or a lying mug's handle
+    while still 10 cm from the origin, so strikes planned late in the approach found it taken.
+    """
+    footprint_xy, top_z_m = sim.footprint_xy(body)
+    horizontal_m = point_distance_m(p_tcp_m[:2], footprint_xy)
+    return float(np.hypot(horizontal_m, max(0.0, float(p_tcp_m[2]) - top_z_m)))
+
+
+def _clear(moved_xy: Array, obstacles: list[tuple[Array, float]]) -> bool:
+    """Whether a footprint (k, 2) keeps its distance from every obstacle polygon."""
+    return all(polygon_distance_m(moved_xy, polygon_xy) >= distance_m for polygon_xy, distance_m in obstacles)
 
 
 def _other(arm: str) -> str:

@@ -25,6 +25,7 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array, make_transform
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.perception.observation import CameraObservation
+from vlbc.runtime.sim.footprint import convex_hull_xy
 from vlbc.runtime.sim.lighting import NORMAL, Lighting
 from vlbc.runtime.sim.mjcf import build_mjcf
 from vlbc.runtime.sim.rendering import OffscreenRenderer
@@ -355,21 +356,39 @@ class Simulation:
         """
         self._require_privilege(f"footprint_radius_m('{name}')")
         body = self.model.body(name).id
-        geoms = np.nonzero(self.model.body_rootid[self.model.geom_bodyid] == body)[0]
-        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])  # (8, 3)
         radius_m = 0.0
         vertices = self._flex_vertices_of(name)
         if vertices is not None:  # a towel: its vertices about their mean
             radius_m = float(np.max(np.linalg.norm(vertices[:, :2] - vertices[:, :2].mean(axis=0), axis=1)))
-        for g in geoms:
-            centre, half = self.model.geom_aabb[g, :3], self.model.geom_aabb[g, 3:]
-            corners = (centre + signs * half) @ self.data.geom_xmat[g].reshape(3, 3).T + self.data.geom_xpos[
-                g
-            ]
+        corners = self._geom_corners_m(name)  # (8 n, 3)
+        if len(corners):
             radius_m = max(
                 radius_m, float(np.max(np.linalg.norm(corners[:, :2] - self.data.xpos[body, :2], axis=1)))
             )
         return radius_m
+
+    def footprint_xy(self, name: str) -> tuple[Array, float]:
+        """A body's footprint on the table (privileged): the convex hull (k, 2) in world xy of its
+        geoms' oriented bounding boxes (and of a flex's vertices), and the height (m) of its top."""
+        self._require_privilege(f"footprint_xy('{name}')")
+        points = self._geom_corners_m(name)  # (n, 3)
+        vertices = self._flex_vertices_of(name)
+        if vertices is not None:
+            points = np.concatenate([points, vertices])
+        return convex_hull_xy(points[:, :2]), float(points[:, 2].max())
+
+    def _geom_corners_m(self, name: str) -> Array:
+        """World corners (8 n, 3) of the oriented bounding boxes of the n geoms under body ``name``."""
+        body = self.model.body(name).id
+        geoms = np.nonzero(self.model.body_rootid[self.model.geom_bodyid] == body)[0]
+        signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])  # (8, 3)
+        corners = [
+            (self.model.geom_aabb[g, :3] + signs * self.model.geom_aabb[g, 3:])
+            @ self.data.geom_xmat[g].reshape(3, 3).T
+            + self.data.geom_xpos[g]
+            for g in geoms
+        ]
+        return np.concatenate(corners) if corners else np.zeros((0, 3))
 
     def touching(self, name: str, prefix: str) -> bool:
         """Whether a free body touches a body named ``prefix...``, e.g. ``"left/"`` (privileged)."""
