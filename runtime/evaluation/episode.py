@@ -49,6 +49,7 @@ from vlbc.runtime.tree.context import (
     RuntimeContext,
     demo_anchors,
     demo_footprint_modes,
+    views_differ,
 )
 from vlbc.runtime.tree.leaves import EMPTY_GRASP_M
 from vlbc.runtime.tree.replay import ReplayDemo
@@ -299,15 +300,17 @@ def bind_episode(
         grounder = observer.wrap_grounder(grounder, tree_ir)
     demo_view = demo_observation(demo.frame0, stereo, tree_ir.demo_path)
     footprint_from = demo_footprint_modes(tree_ir, demo, demo_view)
+    other_view = views_differ(demo_view.T_world_cam, robot.calibration(CAMERA).T_world_cam)
     ctx = RuntimeContext(
         # a model grounder, and the sim grounder judging look-alikes, look at the frame's colours
         io=RobotIO(robot, grounder, CAMERA, with_rgb=config.grounder != "sim" or config.clutter > 0),
         tree=tree_ir,
         description=description,
         kinematics={a: ArmKinematics(description, a) for a in description.arms},
-        demo_anchors=demo_anchors(tree_ir, demo, demo_view, footprint_from),
+        demo_anchors=demo_anchors(tree_ir, demo, demo_view, footprint_from, other_view),
         options=config.options,
         footprint_from=footprint_from,
+        view_independent=other_view,
     )
     if config.method == "replay":
         py_trees.blackboard.Blackboard.clear()

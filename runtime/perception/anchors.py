@@ -116,9 +116,10 @@ def height_range(points: Array, table_z_m: float | None = None) -> tuple[float, 
 
 def centroid_anchor(
     points: Array,
-    resolution_m: float = 0.002,
     table_z_m: float | None = None,
     footprint_points: Array | None = None,
+    camera_xy_m: Array | None = None,
+    resolution_m: float = 0.002,
 ) -> Array:
     """Robust, viewpoint-stable centroid (3,) of an object's visible points (N, 3).
 
@@ -129,15 +130,47 @@ def centroid_anchor(
     middle of the robust height range (see :func:`height_range`). With ``table_z_m`` the
     footprint leaves out points on the table (see :func:`raised_points`). ``footprint_points``
     (M, 3), when given, are the points whose (x, y) make the footprint (see
-    :class:`ObjectPoints`); by default ``points``.
+    :class:`ObjectPoints`); by default ``points``. With ``camera_xy_m`` (2,), the camera's
+    position on the table plane, the object is taken to be round and its centre comes from
+    its footprint's near edge and width (:func:`round_centre_xy`), independent of the view;
+    without it, the area centroid, whose pull towards the camera cancels in a change between
+    two views from one camera (Eq. 7).
     """
     xy_points = points if footprint_points is None else footprint_points
     footprint = xy_points if table_z_m is None else raised_points(xy_points, table_z_m)
     bev = birdseye_mask(footprint, resolution_m, close_px=CENTROID_CLOSE_PX).filled()
     m = cv2.moments(bev.mask.astype(np.uint8), binaryImage=True)
     xy_m = bev.pixel_to_world_xy(np.array([[m["m10"] / m["m00"], m["m01"] / m["m00"]]]))[0]  # (2,)
+    if camera_xy_m is not None:
+        xy_m = round_centre_xy(bev, xy_m, camera_xy_m)
     z_lo, z_hi = height_range(points, table_z_m)
     return np.array([xy_m[0], xy_m[1], 0.5 * (z_lo + z_hi)])
+
+
+def round_centre_xy(bev: BirdseyeMask, centroid_xy_m: Array, camera_xy_m: Array) -> Array:
+    """The centre (2,) of a round footprint from its near edge and its width, not its area.
+
+    A camera sees a round object's near side and little of its far side, so the filled
+    footprint's centroid lies towards the camera: 1.2-1.8 cm for the unscrew bottle, from
+    P1's camera and from P2's head, on opposite sides. Across the line of sight the footprint
+    spans the full diameter (its half is the radius); along it the near edge is the object's
+    own rim. So the centre is the lateral middle, one radius beyond the near edge. Edge
+    fattening by stereo widens both alike and cancels.
+
+    Args:
+        bev: the filled bird's-eye footprint.
+        centroid_xy_m: (2,) its area centroid (gives the line of sight).
+        camera_xy_m: (2,) the camera's position on the table plane.
+    """
+    rows, cols = np.nonzero(bev.mask)
+    xy_m = bev.pixel_to_world_xy(np.column_stack([cols, rows]))  # (P, 2)
+    along = centroid_xy_m - camera_xy_m
+    along = along / max(float(np.linalg.norm(along)), 1e-9)
+    across = np.array([-along[1], along[0]])
+    a_m, b_m = xy_m @ along, xy_m @ across  # (P,), (P,)
+    half = 0.5 * bev.resolution_m  # pixel centres stand half a pixel inside the edge
+    radius_m = 0.5 * float(b_m.max() - b_m.min()) + half
+    return (float(a_m.min()) - half + radius_m) * along + 0.5 * float(b_m.max() + b_m.min()) * across
 
 
 def _table_band(points: Array, table_z_m: float, band_m: float) -> Array:
@@ -419,6 +452,7 @@ def compute_anchor(
     footprint_from: str | None = None,
     corner: str | None = None,
     quantile: float | None = None,
+    view_independent: bool = False,
 ) -> ObjectAnchor:
     """Anchor of a rigid object from its mask in one depth frame (or of a rectangular deformable
     one's ``corner``: see :func:`corner_anchor`; of a linear one's point at ``quantile``: see
@@ -436,6 +470,8 @@ def compute_anchor(
         footprint_from: how a stereo footprint is made (see :func:`object_point_sets`).
         corner: for ``anchor="corner"``: which corner (near_left, near_right, far_left, far_right).
         quantile: for ``anchor="quantile"``: the arc-length fraction along the cable (0 to 1).
+        view_independent: the object is round: its centroid from its footprint's near edge and
+            width (see :func:`centroid_anchor`), for a change between views from two cameras.
 
     Raises:
         ObjectLostError: when the mask is empty or has fewer than ``min_points`` valid points.
@@ -450,7 +486,10 @@ def compute_anchor(
     sets = object_point_sets(mask, observation, table_z_m, min_points, prompt, footprint_from)
     points, footprint = sets.heights, sets.footprint  # (N, 3), (M, 3)
     if anchor == "centroid":
-        position_m = centroid_anchor(points, table_z_m=table_z_m, footprint_points=footprint)
+        camera_xy_m = observation.T_world_cam[:2, 3] if view_independent else None
+        position_m = centroid_anchor(
+            points, table_z_m=table_z_m, footprint_points=footprint, camera_xy_m=camera_xy_m
+        )
     elif sets.on_plane:
         position_m = plane_contact_point(footprint, np.asarray(toward_xy, float), table_z_m)
     else:

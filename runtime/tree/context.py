@@ -179,6 +179,9 @@ class RuntimeContext:
     demo_anchors: Mapping[str, ObjectAnchor]  # per skill: its object's anchor at the skill's demo start
     options: RunOptions
     footprint_from: Mapping[str, str] = field(default_factory=dict)  # per object, see demo_footprint_modes
+    view_independent: bool = False
+    """Round objects' centroids independent of the view (see :func:`views_differ`): the demo was
+    seen by another camera than the one this run observes with (``--robot``)."""
     repairs: list[Repair] = field(default_factory=list)
     failures: list[LeafFailure] = field(default_factory=list)
     arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
@@ -206,10 +209,11 @@ class RuntimeContext:
         """
         mask, obs, obj = self._ground(skill.object)
         seen = self._anchor(mask, obs, obj, skill.corner, skill.quantile)
-        height_m = resting_height_m(self.tree, self.demo_anchors, skill)
-        if height_m is None or obs.stereo_errors is None or obj.anchor != "centroid":
+        expected = expected_heights_m(self.tree, self.demo_anchors, skill)
+        if expected is None or obs.stereo_errors is None or obj.anchor != "centroid":
             return seen
-        return resting_anchor(seen, mask, obs, height_m, obj.orientation, prompt=obj.prompt)
+        bottom_m, height_m = expected
+        return resting_anchor(seen, mask, obs, height_m, obj.orientation, bottom_m, prompt=obj.prompt)
 
     def _anchor(
         self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None, quantile: float | None
@@ -226,6 +230,7 @@ class RuntimeContext:
             footprint_from=self.footprint_from.get(obj.name),
             corner=corner,
             quantile=quantile,
+            view_independent=self.view_independent and is_round(obj),
         )
 
     def _part_anchor(
@@ -241,7 +246,13 @@ class RuntimeContext:
         if mask.sum() > PART_MAX_AREA_FRACTION * whole_mask.sum():
             raise ObjectLostError(obj.prompt, f"its segment is as large as {whole.prompt!r}'s: merged")
         anchor = compute_anchor(
-            mask, obs, obj.anchor, False, prompt=obj.prompt, footprint_from=self.footprint_from.get(obj.name)
+            mask,
+            obs,
+            obj.anchor,
+            False,
+            prompt=obj.prompt,
+            footprint_from=self.footprint_from.get(obj.name),
+            view_independent=self.view_independent and is_round(obj),
         )
         seen = compute_anchor(
             whole_mask,
@@ -308,6 +319,29 @@ def resting_height_m(tree: TreeIR, demo_anchors: Mapping[str, ObjectAnchor], ski
     return float(demo.extent_m[2])
 
 
+def expected_heights_m(
+    tree: TreeIR, demo_anchors: Mapping[str, ObjectAnchor], skill: SkillIR
+) -> tuple[float, float] | None:
+    """Where a skill's object should stand in height, as (bottom, height) in m: on the table where
+    it rests (:func:`resting_height_m`); for a part of another (a bottle's cap), where its demo
+    anchor at the skill's start stands, its whole brought to the demo's pose by the skills
+    before; None for any other.
+
+    A part on a held whole can be half hidden from the right lens of P2's head camera by the
+    arm that comes for it: stereo gave unscrew's cap the arm's depth, 5 cm towards the camera
+    and 2.5 cm high (cross-embodiment seed 0), while its mask carried onto the plane of its
+    demo height put it within millimetres (:func:`~vlbc.runtime.perception.anchors.resting_anchor`).
+    """
+    height_m = resting_height_m(tree, demo_anchors, skill)
+    if height_m is not None:
+        return 0.0, height_m
+    demo = demo_anchors.get(skill.name)
+    if demo is None or tree.object(skill.object).part_of is None or skill.part is not None:
+        return None
+    size_m = float(demo.extent_m[2])
+    return float(demo.position_m[2]) - 0.5 * size_m, size_m
+
+
 def skill_pose(skill: SkillIR, arm: str, index: int) -> Array:
     """Demo TCP pose (4, 4) of a skill's segment frame (negative index from the end)."""
     sample = skill.poses[arm][index]
@@ -330,18 +364,40 @@ def demo_footprint_modes(tree: TreeIR, demo: Demo, observation: CameraObservatio
     }
 
 
+VIEW_SAME_M = 0.05
+"""Two camera positions closer than this (m) are one view point (:func:`views_differ`)."""
+
+
+def views_differ(T_world_cam_a: Array, T_world_cam_b: Array) -> bool:
+    """Whether two cameras (poses (4, 4)) see the table from different places.
+
+    A centroid lies towards the camera that sees it (:func:`~vlbc.runtime.perception.anchors.
+    round_centre_xy`); where the demo and the run share a camera the pull cancels in the change
+    (Eq. 7), where they do not (a P1 demo run on P2) it does not: 3 cm on unscrew's bottle.
+    """
+    return float(np.linalg.norm(T_world_cam_a[:3, 3] - T_world_cam_b[:3, 3])) > VIEW_SAME_M
+
+
+def is_round(obj: ObjectIR) -> bool:
+    """Whether an object is taken to be round: a centroid anchor without a direction (the spec
+    declares it ``orientation: false``, position only)."""
+    return obj.anchor == "centroid" and not obj.orientation
+
+
 def demo_anchors(
     tree: TreeIR,
     demo: Demo,
     observation: CameraObservation | None = None,
     footprint_from: Mapping[str, str] | None = None,
+    view_independent: bool = False,
 ) -> dict[str, ObjectAnchor]:
     """Per skill, the demo anchor of its reference object at the skill's start.
 
     ``observation`` is the demo's first frame as the run perceives it
     (:func:`~vlbc.runtime.perception.demo_view.demo_observation`); by default its recorded
     depth image. ``footprint_from`` gives, per object, how a stereo footprint is made (see
-    :func:`demo_footprint_modes`); by default each frame decides.
+    :func:`demo_footprint_modes`); by default each frame decides. ``view_independent``: round
+    objects' centroids independent of the view (:attr:`RuntimeContext.view_independent`).
 
     The demo's first frame shows every object once. An object that a gripper carried
     in an earlier skill (bind = 1 throughout it) has moved rigidly with that gripper
@@ -355,7 +411,13 @@ def demo_anchors(
 
     def first_anchor(o: ObjectIR, orientation: bool) -> ObjectAnchor:
         return compute_anchor(
-            f0.masks[o.name], obs, o.anchor, orientation, prompt=o.prompt, footprint_from=modes.get(o.name)
+            f0.masks[o.name],
+            obs,
+            o.anchor,
+            orientation,
+            prompt=o.prompt,
+            footprint_from=modes.get(o.name),
+            view_independent=view_independent and is_round(o),
         )
 
     first = {}

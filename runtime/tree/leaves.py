@@ -32,6 +32,7 @@ LOST_PATIENCE_S = 1.0
 GRIPPER_MIN_S = 0.3
 GRIPPER_MAX_S = 1.2
 EMPTY_GRASP_M = 0.004
+HELD_STILL_M = 0.01  # an arm whose TCP moved less has not moved what it holds (Ground._whole_held_still)
 CORNER_HIDDEN_M = 0.12  # a hand this close to a towel's corner (horizontally) hides it, or a resting object
 EMPTY_GRASP_FRACTION = 0.4  # of the demo's opening, when that is thin: a pinched towel (4-5 mm)
 EDGE_GRASP_FRACTION = 0.8  # of the demo's opening, on the demo's object: the pads met a chord off its middle
@@ -166,7 +167,8 @@ class Ground(SkillLeaf):
         self._extent_key = f"/objects/{part}/extent/{held_before}"
         # a towel's corner keeps its clear view through its holds (a hand over it hides it)
         self._clear_key = f"/objects/{part}/clear_view/{held_before if skill.part is None else 'corner'}"
-        for key in (self._object_key, self._extent_key, self._clear_key):
+        self._tcps_key = f"/objects/{part}/seen_with_tcps_m"  # per arm, its TCP (3,) at the last view
+        for key in (self._object_key, self._extent_key, self._clear_key, self._tcps_key):
             self.bb.register_key(key=key, access=Access.WRITE)
 
     def initialise(self) -> None:
@@ -184,8 +186,9 @@ class Ground(SkillLeaf):
             return self._ground()
         except ObjectLostError as exc:
             if self.ctx.io.time_s - self._t0 >= LOST_PATIENCE_S:
-                if self._hidden_by_hand():
-                    return self._keep_clear_view(f"not seen, {self._hidden_by_hand()}")
+                why = self._hidden_by_hand() or self._whole_held_still()
+                if why:
+                    return self._keep_clear_view(f"not seen, {why}")
                 raise
             self._next_s = self.ctx.io.time_s + self.ctx.options.camera_period_s
             self.feedback_message = f"looking for {obj.name} again: {exc}"
@@ -204,25 +207,61 @@ class Ground(SkillLeaf):
             self.feedback_message = f"{self.skill.object} at {np.round(anchor.position_m, 3).tolist()}"
         self.bb.anchor = anchor
         self.bb.set(self._object_key, anchor)
+        self.bb.set(self._tcps_key, self._tcps_m())
         return Status.SUCCESS
 
-    def _hidden_by_hand(self) -> str:
-        """Which of the skill's hands stands over the object's last clear view (empty: none, or no
-        clear view): its own joint state says it hides the object (P2's right hand over a lying
-        mug at the grasp left nothing of it in the head camera's image, upright seeds 2, 5, 7)."""
-        if not self.bb.exists(self._clear_key):
+    def _tcps_m(self) -> dict[str, Array]:
+        """Each arm's TCP position (3,) now, from its joint state."""
+        return {arm: kin.fk(self.ctx.io.arm_q(arm))[:3, 3] for arm, kin in self.ctx.kinematics.items()}
+
+    def _whole_held_still(self) -> str:
+        """For a part of another object (a bottle's cap): which arms besides the skill's stand where
+        they stood at its last view, within :data:`HELD_STILL_M` (empty: not a part, never seen, or
+        one of them moved, and the whole they may hold with it).
+
+        A part moves with its whole or by the skill's own hand: with the other arms still, its last
+        view stands in while it is hidden. On P2 the right arm coming for unscrew's cap passes
+        between it and the head camera before its hand is over it (cross-embodiment seed 3).
+        """
+        if self.ctx.tree.object(self.skill.object).part_of is None or not self.bb.exists(self._tcps_key):
             return ""
-        clear: ObjectAnchor = self.bb.get(self._clear_key)
+        then_m: dict[str, Array] = self.bb.get(self._tcps_key)
+        others = [arm for arm in self.ctx.kinematics if arm not in self.skill.arms]
+        now_m = self._tcps_m()
+        if not others or any(np.linalg.norm(now_m[a] - then_m[a]) > HELD_STILL_M for a in others):
+            return ""
+        return f"the {' and '.join(others)} arm still since it was last seen"
+
+    def _hidden_by_hand(self) -> str:
+        """Which of the skill's hands stands over the object's last view (empty: none, or no
+        view): its own joint state says it hides the object (P2's right hand over a lying
+        mug at the grasp left nothing of it in the head camera's image, upright seeds 2, 5, 7)."""
+        key = self._last_view_key()
+        if key is None:
+            return ""
+        last: ObjectAnchor = self.bb.get(key)
         for arm in self.skill.arms:
             p_tcp = self.ctx.kinematics[arm].fk(self.ctx.io.arm_q(arm))[:3, 3]
-            near_m = float(np.linalg.norm(p_tcp[:2] - clear.position_m[:2]))
+            near_m = float(np.linalg.norm(p_tcp[:2] - last.position_m[:2]))
             if near_m < CORNER_HIDDEN_M:
                 return f"the {arm} hand {near_m * 100:.0f} cm from it"
         return ""
 
+    def _last_view_key(self) -> str | None:
+        """Where the view that stands in for a hidden object is: its last clear view; for a part of
+        a held whole (a bottle's cap), which is never seen resting, its last anchor. The hand
+        that releases unscrew's cap after a twist, and comes down on it again, stands between it
+        and P2's head camera (cross-embodiment seeds 2, 4). None: the object has no such view."""
+        if self.bb.exists(self._clear_key):
+            return self._clear_key
+        part = self.ctx.tree.object(self.skill.object).part_of is not None
+        return self._object_key if part and self.bb.exists(self._object_key) else None
+
     def _keep_clear_view(self, why: str) -> Status:
-        """Take the object's last clear view as this skill's anchor."""
-        anchor: ObjectAnchor = self.bb.get(self._clear_key)
+        """Take the object's last clear view (:meth:`_last_view_key`) as this skill's anchor."""
+        key = self._last_view_key()
+        assert key is not None  # _hidden_by_hand found it
+        anchor: ObjectAnchor = self.bb.get(key)
         self.feedback_message = f"{self.skill.object}: {why}; its last clear view kept"
         self.bb.anchor = anchor
         self.bb.set(self._object_key, anchor)

@@ -730,3 +730,22 @@ def test_an_anchor_from_the_mask_alone_asks_later_views_to_show_nearly_all_of_it
     assert from_mask.seen_fraction(0.6) == MASK_ANCHOR_SEEN_FRACTION and stereo.seen_fraction(0.6) == 0.6
     demo = replace(stereo, mask_view=from_mask)
     assert demo.like(from_mask) is from_mask and demo.like(stereo) is demo
+
+
+BOTTLE_XY_M = (0.05, 0.02)
+BOTTLE = [Cylinder(BOTTLE_XY_M, 0.037, (0.0, 0.08)), Cylinder(BOTTLE_XY_M, 0.015, (0.08, 0.11))]  # body, neck
+
+
+@pytest.mark.parametrize("eye_m", [(0.0, -0.7, 1.2), (0.0, 0.7, 1.2), (-0.6, 0.0, 0.9), (0.6, 0.3, 0.8)])
+def test_a_view_independent_centroid_finds_a_bottles_axis_from_any_side_within_2_mm(
+    eye_m: tuple[float, float, float],
+) -> None:
+    obs, ids = render({1: BOTTLE}, np.array(eye_m))
+    anchor = compute_anchor(ids == 1, obs, "centroid", False, view_independent=True)
+    assert np.abs(anchor.position_m[:2] - BOTTLE_XY_M).max() < 2e-3
+
+
+def test_the_area_centroid_of_a_bottle_seen_from_low_down_lies_towards_the_camera() -> None:
+    obs, ids = render({1: BOTTLE}, np.array([-0.6, 0.0, 0.9]))
+    anchor = compute_anchor(ids == 1, obs, "centroid", False)
+    assert anchor.position_m[0] - BOTTLE_XY_M[0] < -3e-3  # the camera stands at -x

@@ -41,20 +41,27 @@ def _context(sim: Simulation, tree: TreeIR, options: RunOptions) -> RuntimeConte
 
 
 @pytest.fixture()
-def p2_context() -> Iterator[P2ContextFactory]:
+def p2_sims() -> Iterator[list[Simulation]]:
+    """The simulations :func:`p2_context` built, in order; closed after the test."""
+    sims: list[Simulation] = []
+    yield sims
+    for sim in sims:
+        sim.close()
+
+
+@pytest.fixture()
+def p2_context(p2_sims: list[Simulation]) -> P2ContextFactory:
     """Builds episode contexts of a P2 tree on its task's scene with the objects at a placement
-    (oracle perception, settled 0.3 s); their simulations close after the test."""
-    p2, sims = load_robot("p2"), []
+    (oracle perception, settled 0.3 s); their simulations are :func:`p2_sims`'."""
+    p2 = load_robot("p2")
 
     def make(tree: TreeIR, placement: Placement, options: RunOptions) -> RuntimeContext:
         task = make_task(tree.task)
-        sims.append(sim := Simulation(p2, task.build_scene(placement)))
+        p2_sims.append(sim := Simulation(p2, task.build_scene(placement)))
         sim.step(0.3)
         return _context(sim, tree, options)
 
-    yield make
-    for sim in sims:
-        sim.close()
+    return make
 
 
 @pytest.fixture()

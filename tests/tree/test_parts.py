@@ -9,14 +9,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from py_trees.common import Status
 
 from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.compiler.tree_ir import TreeIR
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.perception.errors import ObjectLostError
+from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.tasks.base import Placement
+from vlbc.runtime.sim.tasks.unscrew import UnscrewTask
 from vlbc.runtime.sim.tasks.zip_penbag import ZipPenBagTask
+from vlbc.runtime.tree import leaves
 from vlbc.runtime.tree.context import RunOptions, RuntimeContext
 from vlbc.runtime.tree.leaves import seen_taller
 
@@ -61,3 +65,57 @@ def test_a_resting_object_seen_taller_than_planned_is_not_trusted() -> None:
     assert seen_taller(_anchor(0.035, 0.07), planned)  # a hand over it lent it points
     assert not seen_taller(_anchor(0.015, 0.030), planned)
     assert not seen_taller(_anchor(0.035, 0.07), _anchor(0.2, 0.028))  # the plan's object was held up
+
+
+UNSCREW_SPEC = SPEC.parent / "unscrew.yaml"
+
+
+@pytest.fixture()
+def unscrew_on_p2(
+    p2_context: P2ContextFactory, p2_sims: list[Simulation]
+) -> tuple[RuntimeContext, Simulation]:
+    """Unscrew's tree (its P1 demo) on P2's scene at the demo placement, and its simulation."""
+    ctx = p2_context(compile_spec(load_spec(UNSCREW_SPEC)), UnscrewTask().demo_placement(), RunOptions())
+    return ctx, p2_sims[-1]
+
+
+def _unseen(skill: object) -> ObjectAnchor:
+    raise ObjectLostError("the green cap", "the object is not visible from the camera")
+
+
+def _ground_until_done(leaf: leaves.Ground, sim: Simulation) -> Status:
+    leaf.tick_once()
+    while leaf.status == Status.RUNNING:
+        sim.step(0.02)
+        leaf.tick_once()
+    return leaf.status
+
+
+def test_a_hidden_part_keeps_its_last_view_while_the_other_arm_stands_still(
+    unscrew_on_p2: tuple[RuntimeContext, Simulation], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ctx, sim = unscrew_on_p2
+    first = leaves.Ground("ground the cap", ctx, ctx.tree.skill("approach_cap"))
+    assert _ground_until_done(first, sim) == Status.SUCCESS
+    seen = first.bb.anchor
+    monkeypatch.setattr(ctx, "perceive_for", _unseen)
+    later = leaves.Ground("ground the hidden cap", ctx, ctx.tree.skill("grasp_cap"))  # the right arm's
+    assert _ground_until_done(later, sim) == Status.SUCCESS
+    assert np.array_equal(later.bb.anchor.position_m, seen.position_m)
+    assert "the left arm still since it was last seen" in later.feedback_message
+
+
+def test_a_hidden_part_is_lost_once_the_arm_that_may_hold_its_whole_has_moved(
+    unscrew_on_p2: tuple[RuntimeContext, Simulation], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ctx, sim = unscrew_on_p2
+    first = leaves.Ground("ground the cap", ctx, ctx.tree.skill("approach_cap"))
+    assert _ground_until_done(first, sim) == Status.SUCCESS
+    then_m = first.bb.get("/objects/bottle_cap/seen_with_tcps_m")
+    first.bb.set(
+        "/objects/bottle_cap/seen_with_tcps_m", {**then_m, "left": then_m["left"] + [0.0, 0.0, 0.05]}
+    )
+    monkeypatch.setattr(ctx, "perceive_for", _unseen)
+    later = leaves.Ground("ground the hidden cap", ctx, ctx.tree.skill("grasp_cap"))
+    assert _ground_until_done(later, sim) == Status.FAILURE
+    assert "lost" in later.feedback_message
