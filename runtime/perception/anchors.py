@@ -589,6 +589,22 @@ def resting_plane_anchor(
     return ObjectAnchor(position_m, yaw_rad, extent, len(footprint), front_decided, from_mask=True)
 
 
+IMPLAUSIBLE_ABOVE_M = 0.03
+IMPLAUSIBLE_ABOVE_FRACTION = 0.5
+"""An object's stereo points standing over its demo top by more than this share of that top's
+height (and at least :data:`IMPLAUSIBLE_ABOVE_M`) are not its own (an occluded lens)."""
+
+
+def implausible_height_m(demo: ObjectAnchor | None) -> float:
+    """The height above which an object's stereo points are not its own: its demo anchor's top
+    plus :data:`IMPLAUSIBLE_ABOVE_FRACTION` of it (at least :data:`IMPLAUSIBLE_ABOVE_M`);
+    infinite without a demo anchor."""
+    if demo is None:
+        return float("inf")
+    top_m = float(demo.position_m[2] + 0.5 * demo.extent_m[2])
+    return top_m + max(IMPLAUSIBLE_ABOVE_M, IMPLAUSIBLE_ABOVE_FRACTION * top_m)
+
+
 def resting_anchor(
     seen: ObjectAnchor,
     mask: Mask,
@@ -597,9 +613,11 @@ def resting_anchor(
     orientation: bool,
     table_z_m: float = 0.0,
     prompt: str = "",
+    max_top_m: float = float("inf"),
 ) -> ObjectAnchor:
     """A resting object's stereo anchor ``seen``, or its :func:`resting_plane_anchor` where the two
-    lie more than :data:`STEREO_PLANE_GAP_M` apart in x-y.
+    lie more than :data:`STEREO_PLANE_GAP_M` apart in x-y, or where the stereo top stands above
+    ``max_top_m`` (:func:`implausible_height_m`).
 
     Stereo depth is only the object's where both cameras see it. On P2 the right arm in its
     ready posture stands between the head camera's right lens and the right half of the table:
@@ -608,14 +626,18 @@ def resting_anchor(
     (upright, seeds 0 and 2), while its mask on the plane of its height's middle put it within
     6 mm. Where both cameras see the object the two agree within 10-18 mm (P1's bottles, mugs,
     pump and cups, where the plane's estimate is the worse: a tall object's top carries beyond
-    the plane), so the stereo anchor is kept.
+    the plane), so the stereo anchor is kept. The same lens made handover's lying spoon (2 cm
+    tall) 5.2 cm tall on P2, and Eq. 7's height ratio of 2.5 sent the grasp 5 cm over its handle
+    (cross-embodiment seed 0), though the two agreed in x-y: a stereo top that high is not the
+    object's either.
     """
     try:
         plane = resting_plane_anchor(mask, observation, height_m, orientation, table_z_m, prompt=prompt)
     except ObjectLostError:
         return seen
     gap_m = float(np.linalg.norm(plane.position_m[:2] - seen.position_m[:2]))
-    return plane if gap_m > STEREO_PLANE_GAP_M else seen
+    top_m = float(seen.position_m[2] + 0.5 * seen.extent_m[2])
+    return plane if gap_m > STEREO_PLANE_GAP_M or top_m > max_top_m else seen
 
 
 def quantile_anchor(

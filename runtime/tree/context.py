@@ -17,6 +17,7 @@ from vlbc.runtime.perception.anchors import (
     ObjectPoints,
     compute_anchor,
     footprint_mode,
+    implausible_height_m,
     object_point_sets,
     resting_anchor,
     resting_plane_anchor,
@@ -213,7 +214,11 @@ class RuntimeContext:
         if expected is None or obs.stereo_errors is None or obj.anchor != "centroid":
             return seen
         bottom_m, height_m = expected
-        return resting_anchor(seen, mask, obs, height_m, obj.orientation, bottom_m, prompt=obj.prompt)
+        # where the demo was seen by another camera (not measured yet on one camera's runs)
+        max_top_m = (
+            implausible_height_m(self.demo_anchors.get(skill.name)) if self.view_independent else np.inf
+        )
+        return resting_anchor(seen, mask, obs, height_m, obj.orientation, bottom_m, obj.prompt, max_top_m)
 
     def _anchor(
         self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None, quantile: float | None

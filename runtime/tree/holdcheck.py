@@ -37,7 +37,9 @@ from py_trees.common import Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
-from vlbc.runtime.perception.anchors import ObjectAnchor
+from vlbc.runtime.perception.anchors import (
+    implausible_height_m,
+)
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
 from vlbc.runtime.tree.leaves import empty_grasp_m, open_gripper_m
 
@@ -47,10 +49,6 @@ MIN_LIFT_M = 0.03
 """A skill whose demo raises the TCP less than this is not a lift: nothing is judged."""
 MIN_RISE_FRACTION = 0.5
 """The object must rise at least this share of the TCP's rise to count as held."""
-IMPLAUSIBLE_ABOVE_M = 0.03
-IMPLAUSIBLE_ABOVE_FRACTION = 0.5
-"""A resting object's points whose median stands over its demo top by more than this share of
-that top's height (and :data:`IMPLAUSIBLE_ABOVE_M`) are not its own (an occluded lens)."""
 SLIPPED = "slipped"
 """The repair cause of a grasp whose object stayed behind."""
 
@@ -190,16 +188,6 @@ class HoldCheck(py_trees.decorators.Decorator):
 
     def _can_retry(self) -> bool:
         return self.ctx.options.retries_left(self.attempts)
-
-
-def implausible_height_m(demo: ObjectAnchor | None) -> float:
-    """The height above which an object's points at a lift's start are not its own: its demo
-    anchor's top there plus :data:`IMPLAUSIBLE_ABOVE_FRACTION` of it (at least
-    :data:`IMPLAUSIBLE_ABOVE_M`); infinite without a demo anchor."""
-    if demo is None:
-        return float("inf")
-    top_m = float(demo.position_m[2] + 0.5 * demo.extent_m[2])
-    return top_m + max(IMPLAUSIBLE_ABOVE_M, IMPLAUSIBLE_ABOVE_FRACTION * top_m)
 
 
 class Note(py_trees.behaviour.Behaviour):

@@ -749,3 +749,15 @@ def test_the_area_centroid_of_a_bottle_seen_from_low_down_lies_towards_the_camer
     obs, ids = render({1: BOTTLE}, np.array([-0.6, 0.0, 0.9]))
     anchor = compute_anchor(ids == 1, obs, "centroid", False)
     assert anchor.position_m[0] - BOTTLE_XY_M[0] < -3e-3  # the camera stands at -x
+
+
+def test_a_resting_anchor_with_an_implausibly_high_stereo_top_comes_from_its_mask_on_a_plane() -> None:
+    obs, ids = render({1: [Cylinder((0.05, 0.02), 0.03, (0.0, 0.02))]})  # a 2 cm tall lying object
+    seen = compute_anchor(ids == 1, obs, "centroid", False)
+    tall = replace(
+        seen, position_m=seen.position_m + np.array([0.0, 0.0, 0.02]), extent_m=seen.extent_m * 2.5
+    )
+    assert resting_anchor(tall, ids == 1, obs, 0.02, False) is tall  # x-y agree: stereo kept
+    from_mask = resting_anchor(tall, ids == 1, obs, 0.02, False, max_top_m=0.05)  # top at 5.5 cm
+    assert from_mask.from_mask and from_mask.extent_m[2] == 0.02
+    assert np.abs(from_mask.position_m[:2] - [0.05, 0.02]).max() < 5e-3
