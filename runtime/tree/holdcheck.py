@@ -13,8 +13,10 @@ gripper, lift clear, approach again, grasp again, lift again), a bounded number 
 Stereo can fail to see the grasped object at all: with the hand over it, one lens may see only
 the arm (P2's right arm before its head camera's right lens), and the object's points then take
 the arm's depth, tens of centimetres above where it rests. Where the object's points at the
-lift's start stand higher than :data:`IMPLAUSIBLE_ABOVE_FRACTION` above its demo top at that
-point (and at least :data:`IMPLAUSIBLE_ABOVE_M`), they are not the object's, and the check judges
+lift's start stand higher than :data:`~vlbc.runtime.perception.anchors.IMPLAUSIBLE_ABOVE_FRACTION`
+above its demo top at that point (and at least
+:data:`~vlbc.runtime.perception.anchors.IMPLAUSIBLE_ABOVE_M`; :func:`implausible_height_m`),
+they are not the object's, and the check judges
 by the fingers instead: they stopped on something and still stand apart after the lift
 (between :func:`~vlbc.runtime.tree.leaves.empty_grasp_m` and
 :func:`~vlbc.runtime.tree.leaves.open_gripper_m`), as a gripper that lost its object would
@@ -37,9 +39,7 @@ from py_trees.common import Status
 from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
-from vlbc.runtime.perception.anchors import (
-    implausible_height_m,
-)
+from vlbc.runtime.perception.anchors import implausible_height_m
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
 from vlbc.runtime.tree.leaves import empty_grasp_m, open_gripper_m
 

@@ -91,16 +91,29 @@ def _ground_until_done(leaf: leaves.Ground, sim: Simulation) -> Status:
     return leaf.status
 
 
+SEEN_WITH_TCPS_KEY = "/objects/bottle_cap/seen_with_tcps_m"
+
+
+def _cap_seen_then_hidden(
+    ctx: RuntimeContext, sim: Simulation, monkeypatch: pytest.MonkeyPatch, left_moved_m: float
+) -> tuple[ObjectAnchor, leaves.Ground]:
+    """The cap grounded once (its anchor), the left arm taken as moved ``left_moved_m`` up since,
+    then grasp_cap's Ground ticked to its end with the cap unseen."""
+    first = leaves.Ground("ground the cap", ctx, ctx.tree.skill("approach_cap"))
+    assert _ground_until_done(first, sim) == Status.SUCCESS
+    then_m = first.bb.get(SEEN_WITH_TCPS_KEY)
+    first.bb.set(SEEN_WITH_TCPS_KEY, {**then_m, "left": then_m["left"] + np.array([0.0, 0.0, left_moved_m])})
+    monkeypatch.setattr(ctx, "perceive_for", _unseen)
+    later = leaves.Ground("ground the hidden cap", ctx, ctx.tree.skill("grasp_cap"))  # the right arm's
+    _ground_until_done(later, sim)
+    return first.bb.anchor, later
+
+
 def test_a_hidden_part_keeps_its_last_view_while_the_other_arm_stands_still(
     unscrew_on_p2: tuple[RuntimeContext, Simulation], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    ctx, sim = unscrew_on_p2
-    first = leaves.Ground("ground the cap", ctx, ctx.tree.skill("approach_cap"))
-    assert _ground_until_done(first, sim) == Status.SUCCESS
-    seen = first.bb.anchor
-    monkeypatch.setattr(ctx, "perceive_for", _unseen)
-    later = leaves.Ground("ground the hidden cap", ctx, ctx.tree.skill("grasp_cap"))  # the right arm's
-    assert _ground_until_done(later, sim) == Status.SUCCESS
+    seen, later = _cap_seen_then_hidden(*unscrew_on_p2, monkeypatch, left_moved_m=0.0)
+    assert later.status == Status.SUCCESS
     assert np.array_equal(later.bb.anchor.position_m, seen.position_m)
     assert "the left arm still since it was last seen" in later.feedback_message
 
@@ -108,14 +121,6 @@ def test_a_hidden_part_keeps_its_last_view_while_the_other_arm_stands_still(
 def test_a_hidden_part_is_lost_once_the_arm_that_may_hold_its_whole_has_moved(
     unscrew_on_p2: tuple[RuntimeContext, Simulation], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    ctx, sim = unscrew_on_p2
-    first = leaves.Ground("ground the cap", ctx, ctx.tree.skill("approach_cap"))
-    assert _ground_until_done(first, sim) == Status.SUCCESS
-    then_m = first.bb.get("/objects/bottle_cap/seen_with_tcps_m")
-    first.bb.set(
-        "/objects/bottle_cap/seen_with_tcps_m", {**then_m, "left": then_m["left"] + [0.0, 0.0, 0.05]}
-    )
-    monkeypatch.setattr(ctx, "perceive_for", _unseen)
-    later = leaves.Ground("ground the hidden cap", ctx, ctx.tree.skill("grasp_cap"))
-    assert _ground_until_done(later, sim) == Status.FAILURE
+    _, later = _cap_seen_then_hidden(*unscrew_on_p2, monkeypatch, left_moved_m=0.05)
+    assert later.status == Status.FAILURE
     assert "lost" in later.feedback_message
