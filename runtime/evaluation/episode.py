@@ -62,6 +62,10 @@ GROUNDERS = ("sim", "florence2-sam2")
 """``sim``: the renderer's segmentation (with ``realistic`` perception's error model);
 ``florence2-sam2``: Florence-2 + SAM2 on the scene camera's RGB, weights from ``weights``."""
 CAMERA = "scene"
+ASIDE_STREAM = 0xA51DE
+"""The stream of the simulated segmenter's errors on the objects a plan looks at besides its
+skill's own (:meth:`~vlbc.runtime.sim.grounder.SimGrounder.aside`): drawn from the episode seed,
+nothing from the episode's generator."""
 SETTLE_BEFORE_S = 0.3
 
 
@@ -296,6 +300,11 @@ def bind_episode(
         pick_rng=np.random.default_rng(clutter.pick_seed) if clutter is not None else None,
     )
     grounder: Grounder = sim_grounder if config.grounder == "sim" else _model_grounder(config)
+    aside = (
+        sim_grounder.aside(np.random.default_rng((config.seed, ASIDE_STREAM)))
+        if config.grounder == "sim"
+        else grounder
+    )
     for observer in observers:
         grounder = observer.wrap_grounder(grounder, tree_ir)
     demo_view = demo_observation(demo.frame0, stereo, tree_ir.demo_path)
@@ -303,7 +312,13 @@ def bind_episode(
     other_view = views_differ(demo_view.T_world_cam, robot.calibration(CAMERA).T_world_cam)
     ctx = RuntimeContext(
         # a model grounder, and the sim grounder judging look-alikes, look at the frame's colours
-        io=RobotIO(robot, grounder, CAMERA, with_rgb=config.grounder != "sim" or config.clutter > 0),
+        io=RobotIO(
+            robot,
+            grounder,
+            CAMERA,
+            with_rgb=config.grounder != "sim" or config.clutter > 0,
+            aside_grounder=aside,
+        ),
         tree=tree_ir,
         description=description,
         kinematics={a: ArmKinematics(description, a) for a in description.arms},

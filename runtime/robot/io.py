@@ -27,11 +27,22 @@ class RobotIO:
         camera: name of the calibrated third-person camera.
         with_rgb: whether the observations carry the RGB image (a grounder that looks at
             colour, e.g. Florence-2 + SAM2, needs it).
+        aside_grounder: the grounder of the objects a plan looks at besides its skill's own (its
+            obstacles); None: ``grounder``. A simulated segmenter's errors are seeded draws, and
+            its own stream keeps the skills' groundings as they were.
     """
 
-    def __init__(self, robot: Robot, grounder: Grounder, camera: str, with_rgb: bool = False) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        grounder: Grounder,
+        camera: str,
+        with_rgb: bool = False,
+        aside_grounder: Grounder | None = None,
+    ) -> None:
         self._robot = robot
         self._grounder = grounder
+        self._aside_grounder = aside_grounder if aside_grounder is not None else grounder
         self.camera = camera
         self.with_rgb = with_rgb
         self._cached: CameraObservation | None = None
@@ -70,3 +81,7 @@ class RobotIO:
     def ground(self, prompt: str, observation: CameraObservation) -> NDArray[np.bool_]:
         """The grounder's mask (H, W) for a prompt in an observation."""
         return self._grounder.ground(prompt, observation)
+
+    def ground_aside(self, prompt: str, observation: CameraObservation) -> NDArray[np.bool_]:
+        """The mask (H, W) of an object a plan looks at besides its skill's own (an obstacle)."""
+        return self._aside_grounder.ground(prompt, observation)

@@ -18,6 +18,7 @@ pick never reads which body is the target).
 
 from __future__ import annotations
 
+import copy
 import re
 from collections import Counter
 from collections.abc import Sequence
@@ -87,6 +88,18 @@ class SimGrounder:
         self._pick_rng = pick_rng if pick_rng is not None else np.random.default_rng(1)
         self._drawn: dict[str, int] = {}  # prompt -> the segment drawn when the prompt was ambiguous
         self.events: Counter[str] = Counter()
+
+    def aside(self, rng: np.random.Generator) -> SimGrounder:
+        """This grounder with its errors drawn from ``rng`` and its own event counts: the
+        segmenter asked about the objects a plan looks at besides its skill's own (a real one
+        answers both alike), leaving this one's draws as they were."""
+        other = copy.copy(self)
+        other._rng = rng
+        other._pick_rng = copy.deepcopy(self._pick_rng)
+        other._drawn = dict(self._drawn)
+        other._largest_px = dict(self._largest_px)
+        other.events = Counter()
+        return other
 
     def _match(self, prompt: str) -> GroundingLabel:
         words = set(re.findall(r"[a-z]+", prompt.lower()))

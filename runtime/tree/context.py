@@ -8,9 +8,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from vlbc.compiler.demo import Demo
+from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array, invert_transform, pose_to_transform, wrap_angle_rad
 from vlbc.compiler.tree_ir import ObjectIR, SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
+from vlbc.runtime.motion.clearance import Obstacle, obstacle_from_anchor
 from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import (
     ObjectAnchor,
@@ -219,6 +221,24 @@ class RuntimeContext:
             implausible_height_m(self.demo_anchors.get(skill.name)) if self.view_independent else np.inf
         )
         return resting_anchor(seen, mask, obs, height_m, obj.orientation, bottom_m, obj.prompt, max_top_m)
+
+    def obstacles_for(self, skill: SkillIR) -> list[Obstacle]:
+        """The objects besides a skill's own (and its parts and whole) as boxes seen in the
+        current frame (:mod:`~vlbc.runtime.motion.clearance`); one that is not seen, or whose
+        anchor cannot be made, is left out. Parts are covered by their wholes' boxes."""
+        own = {skill.object, self.tree.object(skill.object).part_of} - {None}
+        obs = self.io.observe()
+        obstacles = []
+        for obj in self.tree.objects:
+            if obj.name in own or obj.part_of is not None:
+                continue
+            try:
+                mask = self.io.ground_aside(obj.prompt, obs)
+                anchor = compute_anchor(mask, obs, "centroid", False, prompt=obj.prompt)
+            except VlbcError:
+                continue
+            obstacles.append(obstacle_from_anchor(obj.name, anchor))
+        return obstacles
 
     def _anchor(
         self, mask: Array, obs: CameraObservation, obj: ObjectIR, corner: str | None, quantile: float | None

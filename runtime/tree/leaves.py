@@ -9,6 +9,7 @@ a feedback message naming the failure class; they never raise out of a tick.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 import py_trees
@@ -18,13 +19,14 @@ from vlbc.compiler.errors import VlbcError
 from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
-from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
+from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change, turned
 from vlbc.runtime.motion.branches import approach_for
-from vlbc.runtime.motion.kinematics import approach_path, ik_path, joint_line, progressive_ik
+from vlbc.runtime.motion.clearance import clear_approach, turn_about
+from vlbc.runtime.motion.kinematics import ArmKinematics, approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import ObjectAnchor, rests_on_table
 from vlbc.runtime.perception.errors import ObjectLostError
-from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, skill_pose, times_held_before
+from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, is_round, skill_pose, times_held_before
 
 TRACKING_TOL_RAD = 0.02
 SETTLE_TIMEOUT_S = 1.0
@@ -354,6 +356,20 @@ class Ground(SkillLeaf):
         return replace(anchor, position_m=position_m, extent_m=extent_m)
 
 
+class ObjectTurn(NamedTuple):
+    """A round object's grasp turned about its axis by a pre-grasp approach (``skill``) for its
+    links' clearance (:func:`~vlbc.runtime.motion.clearance.clear_approach`): the skills ahead
+    of it on the object (:func:`skills_ahead`) turn their goals alike."""
+
+    skill: str
+    turn_rad: float
+
+
+def turn_key(object_name: str) -> str:
+    """The blackboard key of an object's :class:`ObjectTurn`."""
+    return f"/objects/{object_name}/turn"
+
+
 class Adapt(SkillLeaf):
     """Eq. 7: move the demo goal with the object's state change.
 
@@ -368,6 +384,8 @@ class Adapt(SkillLeaf):
         super().__init__(name, ctx, skill)
         self._object_key = f"/objects/{object_part(skill)}/change"
         self.bb.register_key(key=self._object_key, access=Access.WRITE)
+        self._turn_key = turn_key(skill.object)
+        self.bb.register_key(key=self._turn_key, access=Access.READ)
 
     def _change(self) -> StateChange:
         if self.skill.holds_object:
@@ -376,9 +394,25 @@ class Adapt(SkillLeaf):
         demo = self.ctx.demo_anchors[self.skill.name].like(self.bb.anchor)
         aware = self.ctx.options.state_aware
         tol = self.ctx.tree.settings.geometry_m if aware else np.inf
-        change = state_change(demo, self.bb.anchor, tol, use_yaw=aware)
+        change = turned(
+            state_change(demo, self.bb.anchor, tol, use_yaw=aware),
+            self._turn_rad(),
+            self.bb.anchor.position_m,
+        )
         self.bb.set(self._object_key, change)
         return change
+
+    def _turn_rad(self) -> float:
+        """The turn of the pre-grasp approach this skill follows on its object, if any."""
+        if not self.bb.exists(self._turn_key):
+            return 0.0
+        turn: ObjectTurn = self.bb.get(self._turn_key)
+        approach = next(s for s in self.ctx.tree.skills if s.name == turn.skill)
+        follows = any(
+            self.skill.name in [s.name for s in skills_ahead(self.ctx.tree, approach, arm)]
+            for arm in self.skill.arms
+        )
+        return turn.turn_rad if follows else 0.0
 
     def act(self) -> Status:
         change = self._change()
@@ -416,24 +450,52 @@ class PlanApproach(SkillLeaf):
     ends on another IK branch (:func:`~vlbc.runtime.motion.branches.approach_for`).
     """
 
-    reads = ("goal", "change")
-    writes = ("waypoints",)
+    reads = ("goal", "change", "anchor")
+    writes = ("waypoints", "goal")
     failure_class = "planning/IK"
+
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name, ctx, skill)
+        self._turn_key = turn_key(skill.object)
+        self.bb.register_key(key=self._turn_key, access=Access.WRITE)
 
     def act(self) -> Status:
         n = self.ctx.interpolation_n
-        waypoints = {}
+        waypoints, notes = {}, []
         for arm in self.skill.arms:
             kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
             T_now, T_goal = kin.fk(q_now), self.bb.goal[arm]
             if self.skill.pregrasp:
-                path = approach_for(kin, T_now, T_goal, n, q_now, self._goals_ahead(arm))  # (n, 6)
+                path, note = self._pregrasp_path(arm, kin, T_now, q_now)  # (n, 6)
+                notes += [note] if note else []
             else:
                 path = progressive_ik(kin, T_now, T_goal, n, q_now)  # (n, 6)
             waypoints[arm] = np.vstack([q_now, path])
         self.bb.waypoints = waypoints
-        self.feedback_message = f"{n} waypoints"
+        self.feedback_message = "; ".join([f"{n} waypoints", *notes])
         return Status.SUCCESS
+
+    def _pregrasp_path(self, arm: str, kin: ArmKinematics, T_now: Array, q_now: Array) -> tuple[Array, str]:
+        """The approach (n, 6) to the pre-grasp goal, its links clear of the other objects where
+        Eq. 9 is on (a round object's grasp turned about its axis where that clears them: the
+        goal and the turn for the skills ahead are kept), and a note of the turn."""
+        n, T_goal, ahead = self.ctx.interpolation_n, self.bb.goal[arm], self._goals_ahead(arm)
+        if not self.ctx.options.collision_compensation:
+            return approach_for(kin, T_now, T_goal, n, q_now, ahead), ""
+        obj = self.ctx.tree.object(self.skill.object)
+        turnable = is_round(obj) and self.skill.part is None and self.bb.exists("anchor")
+        pivot_m = self.bb.anchor.position_m if turnable else None
+        plan = clear_approach(
+            kin, T_now, T_goal, n, q_now, ahead, self.ctx.obstacles_for(self.skill), pivot_m
+        )
+        self.bb.set(self._turn_key, ObjectTurn(self.skill.name, plan.turn_rad))
+        if plan.turn_rad == 0.0 or pivot_m is None:
+            return plan.path, ""
+        self.bb.goal = {**self.bb.goal, arm: turn_about(T_goal, pivot_m, plan.turn_rad)}
+        return (
+            plan.path,
+            f"grasp turned {np.rad2deg(plan.turn_rad):+.0f} deg about the {obj.name} for clearance",
+        )
 
     def _goals_ahead(self, arm: str) -> list[Array]:
         """The goals (4, 4) of the skills ahead for ``arm``, moved by this skill's change."""

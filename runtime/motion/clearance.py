@@ -1,0 +1,210 @@
+"""Clearance of an arm's links from the other objects on the table (part of Eq. 9).
+
+Eq. 9 lifts and pulls back a pre-grasp goal so that the gripper clears its own object. It says
+nothing of the arm behind the gripper. A demo recorded on one platform and run on another
+(``--robot``) keeps its grasps' directions, and another body reaching the same grasp can lay
+its forearm across the table: P2 reaching unscrew+pouring's bottle from the side, as P1's
+left arm did in the demo, lays its forearm on the mug, 7-17 mm deep, and MuJoCo's contact
+then diverges (5 of 10 episodes at stop 26).
+
+This module checks an arm's links (the capsules the robot description draws between its joints)
+against the perceived objects (each a box: the anchor's centre and robust extent, from the table
+up), and searches, for a round object (one whose grasp may turn about its vertical axis without
+changing the grasp), the smallest turn of the approach, the grasp and the lift about the
+object's axis whose links clear every other object by :data:`CLEARANCE_M`.
+
+The gripper is not checked (it is at its own object, by design); nor is the other arm.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from vlbc.compiler.geometry import Array
+from vlbc.runtime.motion.adaptation import vertical_turn
+from vlbc.runtime.motion.branches import approach_for, lines_ahead
+from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
+from vlbc.runtime.perception.anchors import ObjectAnchor
+
+CLEARANCE_M = 0.01
+"""The least distance kept between a link's surface and an object's box."""
+SAMPLES_PER_LINK = 9
+"""Points along each link's axis at which its distance to a box is taken."""
+TURN_STEP_RAD = float(np.deg2rad(15.0))
+"""The step of the turns tried about a round object's axis."""
+MAX_TURN_RAD = float(np.deg2rad(90.0))
+"""The largest turn tried (a quarter turn each way)."""
+SLIM_LINKS_FROM = 3
+"""Links from this index on are drawn 0.8 times as thick (as :mod:`~vlbc.runtime.sim.mjcf` draws them)."""
+
+
+class Obstacle(NamedTuple):
+    """A perceived object as an axis-aligned box standing on the table."""
+
+    name: str
+    lower_m: Array  # (3,)
+    upper_m: Array  # (3,)
+
+
+class Contact(NamedTuple):
+    """The closest a link of a configuration comes to an obstacle (negative: it goes in)."""
+
+    link: int
+    obstacle: str
+    distance_m: float
+
+
+def obstacle_from_anchor(name: str, anchor: ObjectAnchor, table_z_m: float = 0.0) -> Obstacle:
+    """The box of an object seen at ``anchor``: its centre and extent, down to the table."""
+    half_m = 0.5 * np.asarray(anchor.extent_m, dtype=float)  # (3,)
+    lower_m = anchor.position_m - half_m
+    upper_m = anchor.position_m + half_m
+    lower_m[2] = min(float(lower_m[2]), table_z_m)
+    return Obstacle(name, lower_m, upper_m)
+
+
+def link_segments(kin: ArmKinematics, q_rad: Array) -> list[tuple[Array, Array, float]]:
+    """Each link's axis ends (3,), (3,) in the world and its radius, for configuration ``q_rad``.
+
+    Link i runs from joint i's origin to joint i+1's (the last one to the flange), as the
+    MuJoCo model draws it.
+    """
+    pin.forwardKinematics(kin.model, kin.data, np.asarray(q_rad, dtype=float))
+    model = kin.description.arm_model
+    ends = [np.array(kin.data.oMi[i + 1].translation) for i in range(kin.n_joints)]
+    T_world_last = np.array(kin.data.oMi[kin.n_joints].homogeneous)
+    ends.append((T_world_last @ np.append(np.asarray(model.flange.xyz, dtype=float), 1.0))[:3])
+    radius_m = model.link_radius_m
+    return [
+        (ends[i], ends[i + 1], radius_m * (0.8 if i >= SLIM_LINKS_FROM else 1.0)) for i in range(kin.n_joints)
+    ]
+
+
+def _point_box_distance_m(p_m: Array, box: Obstacle) -> float:
+    """Distance from a point (3,) to a box: 0 inside it."""
+    gap_m = np.maximum(box.lower_m - p_m, 0.0) + np.maximum(p_m - box.upper_m, 0.0)  # (3,)
+    return float(np.linalg.norm(gap_m))
+
+
+def segment_box_distance_m(p0_m: Array, p1_m: Array, box: Obstacle) -> float:
+    """Distance (sampled along the segment) from a segment's axis to a box."""
+    ts = np.linspace(0.0, 1.0, SAMPLES_PER_LINK)
+    return min(_point_box_distance_m(p0_m + t * (p1_m - p0_m), box) for t in ts)
+
+
+def closest_contact(kin: ArmKinematics, q_rad: Array, obstacles: Sequence[Obstacle]) -> Contact | None:
+    """The closest any link of ``q_rad`` comes to any obstacle (link surface to box); None
+    without obstacles."""
+    best: Contact | None = None
+    for i, (p0, p1, radius_m) in enumerate(link_segments(kin, q_rad)):
+        for box in obstacles:
+            d = segment_box_distance_m(p0, p1, box) - radius_m
+            if best is None or d < best.distance_m:
+                best = Contact(i, box.name, d)
+    return best
+
+
+def path_clearance(kin: ArmKinematics, path: Array, obstacles: Sequence[Obstacle]) -> Contact | None:
+    """The closest contact over the configurations (n, 6) of a path; None without obstacles."""
+    contacts = [c for q in path if (c := closest_contact(kin, q, obstacles)) is not None]
+    return min(contacts, key=lambda c: c.distance_m, default=None)
+
+
+def clears(contact: Contact | None) -> bool:
+    """Whether a path's closest contact keeps :data:`CLEARANCE_M`."""
+    return contact is None or contact.distance_m >= CLEARANCE_M
+
+
+def turn_candidates_rad() -> list[float]:
+    """0, then +-15 deg, +-30 deg, ... up to +-90 deg: the smallest turns first."""
+    steps = round(MAX_TURN_RAD / TURN_STEP_RAD)
+    out = [0.0]
+    for k in range(1, steps + 1):
+        out.extend([k * TURN_STEP_RAD, -k * TURN_STEP_RAD])
+    return out
+
+
+def turn_about(T_world: Array, pivot_m: Array, angle_rad: float) -> Array:
+    """A pose (4, 4) turned by ``angle_rad`` about the vertical axis through ``pivot_m`` (3,)."""
+    return vertical_turn(pivot_m, angle_rad) @ T_world
+
+
+class ClearApproach(NamedTuple):
+    """An approach's joint waypoints (n, 6), the turn about the object's axis it was planned for
+    and its closest contact (None: no obstacles)."""
+
+    path: Array
+    turn_rad: float
+    contact: Contact | None
+
+
+def _turned_plan(
+    kin: ArmKinematics,
+    T_start: Array,
+    T_goal: Array,
+    n: int,
+    q_start: Array,
+    ahead: Sequence[Array],
+    obstacles: Sequence[Obstacle],
+) -> ClearApproach:
+    """The approach to ``T_goal`` and, where the lines ahead chain from its end, their closest
+    contact with the approach's.
+
+    Raises:
+        UnreachablePoseError: the pre-grasp pose, or the lines ahead from it, are unreachable.
+    """
+    path = approach_for(kin, T_start, T_goal, n, q_start, ahead)  # (n, 6)
+    lines = ik_path(kin, lines_ahead(T_goal, ahead, n), path[-1]) if ahead else np.empty((0, 6))
+    return ClearApproach(path, 0.0, path_clearance(kin, np.vstack([path, lines]), obstacles))
+
+
+def clear_approach(
+    kin: ArmKinematics,
+    T_start: Array,
+    T_goal: Array,
+    n: int,
+    q_start: Array,
+    ahead: Sequence[Array],
+    obstacles: Sequence[Obstacle],
+    pivot_m: Array | None = None,
+) -> ClearApproach:
+    """A pre-grasp approach whose links, and the grasp's and lift's after it, clear the obstacles.
+
+    Args:
+        kin: the arm.
+        T_start: the approach's start pose (4, 4).
+        T_goal: the pre-grasp pose (4, 4).
+        n: waypoints per segment, >= 1.
+        q_start: configuration at the start (6,).
+        ahead: the goals (4, 4) the next skills reach from the pre-grasp (the grasp, the lift).
+        obstacles: the other objects.
+        pivot_m: a round object's centre (3,): the grasp may turn about the vertical axis through
+            it (:func:`turn_candidates_rad`, the smallest turn that clears first); None: no turn.
+
+    Returns:
+        The first plan that clears; where none does, the unturned one
+        (:func:`~vlbc.runtime.motion.branches.approach_for`'s).
+
+    Raises:
+        UnreachablePoseError: the unturned pre-grasp pose is unreachable.
+    """
+    if not obstacles:
+        return ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None)
+    plain: ClearApproach | None = None
+    for turn_rad in turn_candidates_rad() if pivot_m is not None else [0.0]:
+        turned = [turn_about(T, pivot_m, turn_rad) if pivot_m is not None else T for T in (T_goal, *ahead)]
+        try:
+            plan = _turned_plan(kin, T_start, turned[0], n, q_start, turned[1:], obstacles)
+        except UnreachablePoseError:
+            if turn_rad == 0.0:  # the lines ahead do not chain: approach_for's plan, unchecked
+                plain = ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None)
+            continue
+        plain = plan if turn_rad == 0.0 else plain
+        if clears(plan.contact):
+            return plan._replace(turn_rad=turn_rad)
+    assert plain is not None
+    return plain
