@@ -44,6 +44,7 @@ from vlbc.runtime.sim.tasks.registry import make_task, task_names
 from vlbc.runtime.tree.builder import build_tree
 from vlbc.runtime.tree.context import (
     ArmChoice,
+    ClearanceTurn,
     Repair,
     RunOptions,
     RuntimeContext,
@@ -120,6 +121,7 @@ class EpisodeResult:
     metrics: Mapping[str, float] = field(default_factory=dict)
     fault_log: tuple[FaultEvent, ...] = ()
     arm_choice: ArmChoice | None = None
+    clearance_turns: tuple[ClearanceTurn, ...] = ()
     diverged: bool = False
     """The physics diverged and MuJoCo reset the state: the scene is no longer the episode's."""
 
@@ -145,6 +147,7 @@ class EpisodeResult:
             "interference_log": [asdict(e) for e in self.interference_log],
             "strikes_skipped": [asdict(e) for e in self.strikes_skipped],
             "faults": [asdict(e) for e in self.fault_log],
+            "clearance_turns": [asdict(t) for t in self.clearance_turns],
             **({"arm_choice": asdict(self.arm_choice)} if self.arm_choice is not None else {}),
             "mask_errors": dict(self.mask_errors),
             "metrics": {name: float(value) for name, value in self.metrics.items()},
@@ -517,6 +520,7 @@ def _result(
         strikes_skipped=tuple(ep.injector.skipped) if ep.injector else (),
         fault_log=tuple(ep.fault.events) if ep.fault else (),
         arm_choice=ep.ctx.arm_choice,
+        clearance_turns=tuple(ep.ctx.clearance_turns),
         mask_errors={k: v for k, v in sorted(ep.grounder.events.items()) if k != "boundary"},
     )
 

@@ -112,6 +112,20 @@ class Repair:
 
 
 @dataclass(frozen=True)
+class ClearanceTurn:
+    """A round object's grasp turned about its axis so that the arm's links clear the other
+    objects (:func:`~vlbc.runtime.motion.clearance.clear_approach`), or the approach planned
+    without a turn that clears them (``turn_deg`` 0, ``clear`` false)."""
+
+    skill: str
+    time_s: float
+    turn_deg: float
+    clear: bool
+    closest: str
+    distance_mm: float
+
+
+@dataclass(frozen=True)
 class ArmChoice:
     """The arm an ``arm: either`` tree runs on this episode, and why (:mod:`vlbc.runtime.tree.either`).
 
@@ -186,6 +200,7 @@ class RuntimeContext:
     """Round objects' centroids independent of the view (see :func:`views_differ`): the demo was
     seen by another camera than the one this run observes with (``--robot``)."""
     repairs: list[Repair] = field(default_factory=list)
+    clearance_turns: list[ClearanceTurn] = field(default_factory=list)
     failures: list[LeafFailure] = field(default_factory=list)
     arm_choice: ArmChoice | None = None  # an `either` tree's arm, once picked (runtime.tree.either)
 

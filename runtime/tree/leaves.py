@@ -21,12 +21,19 @@ from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change, turned
 from vlbc.runtime.motion.branches import approach_for
-from vlbc.runtime.motion.clearance import clear_approach, turn_about
+from vlbc.runtime.motion.clearance import ClearApproach, clear_approach, clears
 from vlbc.runtime.motion.kinematics import ArmKinematics, approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import ObjectAnchor, rests_on_table
 from vlbc.runtime.perception.errors import ObjectLostError
-from vlbc.runtime.tree.context import LeafFailure, RuntimeContext, is_round, skill_pose, times_held_before
+from vlbc.runtime.tree.context import (
+    ClearanceTurn,
+    LeafFailure,
+    RuntimeContext,
+    is_round,
+    skill_pose,
+    times_held_before,
+)
 
 TRACKING_TOL_RAD = 0.02
 SETTLE_TIMEOUT_S = 1.0
@@ -450,14 +457,16 @@ class PlanApproach(SkillLeaf):
     ends on another IK branch (:func:`~vlbc.runtime.motion.branches.approach_for`).
     """
 
-    reads = ("goal", "change", "anchor")
-    writes = ("waypoints", "goal")
+    reads = ("goal", "change")
+    writes = ("waypoints",)
     failure_class = "planning/IK"
 
     def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
         super().__init__(name, ctx, skill)
         self._turn_key = turn_key(skill.object)
         self.bb.register_key(key=self._turn_key, access=Access.WRITE)
+        self._anchor_key = f"/objects/{object_part(skill)}/anchor"  # where Ground left it
+        self.bb.register_key(key=self._anchor_key, access=Access.READ)
 
     def act(self) -> Status:
         n = self.ctx.interpolation_n
@@ -478,24 +487,41 @@ class PlanApproach(SkillLeaf):
     def _pregrasp_path(self, arm: str, kin: ArmKinematics, T_now: Array, q_now: Array) -> tuple[Array, str]:
         """The approach (n, 6) to the pre-grasp goal, its links clear of the other objects where
         Eq. 9 is on (a round object's grasp turned about its axis where that clears them: the
-        goal and the turn for the skills ahead are kept), and a note of the turn."""
+        turn is kept for the skills ahead), and a note of the turn."""
         n, T_goal, ahead = self.ctx.interpolation_n, self.bb.goal[arm], self._goals_ahead(arm)
         if not self.ctx.options.collision_compensation:
             return approach_for(kin, T_now, T_goal, n, q_now, ahead), ""
         obj = self.ctx.tree.object(self.skill.object)
-        turnable = is_round(obj) and self.skill.part is None and self.bb.exists("anchor")
-        pivot_m = self.bb.anchor.position_m if turnable else None
+        turnable = is_round(obj) and self.skill.part is None and self.bb.exists(self._anchor_key)
+        pivot_m = self.bb.get(self._anchor_key).position_m if turnable else None
         plan = clear_approach(
             kin, T_now, T_goal, n, q_now, ahead, self.ctx.obstacles_for(self.skill), pivot_m
         )
         self.bb.set(self._turn_key, ObjectTurn(self.skill.name, plan.turn_rad))
-        if plan.turn_rad == 0.0 or pivot_m is None:
+        self._record(plan)
+        if not clears(plan.contact):
+            assert plan.contact is not None
+            gap_mm = plan.contact.distance_m * 1000
+            link, obstacle = plan.contact.link + 1, plan.contact.obstacle
+            return plan.path, f"link {link} {gap_mm:.0f} mm from the {obstacle}: no turn clears"
+        if plan.turn_rad == 0.0:
             return plan.path, ""
-        self.bb.goal = {**self.bb.goal, arm: turn_about(T_goal, pivot_m, plan.turn_rad)}
-        return (
-            plan.path,
-            f"grasp turned {np.rad2deg(plan.turn_rad):+.0f} deg about the {obj.name} for clearance",
+        turn_deg = np.rad2deg(plan.turn_rad)
+        return plan.path, f"grasp turned {turn_deg:+.0f} deg about the {obj.name} for clearance"
+
+    def _record(self, plan: ClearApproach) -> None:
+        """Keep a turned grasp, or an approach no turn clears, in the episode's record."""
+        if plan.contact is None or (plan.turn_rad == 0.0 and clears(plan.contact)):
+            return
+        turn = ClearanceTurn(
+            self.skill.name,
+            round(self.ctx.io.time_s, 3),
+            round(float(np.rad2deg(plan.turn_rad)), 1),
+            clears(plan.contact),
+            plan.contact.obstacle,
+            round(plan.contact.distance_m * 1000, 1),
         )
+        self.ctx.clearance_turns.append(turn)
 
     def _goals_ahead(self, arm: str) -> list[Array]:
         """The goals (4, 4) of the skills ahead for ``arm``, moved by this skill's change."""
