@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -90,15 +90,6 @@ def state_change(
     T_about = make_transform(demo.position_m, rot_z(dyaw)) @ make_transform(-demo.position_m, np.eye(3))
     T_delta = make_transform(dpos, np.eye(3)) @ T_about
     return StateChange(dpos, dyaw, ratio, T_delta, float(demo.extent_m[2]))
-
-
-def turned(change: StateChange, turn_rad: float, pivot_m: Array) -> StateChange:
-    """``change`` followed by a turn about the vertical axis through ``pivot_m`` (3,): a round
-    object's grasp turned about its axis for clearance (see :mod:`~vlbc.runtime.motion.clearance`)."""
-    if turn_rad == 0.0:
-        return change
-    T_turn = vertical_turn(pivot_m, turn_rad)
-    return replace(change, delta_yaw_rad=change.delta_yaw_rad + turn_rad, T_delta=T_turn @ change.T_delta)
 
 
 def vertical_turn(pivot_m: Array, angle_rad: float) -> Array:

@@ -16,10 +16,10 @@ import py_trees
 from py_trees.common import Access, Status
 
 from vlbc.compiler.errors import VlbcError
-from vlbc.compiler.geometry import Array
+from vlbc.compiler.geometry import Array, invert_transform
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
-from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change, turned
+from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change, vertical_turn
 from vlbc.runtime.motion.branches import approach_for
 from vlbc.runtime.motion.clearance import ClearApproach, clear_approach, clears
 from vlbc.runtime.motion.kinematics import ArmKinematics, approach_path, ik_path, joint_line, progressive_ik
@@ -364,17 +364,42 @@ class Ground(SkillLeaf):
 
 
 class ObjectTurn(NamedTuple):
-    """A round object's grasp turned about its axis by a pre-grasp approach (``skill``) for its
-    links' clearance (:func:`~vlbc.runtime.motion.clearance.clear_approach`): the skills ahead
-    of it on the object (:func:`skills_ahead`) turn their goals alike."""
+    """A round object's grasp turned about its axis by a pre-grasp approach for its links'
+    clearance (:func:`~vlbc.runtime.motion.clearance.clear_approach`).
 
+    Attributes:
+        object: the object.
+        skill: the approach that turned.
+        arm: its arm.
+        turn_rad: the turn about the object's vertical axis.
+        T_tcp_turned: the turn in the grasp's TCP frame (4, 4): every later goal of the arm on the
+            object (the grasp, the lift, the demo's motions while it holds the object) is
+            ``T_world_tcp @ T_tcp_turned``; the object then sits where the demo had it, and the
+            hand stands turned about it.
+    """
+
+    object: str
     skill: str
+    arm: str
     turn_rad: float
+    T_tcp_turned: Array
 
 
 def turn_key(object_name: str) -> str:
     """The blackboard key of an object's :class:`ObjectTurn`."""
     return f"/objects/{object_name}/turn"
+
+
+def hand_turn(tree: TreeIR, turn: ObjectTurn, skill: SkillIR, arm: str) -> Array | None:
+    """``turn``'s :attr:`~ObjectTurn.T_tcp_turned` where it applies to ``arm``'s goals in
+    ``skill`` (a skill ahead of the turned approach, or one in which the arm holds the object),
+    else None."""
+    if turn.arm != arm or turn.turn_rad == 0.0:
+        return None
+    approach = next(s for s in tree.skills if s.name == turn.skill)
+    ahead = {s.name for s in skills_ahead(tree, approach, arm)}
+    holds = skill.bound_objects.get(arm) == turn.object
+    return turn.T_tcp_turned if skill.name in ahead or holds else None
 
 
 class Adapt(SkillLeaf):
@@ -401,30 +426,23 @@ class Adapt(SkillLeaf):
         demo = self.ctx.demo_anchors[self.skill.name].like(self.bb.anchor)
         aware = self.ctx.options.state_aware
         tol = self.ctx.tree.settings.geometry_m if aware else np.inf
-        change = turned(
-            state_change(demo, self.bb.anchor, tol, use_yaw=aware),
-            self._turn_rad(),
-            self.bb.anchor.position_m,
-        )
+        change = state_change(demo, self.bb.anchor, tol, use_yaw=aware)
         self.bb.set(self._object_key, change)
         return change
 
-    def _turn_rad(self) -> float:
-        """The turn of the pre-grasp approach this skill follows on its object, if any."""
+    def _turned(self, arm: str, T_world_goal: Array) -> Array:
+        """A goal (4, 4) with the hand turned about its round object, where an approach turned it."""
         if not self.bb.exists(self._turn_key):
-            return 0.0
-        turn: ObjectTurn = self.bb.get(self._turn_key)
-        approach = next(s for s in self.ctx.tree.skills if s.name == turn.skill)
-        follows = any(
-            self.skill.name in [s.name for s in skills_ahead(self.ctx.tree, approach, arm)]
-            for arm in self.skill.arms
-        )
-        return turn.turn_rad if follows else 0.0
+            return T_world_goal
+        T_tcp_turned = hand_turn(self.ctx.tree, self.bb.get(self._turn_key), self.skill, arm)
+        return T_world_goal if T_tcp_turned is None else T_world_goal @ T_tcp_turned
 
     def act(self) -> Status:
         change = self._change()
         self.bb.change = change
-        self.bb.goal = {a: adapt_pose(change, skill_pose(self.skill, a, -1)) for a in self.skill.arms}
+        self.bb.goal = {
+            a: self._turned(a, adapt_pose(change, skill_pose(self.skill, a, -1))) for a in self.skill.arms
+        }
         dx = np.round(change.delta_pos_m, 3).tolist()
         self.feedback_message = f"dx={dx} m, dtheta={np.rad2deg(change.delta_yaw_rad):.1f} deg"
         return Status.SUCCESS
@@ -497,7 +515,14 @@ class PlanApproach(SkillLeaf):
         plan = clear_approach(
             kin, T_now, T_goal, n, q_now, ahead, self.ctx.obstacles_for(self.skill), pivot_m
         )
-        self.bb.set(self._turn_key, ObjectTurn(self.skill.name, plan.turn_rad))
+        T_grasp = ahead[0] if ahead else T_goal
+        T_tcp_turned = (
+            invert_transform(T_grasp) @ vertical_turn(pivot_m, plan.turn_rad) @ T_grasp
+            if pivot_m is not None
+            else np.eye(4)
+        )
+        turn = ObjectTurn(self.skill.object, self.skill.name, arm, plan.turn_rad, T_tcp_turned)
+        self.bb.set(self._turn_key, turn)
         self._record(plan)
         if not clears(plan.contact):
             assert plan.contact is not None
@@ -595,13 +620,29 @@ class PlanReplay(SkillLeaf):
     writes = ("waypoints",)
     failure_class = "planning/IK"
 
+    def __init__(self, name: str, ctx: RuntimeContext, skill: SkillIR) -> None:
+        super().__init__(name, ctx, skill)
+        self._turn_keys = {arm: turn_key(held) for arm, held in skill.bound_objects.items() if held}
+        for key in self._turn_keys.values():
+            self.bb.register_key(key=key, access=Access.READ)
+
+    def _pose(self, arm: str, index: int) -> Array:
+        """The demo's pose (4, 4) of the segment's frame ``index``, the hand turned about a round
+        object it holds where its approach turned the grasp (:class:`ObjectTurn`)."""
+        T_world_tcp = skill_pose(self.skill, arm, index)
+        key = self._turn_keys.get(arm)
+        if key is None or not self.bb.exists(key):
+            return T_world_tcp
+        T_tcp_turned = hand_turn(self.ctx.tree, self.bb.get(key), self.skill, arm)
+        return T_world_tcp if T_tcp_turned is None else T_world_tcp @ T_tcp_turned
+
     def act(self) -> Status:
         n = self.ctx.interpolation_n
         waypoints = {}
         for arm in self.skill.arms:
             kin, q_now = self.ctx.kinematics[arm], self.ctx.io.arm_q(arm)
-            bridge = progressive_ik(kin, kin.fk(q_now), skill_pose(self.skill, arm, 0), n, q_now)  # (n, 6)
-            demo_poses = [skill_pose(self.skill, arm, i) for i in range(1, len(self.skill.poses[arm]))]
+            bridge = progressive_ik(kin, kin.fk(q_now), self._pose(arm, 0), n, q_now)  # (n, 6)
+            demo_poses = [self._pose(arm, i) for i in range(1, len(self.skill.poses[arm]))]
             replay = ik_path(kin, demo_poses, bridge[-1]) if demo_poses else np.empty((0, 6))
             waypoints[arm] = np.vstack([q_now, bridge, replay])
         self.bb.waypoints = waypoints

@@ -11,7 +11,7 @@ import pytest
 
 from vlbc.compiler.geometry import make_transform
 from vlbc.robots.description import RobotDescription, load_robot
-from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, turned
+from vlbc.runtime.motion.adaptation import vertical_turn
 from vlbc.runtime.motion.clearance import (
     CLEARANCE_M,
     Obstacle,
@@ -122,12 +122,12 @@ def test_no_obstacles_no_turn(kin: ArmKinematics) -> None:
     assert plan.turn_rad == 0.0 and plan.contact is None
 
 
-def test_a_turned_change_moves_goals_as_the_turn_about_the_object() -> None:
-    change = StateChange(
-        np.array([0.05, 0.0, 0.0]), 0.0, 1.0, make_transform(np.array([0.05, 0.0, 0.0]), np.eye(3))
-    )
-    pivot_m = np.array([0.1, -0.1, 0.05])
-    T_demo = make_transform(np.array([0.05, -0.05, 0.06]), R_SIDE)
-    T_turned = adapt_pose(turned(change, 0.5, pivot_m), T_demo)
-    np.testing.assert_allclose(T_turned, turn_about(adapt_pose(change, T_demo), pivot_m, 0.5), atol=1e-12)
-    assert turned(change, 0.5, pivot_m).delta_yaw_rad == pytest.approx(0.5)
+def test_the_turn_in_the_tcp_frame_turns_the_grasp_and_a_vertical_lift_about_the_bottle() -> None:
+    turn_rad = 0.5
+    T_tcp_turned = np.linalg.inv(T_GRASP) @ vertical_turn(BOTTLE_M, turn_rad) @ T_GRASP
+    T_lift = T_GRASP.copy()
+    T_lift[2, 3] += 0.09
+    for T_world_tcp in (T_GRASP, T_lift):
+        np.testing.assert_allclose(
+            T_world_tcp @ T_tcp_turned, turn_about(T_world_tcp, BOTTLE_M, turn_rad), atol=1e-12
+        )
