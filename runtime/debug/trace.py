@@ -58,7 +58,6 @@ ROUND = 4  # decimals kept for metres and radians
 _GRASP_MISSES = {  # a grasp retry's cause -> what happened, for the trace
     "empty grasp": "the gripper closed on nothing",
     "edge grasp": "the gripper closed on the object's edge (far narrower than the demo's grasp)",
-    "blocked grasp": "the gripper could not close (its fingers stood on the object)",
     "no grasp path": "no path to the grasp",
     "slipped": "the object did not come up with the gripper (seen after the lift)",
     "dropped": "the object left the carrying gripper (its fingers closed on nothing)",

@@ -76,7 +76,6 @@ REPAIR_CAUSES = (
     "moved",
     "empty grasp",
     "edge grasp",
-    "blocked grasp",
     "no grasp path",
     "moved before the grasp",
     "slipped",
@@ -85,8 +84,7 @@ REPAIR_CAUSES = (
     "misplaced",
 )
 """Why a subtree was rebuilt: the object moved past ε during the approach (Eq. 10); the gripper
-closed on nothing; it closed on the object's edge (far narrower than the demo's grasp); its fingers
-stopped about open (they stood on the object, moved under the hand while it hid it); no grasp
+closed on nothing; it closed on the object's edge (far narrower than the demo's grasp); no grasp
 path from where the approach left the gripper; the object moved past the pre-grasp clearance
 before the grasp; the lift left the object behind (the grasp is taken again); a carrying
 gripper's fingers closed on nothing (the object is taken again and the skill run anew); an

@@ -746,10 +746,9 @@ def empty_grasp_m(tree: TreeIR, arm: str) -> float:
 class Gripper(SkillLeaf):
     """Open or close one gripper and wait for the fingers.
 
-    A close fails as a grasp when the fingers met nothing (``EMPTY_GRASP_M``), when they
+    A close fails as a grasp when the fingers met nothing (``EMPTY_GRASP_M``) or when they
     stand far narrower than the demo's did on the same skill (see :func:`edge_grasp_below_m`):
-    they closed on the object's edge, e.g. when it was pushed while the hand hid it, or when
-    they stopped about open where the demo's closed (they stand on the object). The
+    they closed on the object's edge, e.g. when it was pushed while the hand hid it. The
     skill's ``anchor``, when its Ground wrote one, tells whether the object looks like the
     demo's; it is an optional read (not in the IR's reads: a gripper of an SI skill has none).
     """
@@ -774,25 +773,12 @@ class Gripper(SkillLeaf):
         opening = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
         if self.closed and opening < empty_grasp_m(self.ctx.tree, self.arm):
             return self.fail(self.failure_class, f"the {self.arm} gripper closed on nothing")
-        if self._blocked(opening):
-            message = f"the {self.arm} gripper could not close: fingers {opening * 1000:.0f} mm apart"
-            demo_mm = self.skill.grasp_opening_m[self.arm] * 1000
-            return self.fail(self.failure_class, f"{message} (the demo's closed to {demo_mm:.0f} mm)")
         below_m = self._edge_below_m()
         if below_m is not None and opening < below_m:
             message = f"the {self.arm} gripper closed on an edge: fingers {opening * 1000:.0f} mm apart"
             return self.fail(self.failure_class, f"{message}, expected {below_m * 1000:.0f} mm or more")
         self.feedback_message = f"fingers {opening * 1000:.0f} mm apart"
         return Status.SUCCESS
-
-    def _blocked(self, opening_m: float) -> bool:
-        """Whether a close stopped about open (:func:`open_gripper_m`) where the demo's fingers
-        closed on the object narrower than that: they stand on it (reorient on P2: the bottle
-        pushed under the hovering hand, fingers stopped at 108 of 110 mm, and the lift, the
-        carry and the set-down ran on with the gripper empty)."""
-        demo_m = self.skill.grasp_opening_m.get(self.arm) if self.closed else None
-        limit_m = open_gripper_m(self.ctx.description)
-        return demo_m is not None and demo_m < limit_m and opening_m >= limit_m
 
     def _edge_below_m(self) -> float | None:
         """The edge-grasp threshold of this close (None: an open, or a grasp not judged)."""

@@ -39,9 +39,6 @@ looks over the arms) hid most of it, and the rest put the anchor centimetres off
 P2: 1700 points down to 100-250 and up to 52 false repairs an episode)."""
 EDGE_GRASP = "closed on an edge"
 """The Gripper leaf's message for a close far narrower than the demo's (a failure a retry answers)."""
-BLOCKED_GRASP = "could not close"
-"""The Gripper leaf's message for fingers that stopped about open where the demo's closed on the
-object (they stood on it: a failure a retry answers)."""
 
 
 @dataclass(frozen=True)
@@ -63,12 +60,9 @@ class GraspRetry:
 
 
 def missed_grasp_cause(failure: LeafFailure) -> str | None:
-    """The repair cause of a gripper that missed its object ("empty grasp", "edge grasp",
-    "blocked grasp"), else None."""
+    """The repair cause of a gripper that missed its object ("empty grasp", "edge grasp"), else None."""
     if EMPTY_GRASP in failure.message:
         return "empty grasp"
-    if BLOCKED_GRASP in failure.message:
-        return "blocked grasp"
     return "edge grasp" if EDGE_GRASP in failure.message else None
 
 
