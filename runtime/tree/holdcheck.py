@@ -20,7 +20,9 @@ they are not the object's, and the check judges
 by the fingers instead: they stopped on something and still stand apart after the lift
 (between :func:`~vlbc.runtime.tree.leaves.empty_grasp_m` and
 :func:`~vlbc.runtime.tree.leaves.open_gripper_m`), as a gripper that lost its object would
-have closed onto nothing.
+have closed onto nothing. Whatever the camera sees, fingers closed onto nothing after the lift
+(under :func:`~vlbc.runtime.tree.leaves.empty_grasp_m`) hold nothing, and fingers far narrower
+than the demo's grasp hold another part of the object (:meth:`HoldCheck._fingers_empty`).
 
 It reads only what the runtime may: camera observations through the grounder and the arm's
 joint state (its TCP by forward kinematics, its fingers' positions).
@@ -41,7 +43,7 @@ from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR
 from vlbc.runtime.perception.anchors import implausible_height_m
 from vlbc.runtime.tree.context import LeafFailure, Repair, RuntimeContext, xyz
-from vlbc.runtime.tree.leaves import empty_grasp_m, open_gripper_m
+from vlbc.runtime.tree.leaves import edge_grasp_below_m, empty_grasp_m, grasp_opening_m, open_gripper_m
 
 log = logging.getLogger(__name__)
 
@@ -115,6 +117,9 @@ class HoldCheck(py_trees.decorators.Decorator):
         status = self.decorated.status
         if status != Status.SUCCESS or self._start is None:
             return status
+        emptied = self._fingers_empty()
+        if emptied is not None:
+            return self._slipped(Rise(0.0, 0.0), emptied)
         now = self._heights()
         if now is None:
             self.feedback_message = f"{self.skill.object} not seen after the lift: not judged"
@@ -137,6 +142,28 @@ class HoldCheck(py_trees.decorators.Decorator):
         except VlbcError:
             return None
         return float(self._tcp_m()[2]), float(np.median(points.heights[:, 2]))
+
+    def _fingers_empty(self) -> str | None:
+        """Why the gripper does not hold its object as grasped after the lift, judged by its
+        fingers alone (None: they stand as a grasp of it would). Fingers closed onto nothing
+        hold nothing; fingers far narrower than the demo's grasp (:func:`~vlbc.runtime.tree.
+        leaves.edge_grasp_below_m`, as for an object that looks different) hold another part of
+        it. The close itself cannot always tell: held back by the table, the pads can stop about
+        open on nothing and close once the lift frees them (reorient on P2: a strike pushed the
+        lying bottle 7 cm along its axis from under the hovering hand; the pads met the table at
+        108 mm, the lift closed them on its neck, 35 mm, where the demo's held its body at 66,
+        and the turn then set it down on its side)."""
+        gap_m = float(np.sum(self.ctx.io.finger_positions_m(self.arm)))
+        if gap_m < empty_grasp_m(self.ctx.tree, self.arm):
+            return f"{self.skill.object} is not in the {self.arm} gripper: fingers at {gap_m * 1000:.0f} mm"
+        demo_m = grasp_opening_m(self.ctx.tree, self.skill, self.arm)
+        below_m = None if demo_m is None else edge_grasp_below_m(demo_m, looks_like_demo=False)
+        if below_m is None or gap_m >= below_m:
+            return None
+        return (
+            f"the {self.arm} gripper holds {self.skill.object} elsewhere than grasped: its fingers stand "
+            f"{gap_m * 1000:.0f} mm apart after the lift, the demo's {demo_m * 1000:.0f}"
+        )
 
     def _judged_by_fingers(self, rise: Rise, start_m: float, bound_m: float) -> Status:
         """The object's points at the start were not its own: held if the fingers still hold something."""

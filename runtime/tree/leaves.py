@@ -45,7 +45,7 @@ HELD_STILL_M = 0.01  # an arm whose TCP moved less has not moved what it holds (
 CORNER_HIDDEN_M = 0.12  # a hand this close to a towel's corner (horizontally) hides it, or a resting object
 EMPTY_GRASP_FRACTION = 0.4  # of the demo's opening, when that is thin: a pinched towel (4-5 mm)
 EDGE_GRASP_FRACTION = 0.8  # of the demo's opening, on the demo's object: the pads met a chord off its middle
-EDGE_GRASP_FRACTION_OTHER = 0.5  # on an object that looks different (a novel instance, another side)
+EDGE_GRASP_FRACTION_OTHER = 0.6  # on an object that looks different (a novel instance, another side)
 EDGE_GRASP_MARGIN_M = 0.015  # ... and at least this much narrower than the demo's opening
 EDGE_GRASP_MIN_WIDTH_M = 0.04  # grasps the demo's fingers held narrower are not judged (a pen, a handle)
 SAME_SIZE_TOL = 0.12  # extents within this share of the demo's: the object looks like the demo's
@@ -714,6 +714,16 @@ def edge_grasp_below_m(demo_opening_m: float, looks_like_demo: bool = True) -> f
     if looks_like_demo:
         return EDGE_GRASP_FRACTION * demo_opening_m
     return min(EDGE_GRASP_FRACTION_OTHER * demo_opening_m, demo_opening_m - EDGE_GRASP_MARGIN_M)
+
+
+def grasp_opening_m(tree: TreeIR, skill: SkillIR, arm: str) -> float | None:
+    """The demo's finger opening at the last close of ``arm`` up to ``skill`` (the grasp a lift
+    follows), None when it never closed before."""
+    names = [s.name for s in tree.skills]
+    for earlier in reversed(tree.skills[: names.index(skill.name) + 1]):
+        if arm in earlier.grasp_opening_m:
+            return float(earlier.grasp_opening_m[arm])
+    return None
 
 
 def looks_like(demo: ObjectAnchor, now: ObjectAnchor, tol: float = SAME_SIZE_TOL) -> bool:

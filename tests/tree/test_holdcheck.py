@@ -139,3 +139,26 @@ def test_points_are_implausible_above_half_again_the_demo_top_and_never_without_
     low = ObjectAnchor(np.array([0.0, 0.2, 0.01]), None, np.array([0.12, 0.09, 0.02]), 500)
     assert implausible_height_m(low) == pytest.approx(0.02 + 0.03)  # at least 3 cm over its top
     assert implausible_height_m(None) == float("inf")
+
+
+def test_fingers_closed_on_nothing_fail_the_lift_whatever_the_camera_sees(
+    make_context: ContextFactory, sim: Simulation
+) -> None:
+    ctx = make_context(RunOptions(grasp_retries=0))
+    _open_hand_at_the_bottle(ctx, sim)
+    sim.set_gripper("right", True)  # the bottle is not between the pads: they close on nothing
+    kin, q_rad = ctx.kinematics["right"], sim.arm_q("right")
+    T_out = kin.fk(q_rad)
+    T_out[:3, 3] -= 0.10 * T_out[:3, 2]  # back out of the bottle's way before closing
+    sim.command_arm("right", kin.ik(T_out, q_rad).q_rad)
+    sim.step(1.5)
+    assert float(np.sum(sim.finger_positions_m("right"))) < leaves.EMPTY_GRASP_M
+    lift = _lift(ctx)
+    assert _run(lift, sim, until_s=10.0) == Status.FAILURE
+    assert "bottle is not in the right gripper: fingers at 0 mm" in ctx.failures[-1].message
+
+
+def test_the_lift_knows_the_demo_opening_of_the_grasp_before_it(ctx: RuntimeContext) -> None:
+    grasp, lift = ctx.tree.skill("grasp_bottle"), ctx.tree.skill("lift_bottle")
+    assert leaves.grasp_opening_m(ctx.tree, lift, "right") == pytest.approx(grasp.grasp_opening_m["right"])
+    assert leaves.grasp_opening_m(ctx.tree, ctx.tree.skills[0], "right") is None
