@@ -704,7 +704,8 @@ def edge_grasp_below_m(demo_opening_m: float, looks_like_demo: bool = True) -> f
     means the pads met a chord well off its middle (on a 60 mm bottle, ~15 mm or more off),
     which friction may not hold; on one that looks different (a novel instance, or seen from
     another side, whose width across the jaws the extents cannot tell) only an opening under
-    half the demo's and ``EDGE_GRASP_MARGIN_M`` narrower is.
+    ``EDGE_GRASP_FRACTION_OTHER`` of the demo's and ``EDGE_GRASP_MARGIN_M`` narrower is (a
+    lying bottle's neck, 35 mm, against its body's 66).
 
     Returns:
         The threshold in metres, or None when the grasp is too narrow to judge.
