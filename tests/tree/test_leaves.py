@@ -296,8 +296,9 @@ def test_closing_on_the_bottles_edge_is_a_grasp_failure_naming_both_openings(
 
 def test_an_edge_grasp_is_judged_on_wide_grasps_strictly_when_the_object_looks_like_the_demos() -> None:
     assert leaves.edge_grasp_below_m(0.066) == pytest.approx(0.0528)  # 80 % of the demo's opening
-    assert leaves.edge_grasp_below_m(0.066, looks_like_demo=False) == pytest.approx(0.033)  # half
-    assert leaves.edge_grasp_below_m(0.045, looks_like_demo=False) == pytest.approx(0.0225)
+    assert leaves.edge_grasp_below_m(0.066, looks_like_demo=False) == pytest.approx(0.0396)  # 0.6 of it
+    assert leaves.edge_grasp_below_m(0.066, looks_like_demo=False) > 0.035  # a lying bottle's neck
+    assert leaves.edge_grasp_below_m(0.045, looks_like_demo=False) == pytest.approx(0.027)
     assert leaves.edge_grasp_below_m(0.016) is None  # a pen: only the empty close is judged
 
 
