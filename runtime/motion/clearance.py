@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from vlbc.compiler.geometry import Array
+from vlbc.compiler.geometry import Array, invert_transform
 from vlbc.runtime.motion.adaptation import vertical_turn
 from vlbc.runtime.motion.branches import approach_for, lines_ahead
 from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
@@ -142,6 +142,14 @@ class ClearApproach(NamedTuple):
     contact: Contact | None
 
 
+def tcp_turn(T_world_grasp: Array, pivot_m: Array, turn_rad: float) -> Array:
+    """The turn (4, 4) about the vertical axis through ``pivot_m`` (3,), in the frame of the grasp
+    pose ``T_world_grasp`` (4, 4): ``T_world_grasp @ tcp_turn(...)`` is the grasp turned about
+    the object, and any later pose of the hand holding it, times the same, holds it where the
+    unturned one would."""
+    return invert_transform(T_world_grasp) @ vertical_turn(pivot_m, turn_rad) @ T_world_grasp
+
+
 def _turned_plan(
     kin: ArmKinematics,
     T_start: Array,
@@ -149,17 +157,21 @@ def _turned_plan(
     n: int,
     q_start: Array,
     ahead: Sequence[Array],
+    held: Sequence[Array],
     obstacles: Sequence[Obstacle],
 ) -> ClearApproach:
-    """The approach to ``T_goal`` and, where the lines ahead chain from its end, their closest
-    contact with the approach's.
+    """The approach to ``T_goal`` and the closest contact of it, the lines ahead and the motion
+    holding the object (``held``, chained from the lines' end) with the obstacles.
 
     Raises:
-        UnreachablePoseError: the pre-grasp pose, or the lines ahead from it, are unreachable.
+        UnreachablePoseError: the pre-grasp pose, the lines ahead or the held motion are
+            unreachable, or need a joint flip.
     """
     path = approach_for(kin, T_start, T_goal, n, q_start, ahead)  # (n, 6)
     lines = ik_path(kin, lines_ahead(T_goal, ahead, n), path[-1]) if ahead else np.empty((0, 6))
-    return ClearApproach(path, 0.0, path_clearance(kin, np.vstack([path, lines]), obstacles))
+    q_end = lines[-1] if len(lines) else path[-1]
+    carried = ik_path(kin, list(held), q_end) if held else np.empty((0, 6))
+    return ClearApproach(path, 0.0, path_clearance(kin, np.vstack([path, lines, carried]), obstacles))
 
 
 def clear_approach(
@@ -171,8 +183,10 @@ def clear_approach(
     ahead: Sequence[Array],
     obstacles: Sequence[Obstacle],
     pivot_m: Array | None = None,
+    held: Sequence[Array] = (),
 ) -> ClearApproach:
-    """A pre-grasp approach whose links, and the grasp's and lift's after it, clear the obstacles.
+    """A pre-grasp approach whose links clear the obstacles, and so do the grasp's and lift's
+    after it and the demo's motion while the arm holds the object.
 
     Args:
         kin: the arm.
@@ -184,6 +198,9 @@ def clear_approach(
         obstacles: the other objects.
         pivot_m: a round object's centre (3,): the grasp may turn about the vertical axis through
             it (:func:`turn_candidates_rad`, the smallest turn that clears first); None: no turn.
+        held: the demo's TCP poses (4, 4) while the arm holds the object after the lift (a
+            turned grasp turns them by :func:`tcp_turn` of the grasp, the first of ``ahead``);
+            checked only where the unturned ones chain.
 
     Returns:
         The first plan that clears; where none does, the unturned one
@@ -194,17 +211,45 @@ def clear_approach(
     """
     if not obstacles:
         return ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None)
-    plain: ClearApproach | None = None
-    for turn_rad in turn_candidates_rad() if pivot_m is not None else [0.0]:
-        turned = [turn_about(T, pivot_m, turn_rad) if pivot_m is not None else T for T in (T_goal, *ahead)]
+    plain, held_checked = _plain_plan(kin, T_start, T_goal, n, q_start, ahead, held, obstacles)
+    if (plain.contact is not None and clears(plain.contact)) or pivot_m is None:
+        return plain
+    T_grasp = ahead[0] if ahead else T_goal
+    for turn_rad in turn_candidates_rad()[1:]:
+        turned = [turn_about(T, pivot_m, turn_rad) for T in (T_goal, *ahead)]
+        T_turn = tcp_turn(T_grasp, pivot_m, turn_rad)
+        held_turned = [T @ T_turn for T in held] if held_checked else []
         try:
-            plan = _turned_plan(kin, T_start, turned[0], n, q_start, turned[1:], obstacles)
+            plan = _turned_plan(kin, T_start, turned[0], n, q_start, turned[1:], held_turned, obstacles)
         except UnreachablePoseError:
-            if turn_rad == 0.0:  # the lines ahead do not chain: approach_for's plan, unchecked
-                plain = ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None)
             continue
-        plain = plan if turn_rad == 0.0 else plain
         if clears(plan.contact):
             return plan._replace(turn_rad=turn_rad)
-    assert plain is not None
     return plain
+
+
+def _plain_plan(
+    kin: ArmKinematics,
+    T_start: Array,
+    T_goal: Array,
+    n: int,
+    q_start: Array,
+    ahead: Sequence[Array],
+    held: Sequence[Array],
+    obstacles: Sequence[Obstacle],
+) -> tuple[ClearApproach, bool]:
+    """The unturned plan, checked as far as it chains (with the held motion, else without it,
+    else :func:`~vlbc.runtime.motion.branches.approach_for`'s approach unchecked: contact None),
+    and whether the held motion was checked.
+
+    Raises:
+        UnreachablePoseError: the pre-grasp pose is unreachable.
+    """
+    for with_held in [held, []] if held else [[]]:
+        try:
+            return _turned_plan(kin, T_start, T_goal, n, q_start, ahead, with_held, obstacles), bool(
+                with_held
+            )
+        except UnreachablePoseError:
+            continue
+    return ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None), False

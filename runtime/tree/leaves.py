@@ -16,12 +16,12 @@ import py_trees
 from py_trees.common import Access, Status
 
 from vlbc.compiler.errors import VlbcError
-from vlbc.compiler.geometry import Array, invert_transform
+from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
-from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change, vertical_turn
+from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
 from vlbc.runtime.motion.branches import approach_for
-from vlbc.runtime.motion.clearance import ClearApproach, clear_approach, clears
+from vlbc.runtime.motion.clearance import ClearApproach, clear_approach, clears, tcp_turn
 from vlbc.runtime.motion.kinematics import ArmKinematics, approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
 from vlbc.runtime.perception.anchors import ObjectAnchor, rests_on_table
@@ -512,15 +512,11 @@ class PlanApproach(SkillLeaf):
         obj = self.ctx.tree.object(self.skill.object)
         turnable = is_round(obj) and self.skill.part is None and self.bb.exists(self._anchor_key)
         pivot_m = self.bb.get(self._anchor_key).position_m if turnable else None
-        plan = clear_approach(
-            kin, T_now, T_goal, n, q_now, ahead, self.ctx.obstacles_for(self.skill), pivot_m
-        )
+        obstacles = self.ctx.obstacles_for(self.skill)
+        held = held_demo_poses(self.ctx.tree, self.skill, arm) if turnable else []
+        plan = clear_approach(kin, T_now, T_goal, n, q_now, ahead, obstacles, pivot_m, held)
         T_grasp = ahead[0] if ahead else T_goal
-        T_tcp_turned = (
-            invert_transform(T_grasp) @ vertical_turn(pivot_m, plan.turn_rad) @ T_grasp
-            if pivot_m is not None
-            else np.eye(4)
-        )
+        T_tcp_turned = tcp_turn(T_grasp, pivot_m, plan.turn_rad) if pivot_m is not None else np.eye(4)
         turn = ObjectTurn(self.skill.object, self.skill.name, arm, plan.turn_rad, T_tcp_turned)
         self.bb.set(self._turn_key, turn)
         self._record(plan)
@@ -554,6 +550,26 @@ class PlanApproach(SkillLeaf):
         if not ahead or not self.bb.exists("change"):
             return []
         return [adapt_pose(self.bb.change, skill_pose(s, arm, -1)) for s in ahead]
+
+
+def held_demo_poses(tree: TreeIR, approach: SkillIR, arm: str) -> list[Array]:
+    """The demo's TCP poses (4, 4) of ``arm``'s state-invariant skills after ``approach`` while
+    it holds the approach's object, up to the skill that releases it (the motions a turned grasp
+    turns with it: :class:`ObjectTurn`)."""
+    names = [s.name for s in tree.skills]
+    poses: list[Array] = []
+    holding = False
+    for s in tree.skills[names.index(approach.name) + 1 :]:
+        if arm not in s.arms:
+            continue
+        if s.bound_objects.get(arm) != approach.object:
+            if holding:
+                break  # released
+            continue  # the grasp, before the hold
+        holding = True
+        if s.type == "SI":
+            poses.extend(skill_pose(s, arm, i) for i in range(len(s.poses[arm])))
+    return poses
 
 
 AHEAD_SKILLS = 2

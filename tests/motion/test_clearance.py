@@ -4,12 +4,15 @@ anchors, and a round object's grasp turned about its axis until the forearm clea
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
+from vlbc.compiler.compile import compile_spec
 from vlbc.compiler.geometry import make_transform
+from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import RobotDescription, load_robot
 from vlbc.runtime.motion.adaptation import vertical_turn
 from vlbc.runtime.motion.clearance import (
@@ -27,6 +30,7 @@ from vlbc.runtime.motion.kinematics import ArmKinematics
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.scene import SceneSpec
+from vlbc.runtime.tree.leaves import held_demo_poses
 
 N = 6
 # P2's left arm grasping unscrew+pouring's bottle from the +y side as P1's demo does (tool z
@@ -131,3 +135,14 @@ def test_the_turn_in_the_tcp_frame_turns_the_grasp_and_a_vertical_lift_about_the
         np.testing.assert_allclose(
             T_world_tcp @ T_tcp_turned, turn_about(T_world_tcp, BOTTLE_M, turn_rad), atol=1e-12
         )
+
+
+def test_the_held_motions_are_the_demos_si_poses_while_the_arm_holds_the_object() -> None:
+    tree = compile_spec(load_spec(Path(__file__).resolve().parents[2] / "specs" / "unscrew_pouring.yaml"))
+    si_holding_bottle = [
+        s for s in tree.skills if s.type == "SI" and s.bound_objects.get("left") == "bottle"
+    ]  # present_bottle, drop_cap
+    expected = sum(len(s.poses["left"]) for s in si_holding_bottle)
+    assert len(held_demo_poses(tree, tree.skill("approach_bottle"), "left")) == expected > 0
+    # the cap is let go after its first twist: no demo motion holds it before the next approach
+    assert held_demo_poses(tree, tree.skill("approach_cap"), "right") == []
