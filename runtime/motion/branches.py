@@ -77,7 +77,13 @@ def ik_branches(kin: ArmKinematics, T_goal: Array, q_near: Array, n_seeds: int =
 
 
 def approach_for(
-    kin: ArmKinematics, T_start: Array, T_goal: Array, n: int, q_start: Array, ahead: Sequence[Array] = ()
+    kin: ArmKinematics,
+    T_start: Array,
+    T_goal: Array,
+    n: int,
+    q_start: Array,
+    ahead: Sequence[Array] = (),
+    then: Sequence[Array] = (),
 ) -> Array:
     """A free-space approach to a pre-grasp pose that ends on a branch the skills ahead can follow.
 
@@ -89,10 +95,13 @@ def approach_for(
         q_start: configuration at the start (6,).
         ahead: the goals (4, 4) the next skills reach from the pre-grasp along straight lines
             (the grasp, the lift); empty: the approach of :func:`approach_path`.
+        then: poses (4, 4) reached after the lines ahead, in order (the demo's motion while the
+            arm holds the object); a branch from which they chain too is preferred.
 
     Returns:
-        Joint waypoints (n, 6): :func:`approach_path`'s where the lines ahead chain from its end
-        (or from no branch at all), else a joint-space line to the nearest branch they chain from.
+        Joint waypoints (n, 6): :func:`approach_path`'s where the lines ahead (and ``then``)
+        chain from its end (or from no branch at all), else a joint-space line to the nearest
+        branch they chain from (with ``then`` where one does, else without).
 
     Raises:
         UnreachablePoseError: the pre-grasp pose itself is unreachable.
@@ -101,10 +110,14 @@ def approach_for(
     if not ahead:
         return path
     line = lines_ahead(T_goal, ahead, n)
-    if chains(kin, path[-1], line):
-        return path
-    for q_goal in ik_branches(kin, T_goal, q_start):
-        if chains(kin, q_goal, line):
-            log.info("%s arm: pre-grasp on another IK branch, from which the grasp and lift chain", kin.arm)
-            return joint_line(q_start, q_goal, n)
+    branches: list[Array] | None = None
+    goals = [(line + list(then), "the held motion chains")] if then else []
+    for poses, what in [*goals, (line, "the grasp and lift chain")]:
+        if chains(kin, path[-1], poses):
+            return path
+        branches = ik_branches(kin, T_goal, q_start) if branches is None else branches
+        for q_goal in branches:
+            if chains(kin, q_goal, poses):
+                log.info("%s arm: pre-grasp on another IK branch, from which %s", kin.arm, what)
+                return joint_line(q_start, q_goal, n)
     return path

@@ -14,10 +14,18 @@ changing the grasp), the smallest turn of the approach, the grasp and the lift a
 object's axis whose links clear every other object by :data:`CLEARANCE_M`.
 
 The gripper is not checked (it is at its own object, by design); nor is the other arm.
+
+The same search keeps the demo's motion while the arm holds the object within the joint limits.
+A parallel gripper cannot tell its fingers apart, so a grasp with the hand turned half a turn
+about its approach axis (:data:`~vlbc.runtime.motion.mirror.HALF_TURN`) holds the object as the
+demo's did. Where the demo's held motion chains only past a joint flip from the unturned grasp
+(ALOHA's pour turns its wrist past the wrist roll's +-180 deg: 9 of 10 pours at stop 27), the
+half-turned grasp is tried, and then the round object's turns with it.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -28,7 +36,10 @@ from vlbc.compiler.geometry import Array, invert_transform
 from vlbc.runtime.motion.adaptation import vertical_turn
 from vlbc.runtime.motion.branches import approach_for, lines_ahead
 from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
+from vlbc.runtime.motion.mirror import HALF_TURN
 from vlbc.runtime.perception.anchors import ObjectAnchor
+
+log = logging.getLogger(__name__)
 
 CLEARANCE_M = 0.01
 """The least distance kept between a link's surface and an object's box."""
@@ -134,20 +145,25 @@ def turn_about(T_world: Array, pivot_m: Array, angle_rad: float) -> Array:
 
 
 class ClearApproach(NamedTuple):
-    """An approach's joint waypoints (n, 6), the turn about the object's axis it was planned for
-    and its closest contact (None: no obstacles)."""
+    """An approach's joint waypoints (n, 6), the turn about the object's axis it was planned for,
+    its closest contact (None: no obstacles) and whether the hand is turned half a turn about
+    its approach axis (:data:`~vlbc.runtime.motion.mirror.HALF_TURN`, after the turn)."""
 
     path: Array
     turn_rad: float
     contact: Contact | None
+    half_turn: bool = False
 
 
-def tcp_turn(T_world_grasp: Array, pivot_m: Array, turn_rad: float) -> Array:
+def tcp_turn(T_world_grasp: Array, pivot_m: Array | None, turn_rad: float, half_turn: bool = False) -> Array:
     """The turn (4, 4) about the vertical axis through ``pivot_m`` (3,), in the frame of the grasp
-    pose ``T_world_grasp`` (4, 4): ``T_world_grasp @ tcp_turn(...)`` is the grasp turned about
-    the object, and any later pose of the hand holding it, times the same, holds it where the
-    unturned one would."""
-    return invert_transform(T_world_grasp) @ vertical_turn(pivot_m, turn_rad) @ T_world_grasp
+    pose ``T_world_grasp`` (4, 4), then the hand's half turn where ``half_turn``:
+    ``T_world_grasp @ tcp_turn(...)`` is the grasp turned about the object, and any later pose of
+    the hand holding it, times the same, holds it where the unturned one would."""
+    T_tcp = np.eye(4)
+    if pivot_m is not None and turn_rad != 0.0:
+        T_tcp = invert_transform(T_world_grasp) @ vertical_turn(pivot_m, turn_rad) @ T_world_grasp
+    return T_tcp @ HALF_TURN if half_turn else T_tcp
 
 
 def _turned_plan(
@@ -167,7 +183,7 @@ def _turned_plan(
         UnreachablePoseError: the pre-grasp pose, the lines ahead or the held motion are
             unreachable, or need a joint flip.
     """
-    path = approach_for(kin, T_start, T_goal, n, q_start, ahead)  # (n, 6)
+    path = approach_for(kin, T_start, T_goal, n, q_start, ahead, held)  # (n, 6)
     lines = ik_path(kin, lines_ahead(T_goal, ahead, n), path[-1]) if ahead else np.empty((0, 6))
     q_end = lines[-1] if len(lines) else path[-1]
     carried = ik_path(kin, list(held), q_end) if held else np.empty((0, 6))
@@ -199,33 +215,92 @@ def clear_approach(
         pivot_m: a round object's centre (3,): the grasp may turn about the vertical axis through
             it (:func:`turn_candidates_rad`, the smallest turn that clears first); None: no turn.
         held: the demo's TCP poses (4, 4) while the arm holds the object after the lift (a
-            turned grasp turns them by :func:`tcp_turn` of the grasp, the first of ``ahead``);
-            checked only where the unturned ones chain.
+            turned grasp turns them by :func:`tcp_turn` of the grasp, the first of ``ahead``).
+            Where they chain only past a joint flip from the unturned grasp, the hand's half turn
+            is tried (:func:`_holding_plan`).
 
     Returns:
-        The first plan that clears; where none does, the unturned one
+        The first plan that clears (and whose held motion chains, where the unturned one's
+        does or a turned one's can); where none does, the unturned one
         (:func:`~vlbc.runtime.motion.branches.approach_for`'s).
 
     Raises:
         UnreachablePoseError: the unturned pre-grasp pose is unreachable.
     """
-    if not obstacles:
+    if not obstacles and not held:
         return ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None)
     plain, held_checked = _plain_plan(kin, T_start, T_goal, n, q_start, ahead, held, obstacles)
-    if (plain.contact is not None and clears(plain.contact)) or pivot_m is None:
+    if held and not held_checked:
+        holding = _holding_plan(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, held)
+        how = "a half turn" if holding is not None and holding.half_turn else "a turn"
+        outcome = "no turn chains it" if holding is None else f"{how} chains it"
+        log.info("%s arm: the held motion needs a joint flip from the unturned grasp; %s", kin.arm, outcome)
+        if holding is not None:
+            return holding
+    if (clears(plain.contact) and (plain.contact is not None or not obstacles)) or pivot_m is None:
         return plain
+    checked = held if held_checked else ()
+    found = _first_clear(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, checked)
+    return plain if found is None else found
+
+
+def _turned_goals(
+    T_goal: Array, ahead: Sequence[Array], pivot_m: Array | None, turn_rad: float, half_turn: bool
+) -> list[Array]:
+    """The pre-grasp goal and the goals ahead (4, 4) turned about the object's vertical axis
+    through ``pivot_m`` (None: not turned), then each the hand's half turn where ``half_turn``."""
+    turned = [turn_about(T, pivot_m, turn_rad) if pivot_m is not None else T for T in (T_goal, *ahead)]
+    return [T @ HALF_TURN for T in turned] if half_turn else turned
+
+
+def _first_clear(
+    kin: ArmKinematics,
+    T_start: Array,
+    T_goal: Array,
+    n: int,
+    q_start: Array,
+    ahead: Sequence[Array],
+    obstacles: Sequence[Obstacle],
+    pivot_m: Array | None,
+    held: Sequence[Array],
+    half_turn: bool = False,
+    turns_rad: Sequence[float] | None = None,
+) -> ClearApproach | None:
+    """The first of the turns (default: :func:`turn_candidates_rad` past 0) whose plan chains
+    (``held`` too, turned with the grasp) and clears the obstacles; None: none does."""
     T_grasp = ahead[0] if ahead else T_goal
-    for turn_rad in turn_candidates_rad()[1:]:
-        turned = [turn_about(T, pivot_m, turn_rad) for T in (T_goal, *ahead)]
-        T_turn = tcp_turn(T_grasp, pivot_m, turn_rad)
-        held_turned = [T @ T_turn for T in held] if held_checked else []
+    for turn_rad in turn_candidates_rad()[1:] if turns_rad is None else turns_rad:
+        turned = _turned_goals(T_goal, ahead, pivot_m, turn_rad, half_turn)
+        T_turn = tcp_turn(T_grasp, pivot_m, turn_rad, half_turn)
         try:
+            held_turned = [T @ T_turn for T in held]
             plan = _turned_plan(kin, T_start, turned[0], n, q_start, turned[1:], held_turned, obstacles)
         except UnreachablePoseError:
             continue
         if clears(plan.contact):
-            return plan._replace(turn_rad=turn_rad)
-    return plain
+            return plan._replace(turn_rad=turn_rad, half_turn=half_turn)
+    return None
+
+
+def _holding_plan(
+    kin: ArmKinematics,
+    T_start: Array,
+    T_goal: Array,
+    n: int,
+    q_start: Array,
+    ahead: Sequence[Array],
+    obstacles: Sequence[Obstacle],
+    pivot_m: Array | None,
+    held: Sequence[Array],
+) -> ClearApproach | None:
+    """Where the held motion does not chain from the unturned grasp: the first plan whose held
+    motion chains and whose links clear, trying the hand's half turn, then (a round object) the
+    turns about its axis with and without it; None: none does."""
+    turns_rad = turn_candidates_rad() if pivot_m is not None else [0.0]
+    half = _first_clear(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, held, True, turns_rad)
+    if half is not None or pivot_m is None:
+        return half
+    return _first_clear(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, held)
 
 
 def _plain_plan(

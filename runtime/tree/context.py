@@ -115,14 +115,17 @@ class Repair:
 class ClearanceTurn:
     """A round object's grasp turned about its axis so that the arm's links clear the other
     objects (:func:`~vlbc.runtime.motion.clearance.clear_approach`), or the approach planned
-    without a turn that clears them (``turn_deg`` 0, ``clear`` false)."""
+    without a turn that clears them (``turn_deg`` 0, ``clear`` false), or a grasp with the hand
+    turned half a turn (``half_turn``) so that the demo's held motion keeps within the joint
+    limits (``closest`` None: no other object was checked)."""
 
     skill: str
     time_s: float
     turn_deg: float
     clear: bool
-    closest: str
-    distance_mm: float
+    closest: str | None
+    distance_mm: float | None
+    half_turn: bool = False
 
 
 @dataclass(frozen=True)

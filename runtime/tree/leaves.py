@@ -20,7 +20,6 @@ from vlbc.compiler.geometry import Array
 from vlbc.compiler.tree_ir import SkillIR, TreeIR
 from vlbc.robots.description import RobotDescription
 from vlbc.runtime.motion.adaptation import StateChange, adapt_pose, compensate, state_change
-from vlbc.runtime.motion.branches import approach_for
 from vlbc.runtime.motion.clearance import ClearApproach, clear_approach, clears, tcp_turn
 from vlbc.runtime.motion.kinematics import ArmKinematics, approach_path, ik_path, joint_line, progressive_ik
 from vlbc.runtime.motion.timing import TimedTrajectory, time_path
@@ -376,6 +375,8 @@ class ObjectTurn(NamedTuple):
             object (the grasp, the lift, the demo's motions while it holds the object) is
             ``T_world_tcp @ T_tcp_turned``; the object then sits where the demo had it, and the
             hand stands turned about it.
+        half_turn: whether the hand is also turned half a turn about its approach axis (the
+            fingers swapped) so that the demo's held motion keeps within the joint limits.
     """
 
     object: str
@@ -383,6 +384,7 @@ class ObjectTurn(NamedTuple):
     arm: str
     turn_rad: float
     T_tcp_turned: Array
+    half_turn: bool = False
 
 
 def turn_key(object_name: str) -> str:
@@ -394,7 +396,7 @@ def hand_turn(tree: TreeIR, turn: ObjectTurn, skill: SkillIR, arm: str) -> Array
     """``turn``'s :attr:`~ObjectTurn.T_tcp_turned` where it applies to ``arm``'s goals in
     ``skill`` (a skill ahead of the turned approach, or one in which the arm holds the object),
     else None."""
-    if turn.arm != arm or turn.turn_rad == 0.0:
+    if turn.arm != arm or (turn.turn_rad == 0.0 and not turn.half_turn):
         return None
     approach = next(s for s in tree.skills if s.name == turn.skill)
     ahead = {s.name for s in skills_ahead(tree, approach, arm)}
@@ -504,43 +506,40 @@ class PlanApproach(SkillLeaf):
 
     def _pregrasp_path(self, arm: str, kin: ArmKinematics, T_now: Array, q_now: Array) -> tuple[Array, str]:
         """The approach (n, 6) to the pre-grasp goal, its links clear of the other objects where
-        Eq. 9 is on (a round object's grasp turned about its axis where that clears them: the
-        turn is kept for the skills ahead), and a note of the turn."""
+        Eq. 9 is on (a round object's grasp turned about its axis where that clears them), the
+        hand turned half a turn where only that keeps the demo's held motion within the joint
+        limits (the turns are kept for the skills ahead), and a note of the turn."""
         n, T_goal, ahead = self.ctx.interpolation_n, self.bb.goal[arm], self._goals_ahead(arm)
-        if not self.ctx.options.collision_compensation:
-            return approach_for(kin, T_now, T_goal, n, q_now, ahead), ""
+        compensate = self.ctx.options.collision_compensation
         obj = self.ctx.tree.object(self.skill.object)
-        turnable = is_round(obj) and self.skill.part is None and self.bb.exists(self._anchor_key)
+        whole = self.skill.part is None
+        turnable = compensate and is_round(obj) and whole and self.bb.exists(self._anchor_key)
         pivot_m = self.bb.get(self._anchor_key).position_m if turnable else None
-        obstacles = self.ctx.obstacles_for(self.skill)
-        held = held_demo_poses(self.ctx.tree, self.skill, arm) if turnable else []
+        obstacles = self.ctx.obstacles_for(self.skill) if compensate else []
+        held = held_demo_poses(self.ctx.tree, self.skill, arm) if whole else []
         plan = clear_approach(kin, T_now, T_goal, n, q_now, ahead, obstacles, pivot_m, held)
         T_grasp = ahead[0] if ahead else T_goal
-        T_tcp_turned = tcp_turn(T_grasp, pivot_m, plan.turn_rad) if pivot_m is not None else np.eye(4)
-        turn = ObjectTurn(self.skill.object, self.skill.name, arm, plan.turn_rad, T_tcp_turned)
+        T_tcp_turned = tcp_turn(T_grasp, pivot_m, plan.turn_rad, plan.half_turn)
+        turn = ObjectTurn(
+            self.skill.object, self.skill.name, arm, plan.turn_rad, T_tcp_turned, plan.half_turn
+        )
         self.bb.set(self._turn_key, turn)
         self._record(plan)
-        if not clears(plan.contact):
-            assert plan.contact is not None
-            gap_mm = plan.contact.distance_m * 1000
-            link, obstacle = plan.contact.link + 1, plan.contact.obstacle
-            return plan.path, f"link {link} {gap_mm:.0f} mm from the {obstacle}: no turn clears"
-        if plan.turn_rad == 0.0:
-            return plan.path, ""
-        turn_deg = np.rad2deg(plan.turn_rad)
-        return plan.path, f"grasp turned {turn_deg:+.0f} deg about the {obj.name} for clearance"
+        return plan.path, _turn_note(plan, obj.name)
 
     def _record(self, plan: ClearApproach) -> None:
         """Keep a turned grasp, or an approach no turn clears, in the episode's record."""
-        if plan.contact is None or (plan.turn_rad == 0.0 and clears(plan.contact)):
+        clear = clears(plan.contact)
+        if plan.turn_rad == 0.0 and not plan.half_turn and (plan.contact is None or clear):
             return
         turn = ClearanceTurn(
             self.skill.name,
             round(self.ctx.io.time_s, 3),
             round(float(np.rad2deg(plan.turn_rad)), 1),
-            clears(plan.contact),
-            plan.contact.obstacle,
-            round(plan.contact.distance_m * 1000, 1),
+            clear,
+            plan.contact.obstacle if plan.contact is not None else None,
+            round(plan.contact.distance_m * 1000, 1) if plan.contact is not None else None,
+            plan.half_turn,
         )
         self.ctx.clearance_turns.append(turn)
 
@@ -550,6 +549,20 @@ class PlanApproach(SkillLeaf):
         if not ahead or not self.bb.exists("change"):
             return []
         return [adapt_pose(self.bb.change, skill_pose(s, arm, -1)) for s in ahead]
+
+
+def _turn_note(plan: ClearApproach, object_name: str) -> str:
+    """The approach's feedback on its turn: none, the turn and half turn taken, or the closest
+    contact that no turn clears."""
+    if not clears(plan.contact):
+        assert plan.contact is not None
+        link, gap_mm = plan.contact.link + 1, plan.contact.distance_m * 1000
+        return f"link {link} {gap_mm:.0f} mm from the {plan.contact.obstacle}: no turn clears"
+    notes = [f"grasp turned {np.rad2deg(plan.turn_rad):+.0f} deg about the {object_name} for clearance"]
+    notes = notes if plan.turn_rad != 0.0 else []
+    if plan.half_turn:
+        notes.append("hand turned half a turn: the held motion keeps within the joint limits")
+    return "; ".join(notes)
 
 
 def held_demo_poses(tree: TreeIR, approach: SkillIR, arm: str) -> list[Array]:

@@ -1,5 +1,6 @@
 """Clearance of an arm's links from the other objects: the capsules MuJoCo draws, boxes from
-anchors, and a round object's grasp turned about its axis until the forearm clears a mug."""
+anchors, a round object's grasp turned about its axis until the forearm clears a mug, and the
+hand's half turn that keeps a held motion within the wrist roll's limits."""
 
 from __future__ import annotations
 
@@ -11,10 +12,12 @@ import numpy as np
 import pytest
 
 from vlbc.compiler.compile import compile_spec
-from vlbc.compiler.geometry import make_transform
+from vlbc.compiler.geometry import make_transform, rot_z
 from vlbc.compiler.spec_loader import load_spec
 from vlbc.robots.description import RobotDescription, load_robot
+from vlbc.runtime.motion import branches
 from vlbc.runtime.motion.adaptation import vertical_turn
+from vlbc.runtime.motion.branches import lines_ahead
 from vlbc.runtime.motion.clearance import (
     CLEARANCE_M,
     Obstacle,
@@ -23,10 +26,12 @@ from vlbc.runtime.motion.clearance import (
     link_segments,
     obstacle_from_anchor,
     segment_box_distance_m,
+    tcp_turn,
     turn_about,
     turn_candidates_rad,
 )
-from vlbc.runtime.motion.kinematics import ArmKinematics
+from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
+from vlbc.runtime.motion.mirror import HALF_TURN
 from vlbc.runtime.perception.anchors import ObjectAnchor
 from vlbc.runtime.sim.physics import Simulation
 from vlbc.runtime.sim.scene import SceneSpec
@@ -146,3 +151,77 @@ def test_the_held_motions_are_the_demos_si_poses_while_the_arm_holds_the_object(
     assert len(held_demo_poses(tree, tree.skill("approach_bottle"), "left")) == expected > 0
     # the cap is let go after its first twist: no demo motion holds it before the next approach
     assert held_demo_poses(tree, tree.skill("approach_cap"), "right") == []
+
+
+def _tool_roll(T_world_tcp: np.ndarray, angle_rad: float) -> np.ndarray:
+    """``T_world_tcp`` (4, 4) rolled by ``angle_rad`` about its own approach axis (z)."""
+    return T_world_tcp @ make_transform(np.zeros(3), rot_z(angle_rad))
+
+
+@pytest.fixture(scope="module")
+def aloha_right() -> ArmKinematics:
+    return ArmKinematics(load_robot("aloha"), "right")
+
+
+def _aloha_grasp(kin: ArmKinematics) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
+    """ALOHA's right arm over the table: a pre-grasp, the grasp 3 cm below, a lift 5 cm up, and a
+    held motion that rolls the tool 1.2 rad about its approach axis (as a pour does), which from
+    the grasp's wrist roll (-2.42 rad) runs past its -180 deg limit."""
+    T_home = kin.fk(kin.home_rad)
+    T_pregrasp = T_home.copy()
+    T_pregrasp[:3, 3] += [0.05, 0.0, -0.05]
+    T_grasp, T_lift = T_pregrasp.copy(), T_pregrasp.copy()
+    T_grasp[2, 3] -= 0.03
+    T_lift[2, 3] += 0.02
+    held = [_tool_roll(T_lift, -a) for a in np.linspace(0.2, 1.2, 6)]
+    return T_pregrasp, T_grasp, T_lift, held
+
+
+def test_a_held_roll_past_the_wrist_limit_needs_a_flip_from_the_plain_grasp(
+    aloha_right: ArmKinematics,
+) -> None:
+    kin = aloha_right
+    T_pregrasp, T_grasp, T_lift, held = _aloha_grasp(kin)
+    q_grasp = ik_path(kin, [T_pregrasp, T_grasp, T_lift], kin.home_rad)[-1]
+    with pytest.raises(UnreachablePoseError, match="joint flip"):
+        ik_path(kin, held, q_grasp)
+
+
+def test_the_pregrasp_takes_another_branch_from_which_the_held_motion_chains(
+    aloha_right: ArmKinematics,
+) -> None:
+    kin = aloha_right
+    T_pregrasp, T_grasp, T_lift, held = _aloha_grasp(kin)
+    T_home, ahead = kin.fk(kin.home_rad), [T_grasp, T_lift]
+    plan = clear_approach(kin, T_home, T_pregrasp, N, kin.home_rad, ahead, [], None, held)
+    assert not plan.half_turn and plan.turn_rad == 0.0 and plan.contact is None
+    np.testing.assert_allclose(kin.fk(plan.path[-1]), T_pregrasp, atol=2e-3)
+    q_lift = ik_path(kin, lines_ahead(T_pregrasp, ahead, N), plan.path[-1])[-1]
+    carried = ik_path(kin, held, q_lift)  # (6, 6): chains from this branch
+    assert np.all(np.abs(np.diff(carried, axis=0)) < 0.5)
+
+
+def test_the_hand_turns_half_a_turn_where_no_branch_keeps_the_held_motion_within_limits(
+    aloha_right: ArmKinematics, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(branches, "ik_branches", lambda *args, **kwargs: [])
+    kin = aloha_right
+    T_pregrasp, T_grasp, T_lift, held = _aloha_grasp(kin)
+    T_home, ahead = kin.fk(kin.home_rad), [T_grasp, T_lift]
+    plan = clear_approach(kin, T_home, T_pregrasp, N, kin.home_rad, ahead, [], None, held)
+    assert plan.half_turn and plan.turn_rad == 0.0 and plan.contact is None
+    np.testing.assert_allclose(kin.fk(plan.path[-1]), T_pregrasp @ HALF_TURN, atol=2e-3)
+    T_tcp_turned = tcp_turn(T_grasp, None, 0.0, half_turn=True)
+    q_lift = ik_path(kin, [T_grasp @ T_tcp_turned, T_lift @ T_tcp_turned], plan.path[-1])[-1]
+    carried = ik_path(kin, [T @ T_tcp_turned for T in held], q_lift)  # (6, 6): chains now
+    assert np.all(np.abs(np.diff(carried[:, 5])) < 0.5)
+
+
+def test_a_held_motion_that_chains_keeps_the_plain_grasp(aloha_right: ArmKinematics) -> None:
+    kin = aloha_right
+    T_pregrasp, T_grasp, T_lift, _ = _aloha_grasp(kin)
+    held = [_tool_roll(T_lift, a) for a in np.linspace(0.2, 1.2, 6)]  # towards the wrist's middle
+    plan = clear_approach(
+        kin, kin.fk(kin.home_rad), T_pregrasp, N, kin.home_rad, [T_grasp, T_lift], [], None, held
+    )
+    assert not plan.half_turn and plan.turn_rad == 0.0

@@ -320,3 +320,17 @@ def test_retreat_lifts_the_tcp_straight_up_then_returns_to_the_ready_posture(ctx
     assert np.linalg.norm(p_lifted_m[:2] - p_start_m[:2]) < 1e-3
     assert len(path) == 2 * n + 1
     np.testing.assert_allclose(path[-1], kin.home_rad, atol=1e-9)
+
+
+def test_a_half_turned_grasp_turns_the_goals_ahead_and_the_motions_holding_the_object(
+    pouring_tree: TreeIR,
+) -> None:
+    T_tcp_turned = np.diag([-1.0, -1.0, 1.0, 1.0])  # the hand's half turn about its approach axis
+    turn = leaves.ObjectTurn("bottle", "approach_bottle", "right", 0.0, T_tcp_turned, half_turn=True)
+    for name in ("grasp_bottle", "lift_bottle", "pour"):
+        np.testing.assert_array_equal(
+            leaves.hand_turn(pouring_tree, turn, pouring_tree.skill(name), "right"), T_tcp_turned
+        )
+    assert leaves.hand_turn(pouring_tree, turn, pouring_tree.skill("pour"), "left") is None
+    unturned = turn._replace(half_turn=False, T_tcp_turned=np.eye(4))
+    assert leaves.hand_turn(pouring_tree, unturned, pouring_tree.skill("pour"), "right") is None
