@@ -19,7 +19,7 @@ generator of fixed seed: the same goal gives the same branches in every run.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from vlbc.runtime.motion.kinematics import (
 )
 
 log = logging.getLogger(__name__)
+
+PathCheck = Callable[[Array], bool]
+"""A check of a joint path (m, 6): whether to keep it."""
 
 BRANCH_SEEDS = 48
 """Random joint seeds searched for the branches of a pre-grasp pose."""
@@ -61,6 +64,18 @@ def chains(kin: ArmKinematics, q_start: Array, poses: Sequence[Array]) -> bool:
     return True
 
 
+def _kept(
+    kin: ArmKinematics, line: Array, poses: Sequence[Array], keep: Callable[[Array], bool] | None
+) -> bool:
+    """Whether ``poses`` chain from the end of the joint-space ``line`` (n, 6) without a flip,
+    and ``keep`` (where given) keeps the line and the chain."""
+    try:
+        chain = ik_path(kin, poses, line[-1])  # (m, 6)
+    except UnreachablePoseError:
+        return False
+    return keep is None or keep(np.vstack([line, chain]))
+
+
 def ik_branches(kin: ArmKinematics, T_goal: Array, q_near: Array, n_seeds: int = BRANCH_SEEDS) -> list[Array]:
     """The distinct IK solutions (6,) of ``T_goal`` found from seeded random starts, the nearest
     to ``q_near`` (in the largest joint difference) first."""
@@ -84,6 +99,7 @@ def approach_for(
     q_start: Array,
     ahead: Sequence[Array] = (),
     then: Sequence[Array] = (),
+    keep: PathCheck | None = None,
 ) -> Array:
     """A free-space approach to a pre-grasp pose that ends on a branch the skills ahead can follow.
 
@@ -97,6 +113,8 @@ def approach_for(
             (the grasp, the lift); empty: the approach of :func:`approach_path`.
         then: poses (4, 4) reached after the lines ahead, in order (the demo's motion while the
             arm holds the object); a branch from which they chain too is preferred.
+        keep: a check of another branch's joint path (m, 6): the joint-space line to it and the
+            chain from it (e.g. the links above the table); None: any path is kept.
 
     Returns:
         Joint waypoints (n, 6): :func:`approach_path`'s where the lines ahead (and ``then``)
@@ -117,7 +135,7 @@ def approach_for(
             return path
         branches = ik_branches(kin, T_goal, q_start) if branches is None else branches
         for q_goal in branches:
-            if chains(kin, q_goal, poses):
+            if _kept(kin, joint_line(q_start, q_goal, n), poses, keep):
                 log.info("%s arm: pre-grasp on another IK branch, from which %s", kin.arm, what)
                 return joint_line(q_start, q_goal, n)
     return path

@@ -16,11 +16,13 @@ object's axis whose links clear every other object by :data:`CLEARANCE_M`.
 The gripper is not checked (it is at its own object, by design); nor is the other arm.
 
 The same search keeps the demo's motion while the arm holds the object within the joint limits.
-A parallel gripper cannot tell its fingers apart, so a grasp with the hand turned half a turn
-about its approach axis (:data:`~vlbc.runtime.motion.mirror.HALF_TURN`) holds the object as the
-demo's did. Where the demo's held motion chains only past a joint flip from the unturned grasp
-(ALOHA's pour turns its wrist past the wrist roll's +-180 deg: 9 of 10 pours at stop 27), the
-half-turned grasp is tried, and then the round object's turns with it.
+The approach first ends on an IK branch of the pre-grasp from which the grasp, the lift and that
+held motion chain (:func:`~vlbc.runtime.motion.branches.approach_for`'s ``then``): ALOHA's pour,
+from the natural branch, turned its wrist roll past +-180 deg (9 of 10 pours at stop 27), and
+P2's plugpen push and reorient's mirrored turn met an elbow flip. Where no branch does, a
+parallel gripper, which cannot tell its fingers apart, may take the grasp with the hand turned
+half a turn about its approach axis (:data:`~vlbc.runtime.motion.mirror.HALF_TURN`): it holds
+the object as the demo's did, and the round object's turns are tried with it.
 """
 
 from __future__ import annotations
@@ -49,6 +51,8 @@ TURN_STEP_RAD = float(np.deg2rad(15.0))
 """The step of the turns tried about a round object's axis."""
 MAX_TURN_RAD = float(np.deg2rad(90.0))
 """The largest turn tried (a quarter turn each way)."""
+TABLE_CLEARANCE_M = 0.005
+"""The least height kept between a link's surface and the table top on another IK branch."""
 SLIM_LINKS_FROM = 3
 """Links from this index on are drawn 0.8 times as thick (as :mod:`~vlbc.runtime.sim.mjcf` draws them)."""
 
@@ -125,6 +129,16 @@ def path_clearance(kin: ArmKinematics, path: Array, obstacles: Sequence[Obstacle
     return min(contacts, key=lambda c: c.distance_m, default=None)
 
 
+def above_table(kin: ArmKinematics, path: Array, table_z_m: float = 0.0) -> bool:
+    """Whether every link of every configuration of ``path`` (m, 6) keeps
+    :data:`TABLE_CLEARANCE_M` above the table top."""
+    for q_rad in path:
+        for p0_m, p1_m, radius_m in link_segments(kin, q_rad):
+            if min(p0_m[2], p1_m[2]) - radius_m < table_z_m + TABLE_CLEARANCE_M:
+                return False
+    return True
+
+
 def clears(contact: Contact | None) -> bool:
     """Whether a path's closest contact keeps :data:`CLEARANCE_M`."""
     return contact is None or contact.distance_m >= CLEARANCE_M
@@ -181,12 +195,18 @@ def _turned_plan(
 
     Raises:
         UnreachablePoseError: the pre-grasp pose, the lines ahead or the held motion are
-            unreachable, or need a joint flip.
+            unreachable, or need a joint flip, or the held motion lays a link on the table.
     """
-    path = approach_for(kin, T_start, T_goal, n, q_start, ahead, held)  # (n, 6)
+    path = approach_for(
+        kin, T_start, T_goal, n, q_start, ahead, held, lambda p: above_table(kin, p)
+    )  # (n, 6)
     lines = ik_path(kin, lines_ahead(T_goal, ahead, n), path[-1]) if ahead else np.empty((0, 6))
     q_end = lines[-1] if len(lines) else path[-1]
     carried = ik_path(kin, list(held), q_end) if held else np.empty((0, 6))
+    if held and not above_table(kin, carried):
+        raise UnreachablePoseError(
+            kin.arm, held[0][:3, 3], 0.0, 0.0, 0, "the held motion lays a link on the table"
+        )
     return ClearApproach(path, 0.0, path_clearance(kin, np.vstack([path, lines, carried]), obstacles))
 
 

@@ -21,6 +21,7 @@ from vlbc.runtime.motion.branches import lines_ahead
 from vlbc.runtime.motion.clearance import (
     CLEARANCE_M,
     Obstacle,
+    above_table,
     clear_approach,
     closest_contact,
     link_segments,
@@ -225,3 +226,10 @@ def test_a_held_motion_that_chains_keeps_the_plain_grasp(aloha_right: ArmKinemat
         kin, kin.fk(kin.home_rad), T_pregrasp, N, kin.home_rad, [T_grasp, T_lift], [], None, held
     )
     assert not plan.half_turn and plan.turn_rad == 0.0
+
+
+def test_a_branch_that_lays_the_elbow_on_the_table_is_not_above_it(p2: RobotDescription) -> None:
+    right = ArmKinematics(p2, "right")
+    q_elbow_down = np.array([-1.95, 1.44, 1.44, -1.04, 1.6, -1.62])  # P2 inserting seed 5's carry, stuck
+    assert above_table(right, right.home_rad[None, :])
+    assert not above_table(right, np.vstack([right.home_rad, q_elbow_down]))
