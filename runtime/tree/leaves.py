@@ -418,8 +418,9 @@ class Adapt(SkillLeaf):
         super().__init__(name, ctx, skill)
         self._object_key = f"/objects/{object_part(skill)}/change"
         self.bb.register_key(key=self._object_key, access=Access.WRITE)
-        self._turn_key = turn_key(skill.object)
-        self.bb.register_key(key=self._turn_key, access=Access.READ)
+        self._turn_keys = {arm: turn_key(skill.bound_objects.get(arm) or skill.object) for arm in skill.arms}
+        for key in set(self._turn_keys.values()):
+            self.bb.register_key(key=key, access=Access.READ)
 
     def _change(self) -> StateChange:
         if self.skill.holds_object:
@@ -433,10 +434,12 @@ class Adapt(SkillLeaf):
         return change
 
     def _turned(self, arm: str, T_world_goal: Array) -> Array:
-        """A goal (4, 4) with the hand turned about its round object, where an approach turned it."""
-        if not self.bb.exists(self._turn_key):
+        """A goal (4, 4) with the hand turned as the approach to the object it holds (or will
+        grasp) turned it: about a round object, or half a turn about its approach axis."""
+        key = self._turn_keys[arm]
+        if not self.bb.exists(key):
             return T_world_goal
-        T_tcp_turned = hand_turn(self.ctx.tree, self.bb.get(self._turn_key), self.skill, arm)
+        T_tcp_turned = hand_turn(self.ctx.tree, self.bb.get(key), self.skill, arm)
         return T_world_goal if T_tcp_turned is None else T_world_goal @ T_tcp_turned
 
     def act(self) -> Status:
