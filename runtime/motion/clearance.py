@@ -36,7 +36,7 @@ import pinocchio as pin
 
 from vlbc.compiler.geometry import Array, invert_transform
 from vlbc.runtime.motion.adaptation import vertical_turn
-from vlbc.runtime.motion.branches import approach_for, lines_ahead
+from vlbc.runtime.motion.branches import PathCheck, approach_for, lines_ahead
 from vlbc.runtime.motion.kinematics import ArmKinematics, UnreachablePoseError, ik_path
 from vlbc.runtime.motion.mirror import HALF_TURN
 from vlbc.runtime.perception.anchors import ObjectAnchor
@@ -180,34 +180,48 @@ def tcp_turn(T_world_grasp: Array, pivot_m: Array | None, turn_rad: float, half_
     return T_tcp @ HALF_TURN if half_turn else T_tcp
 
 
-def _turned_plan(
-    kin: ArmKinematics,
-    T_start: Array,
-    T_goal: Array,
-    n: int,
-    q_start: Array,
-    ahead: Sequence[Array],
-    held: Sequence[Array],
-    obstacles: Sequence[Obstacle],
-) -> ClearApproach:
-    """The approach to ``T_goal`` and the closest contact of it, the lines ahead and the motion
-    holding the object (``held``, chained from the lines' end) with the obstacles.
+class Approach(NamedTuple):
+    """What a pre-grasp approach is planned for (:func:`clear_approach`'s arguments)."""
+
+    kin: ArmKinematics
+    T_start: Array  # (4, 4)
+    T_goal: Array  # (4, 4) the pre-grasp
+    n: int
+    q_start: Array  # (6,)
+    ahead: Sequence[Array]  # (4, 4) each: the grasp, the lift
+    held: Sequence[Array]  # (4, 4) each: the demo's motion while holding
+    obstacles: Sequence[Obstacle]
+
+    def turned(self, pivot_m: Array | None, turn_rad: float, half_turn: bool) -> Approach:
+        """The same approach with the grasp turned about ``pivot_m`` (then the hand's half turn
+        where ``half_turn``): the pre-grasp, the goals ahead and the held motion."""
+        goals = _turned_goals(self.T_goal, self.ahead, pivot_m, turn_rad, half_turn)
+        T_turn = tcp_turn(self.ahead[0] if self.ahead else self.T_goal, pivot_m, turn_rad, half_turn)
+        return self._replace(T_goal=goals[0], ahead=goals[1:], held=[T @ T_turn for T in self.held])
+
+
+def _on_table(a: Approach) -> PathCheck:
+    """The check that keeps a path's links above the table."""
+    return lambda path: above_table(a.kin, path)
+
+
+def _turned_plan(a: Approach) -> ClearApproach:
+    """The approach to ``a.T_goal`` and the closest contact of it, the lines ahead and the motion
+    holding the object (``a.held``, chained from the lines' end) with the obstacles.
 
     Raises:
         UnreachablePoseError: the pre-grasp pose, the lines ahead or the held motion are
             unreachable, or need a joint flip, or the held motion lays a link on the table.
     """
-    path = approach_for(
-        kin, T_start, T_goal, n, q_start, ahead, held, lambda p: above_table(kin, p)
-    )  # (n, 6)
-    lines = ik_path(kin, lines_ahead(T_goal, ahead, n), path[-1]) if ahead else np.empty((0, 6))
+    kin = a.kin
+    path = approach_for(kin, a.T_start, a.T_goal, a.n, a.q_start, a.ahead, a.held, _on_table(a))  # (n, 6)
+    lines = ik_path(kin, lines_ahead(a.T_goal, a.ahead, a.n), path[-1]) if a.ahead else np.empty((0, 6))
     q_end = lines[-1] if len(lines) else path[-1]
-    carried = ik_path(kin, list(held), q_end) if held else np.empty((0, 6))
-    if held and not above_table(kin, carried):
-        raise UnreachablePoseError(
-            kin.arm, held[0][:3, 3], 0.0, 0.0, 0, "the held motion lays a link on the table"
-        )
-    return ClearApproach(path, 0.0, path_clearance(kin, np.vstack([path, lines, carried]), obstacles))
+    carried = ik_path(kin, list(a.held), q_end) if a.held else np.empty((0, 6))
+    if a.held and not above_table(kin, carried):
+        reason = "the held motion lays a link on the table"
+        raise UnreachablePoseError(kin.arm, a.held[0][:3, 3], 0.0, 0.0, 0, reason)
+    return ClearApproach(path, 0.0, path_clearance(kin, np.vstack([path, lines, carried]), a.obstacles))
 
 
 def clear_approach(
@@ -247,11 +261,12 @@ def clear_approach(
     Raises:
         UnreachablePoseError: the unturned pre-grasp pose is unreachable.
     """
+    a = Approach(kin, T_start, T_goal, n, q_start, ahead, held, obstacles)
     if not obstacles and not held:
         return ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None)
-    plain, held_checked = _plain_plan(kin, T_start, T_goal, n, q_start, ahead, held, obstacles)
+    plain, held_checked = _plain_plan(a)
     if held and not held_checked:
-        holding = _holding_plan(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, held)
+        holding = _holding_plan(a, pivot_m)
         how = "a half turn" if holding is not None and holding.half_turn else "a turn"
         outcome = "no turn chains it" if holding is None else f"{how} chains it"
         log.info("%s arm: the held motion needs a joint flip from the unturned grasp; %s", kin.arm, outcome)
@@ -259,8 +274,7 @@ def clear_approach(
             return holding
     if (clears(plain.contact) and (plain.contact is not None or not obstacles)) or pivot_m is None:
         return plain
-    checked = held if held_checked else ()
-    found = _first_clear(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, checked)
+    found = _first_clear(a if held_checked else a._replace(held=()), pivot_m)
     return plain if found is None else found
 
 
@@ -274,27 +288,13 @@ def _turned_goals(
 
 
 def _first_clear(
-    kin: ArmKinematics,
-    T_start: Array,
-    T_goal: Array,
-    n: int,
-    q_start: Array,
-    ahead: Sequence[Array],
-    obstacles: Sequence[Obstacle],
-    pivot_m: Array | None,
-    held: Sequence[Array],
-    half_turn: bool = False,
-    turns_rad: Sequence[float] | None = None,
+    a: Approach, pivot_m: Array | None, half_turn: bool = False, turns_rad: Sequence[float] | None = None
 ) -> ClearApproach | None:
     """The first of the turns (default: :func:`turn_candidates_rad` past 0) whose plan chains
-    (``held`` too, turned with the grasp) and clears the obstacles; None: none does."""
-    T_grasp = ahead[0] if ahead else T_goal
+    (``a.held`` too, turned with the grasp) and clears the obstacles; None: none does."""
     for turn_rad in turn_candidates_rad()[1:] if turns_rad is None else turns_rad:
-        turned = _turned_goals(T_goal, ahead, pivot_m, turn_rad, half_turn)
-        T_turn = tcp_turn(T_grasp, pivot_m, turn_rad, half_turn)
         try:
-            held_turned = [T @ T_turn for T in held]
-            plan = _turned_plan(kin, T_start, turned[0], n, q_start, turned[1:], held_turned, obstacles)
+            plan = _turned_plan(a.turned(pivot_m, turn_rad, half_turn))
         except UnreachablePoseError:
             continue
         if clears(plan.contact):
@@ -302,37 +302,18 @@ def _first_clear(
     return None
 
 
-def _holding_plan(
-    kin: ArmKinematics,
-    T_start: Array,
-    T_goal: Array,
-    n: int,
-    q_start: Array,
-    ahead: Sequence[Array],
-    obstacles: Sequence[Obstacle],
-    pivot_m: Array | None,
-    held: Sequence[Array],
-) -> ClearApproach | None:
+def _holding_plan(a: Approach, pivot_m: Array | None) -> ClearApproach | None:
     """Where the held motion does not chain from the unturned grasp: the first plan whose held
     motion chains and whose links clear, trying the hand's half turn, then (a round object) the
     turns about its axis with and without it; None: none does."""
     turns_rad = turn_candidates_rad() if pivot_m is not None else [0.0]
-    half = _first_clear(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, held, True, turns_rad)
+    half = _first_clear(a, pivot_m, True, turns_rad)
     if half is not None or pivot_m is None:
         return half
-    return _first_clear(kin, T_start, T_goal, n, q_start, ahead, obstacles, pivot_m, held)
+    return _first_clear(a, pivot_m)
 
 
-def _plain_plan(
-    kin: ArmKinematics,
-    T_start: Array,
-    T_goal: Array,
-    n: int,
-    q_start: Array,
-    ahead: Sequence[Array],
-    held: Sequence[Array],
-    obstacles: Sequence[Obstacle],
-) -> tuple[ClearApproach, bool]:
+def _plain_plan(a: Approach) -> tuple[ClearApproach, bool]:
     """The unturned plan, checked as far as it chains (with the held motion, else without it,
     else :func:`~vlbc.runtime.motion.branches.approach_for`'s approach unchecked: contact None),
     and whether the held motion was checked.
@@ -340,11 +321,9 @@ def _plain_plan(
     Raises:
         UnreachablePoseError: the pre-grasp pose is unreachable.
     """
-    for with_held in [held, []] if held else [[]]:
+    for held in [a.held, []] if a.held else [[]]:
         try:
-            return _turned_plan(kin, T_start, T_goal, n, q_start, ahead, with_held, obstacles), bool(
-                with_held
-            )
+            return _turned_plan(a._replace(held=held)), bool(held)
         except UnreachablePoseError:
             continue
-    return ClearApproach(approach_for(kin, T_start, T_goal, n, q_start, ahead), 0.0, None), False
+    return ClearApproach(approach_for(a.kin, a.T_start, a.T_goal, a.n, a.q_start, a.ahead), 0.0, None), False
