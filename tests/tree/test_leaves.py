@@ -334,3 +334,18 @@ def test_a_half_turned_grasp_turns_the_goals_ahead_and_the_motions_holding_the_o
     assert leaves.hand_turn(pouring_tree, turn, pouring_tree.skill("pour"), "left") is None
     unturned = turn._replace(half_turn=False, T_tcp_turned=np.eye(4))
     assert leaves.hand_turn(pouring_tree, unturned, pouring_tree.skill("pour"), "right") is None
+
+
+def test_adapt_turns_the_lift_of_a_held_object_with_its_grasps_half_turn(ctx: RuntimeContext) -> None:
+    approach = ctx.tree.skill("approach_bottle")
+    assert _tick(leaves.Ground("ground bottle", ctx, approach)) == Status.SUCCESS
+    assert _tick(leaves.Adapt("adapt approach", ctx, approach)) == Status.SUCCESS
+    T_half = np.diag([-1.0, -1.0, 1.0, 1.0])
+    turn = leaves.ObjectTurn("bottle", "approach_bottle", "right", 0.0, T_half, half_turn=True)
+    ctx_bb = py_trees.blackboard.Client(name="test")
+    ctx_bb.register_key(key=leaves.turn_key("bottle"), access=py_trees.common.Access.WRITE)
+    ctx_bb.set(leaves.turn_key("bottle"), turn)
+    lift = leaves.Adapt("adapt lift", ctx, ctx.tree.skill("lift_bottle"))
+    assert _tick(lift) == Status.SUCCESS
+    T_unturned = leaves.adapt_pose(lift.bb.change, skill_pose(ctx.tree.skill("lift_bottle"), "right", -1))
+    np.testing.assert_allclose(lift.bb.goal["right"], T_unturned @ T_half, atol=1e-12)
