@@ -77,3 +77,21 @@ def test_the_skills_ahead_are_the_same_arms_grasp_and_lift_passing_over_the_othe
     ahead = skills_ahead(towel, towel.skill("approach_right"), "right")
     assert [s.name for s in ahead] == ["grasp_right", "lift_right"]  # the left arm's skills passed over
     assert skills_ahead(towel, towel.skill("lift_right"), "right") == []  # the far corner's skills next
+
+
+def test_a_branch_the_check_refuses_is_passed_over(kin: ArmKinematics) -> None:
+    q_home = kin.home_rad
+    natural = approach_path(kin, kin.fk(q_home), T_PREGRASP, N, q_home)
+    refused = approach_for(
+        kin, kin.fk(q_home), T_PREGRASP, N, q_home, [T_GRASP, T_LIFT], keep=lambda path: False
+    )
+    np.testing.assert_array_equal(refused, natural)  # no branch kept: the natural approach, as before
+
+
+def test_a_held_motion_that_chains_only_from_another_branch_picks_that_branch(kin: ArmKinematics) -> None:
+    q_home = kin.home_rad
+    natural = approach_path(kin, kin.fk(q_home), T_PREGRASP, N, q_home)
+    # the grasp alone chains from the natural branch, the lift held after it does not
+    path = approach_for(kin, kin.fk(q_home), T_PREGRASP, N, q_home, [T_GRASP], then=[T_LIFT])
+    assert not np.array_equal(path, natural) and _reaches(kin, path[-1], T_PREGRASP)
+    assert chains(kin, path[-1], [*lines_ahead(T_PREGRASP, [T_GRASP], N), T_LIFT])
