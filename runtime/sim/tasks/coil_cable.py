@@ -9,8 +9,9 @@ around a circle of :data:`COIL_RADIUS_M` (4.5 cm) that passes through the cable'
 tangent to it there, on the far side: four waypoints from the middle outwards, 50 to 220 deg
 round (past the far point), each at :data:`HANG_FRACTION` of the cable still to lay above the
 table, so that the hanging cable touches down on the circle; it lets go, backs off along its
-approach and parks at home. Then the right arm lays its half the other way round (50 to 180
-deg), over the left half's end, lets go, backs off and parks. The coil crosses itself. A pinch
+approach and parks at home. Then the right arm lays its half the other way round (50 to 210
+deg, past the far point), over the left half's end, lets go, backs off and parks. The coil
+crosses itself. A pinch
 is a friction grasp: nothing attaches a vertex to a finger.
 
 Trials jitter the cable +-4 cm and +-15 deg about the demo's spot; OOD trials draw a longer
@@ -47,12 +48,12 @@ parameters (radius, heights, arcs) were found by trying on the demo: with both h
 at once to 165 deg each the halves were pulled into chords (180-300 deg); laid one after the
 other, the right arm holding its end meanwhile, 300-360 deg.
 
-Measured (2-core machine shared with other jobs, one worker, realistic perception), seeds
-100-104: ``vlbc eval specs/coil_cable.yaml --trials 5 --seed 100 --setting id,ood``: ID 4/5
-(at 1d2884f), OOD 3/5 (at 4f8da64, these OOD cables), 13-31 s wall per episode (21-22 s
-simulated); ``--method replay``: ID 0/5, OOD 0/5. The teacher's demo: 23.8 s simulated, 16-22
-s wall. The failures wind 178-255 deg (the laid cable dragged into chords). See
-docs/results.md ("Deformables: coil the cable").
+The right arm's half went to 180 deg until stop 28 (the teacher wound 324 deg, 24 deg over the
+line, and the runtime's episodes missed by 4-10 deg on three seeds of five); laid to 210 deg
+the teacher winds 365 deg. ``vlbc eval specs/coil_cable.yaml --trials 5 --setting id,ood``
+(seeds 0-4, realistic, at stop 28's code): ID 5/5, OOD 4/5 against 3/5 and 1/5 with the 180
+deg demo, 45-65 s wall per episode on the loaded 2-core machine (21-24 s simulated). See
+docs/results.md ("This stop (stop 28)" and "Deformables: coil the cable").
 """
 
 from __future__ import annotations
@@ -87,7 +88,7 @@ PAD_CLEARANCE_M = 0.001
 LEAN_XY = {"left": (1.0, -1.0), "right": (1.0, 1.0)}  # forward and inwards, as a towel's pinches
 GRASP_QUANTILE = {"left": 0.04, "right": 0.96}  # each arm pinches its end, this far along the cable
 COIL_RADIUS_M = 0.045
-ARC_DEG = {"left": (50.0, 100.0, 160.0, 220.0), "right": (50.0, 100.0, 150.0, 180.0)}
+ARC_DEG = {"left": (50.0, 100.0, 160.0, 220.0), "right": (50.0, 100.0, 150.0, 210.0)}
 """Each arm's waypoints on the coil, from the cable's middle (deg about its centre): the left arm
 lays its half past the far point, the right one then lays its half over the left's end."""
 HANG_FRACTION = 0.45  # each waypoint's height: this fraction of the cable still to lay
