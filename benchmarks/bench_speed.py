@@ -21,6 +21,10 @@ Sections (``--sections``, default all):
   MuJoCo's own timers (``data.timer``): what dominates a step; contacts, constraint rows,
   solver iterations.
 - ``eval``: ``vlbc eval specs/plugpen.yaml`` on a tiny set with 1 and with 2 workers.
+- ``interference``: the interference injector's cost per control period before a strike
+  (reorient, one interference: the bottle's footprint and the TCP's distance to it, every
+  period of the approach), and ms per footprint (the convex hull of the bottle's 36 geoms'
+  boxes, 288 corners).
 
 With ``--vs OTHER_PYTHON`` (the interpreter of another checkout's environment, e.g. a
 worktree of the commit before a change) each section runs in a fresh process of each
@@ -54,7 +58,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 POURING = REPO / "specs" / "pouring.yaml"
 PLUGPEN = REPO / "specs" / "plugpen.yaml"
-SECTIONS = ("skill", "first_tick", "episode", "physics", "eval", "protocol")
+SECTIONS = ("skill", "first_tick", "episode", "physics", "eval", "protocol", "interference")
 Figures = dict[str, float]
 MODEL_OPT: dict[str, float] = {}
 """``--opt NAME=VALUE``: MuJoCo options (``model.opt``) the episode and physics sections override."""
@@ -477,6 +481,30 @@ def _replay(walls: dict[tuple[str, str, str], list[float]], task: str) -> float:
         return _median_wall(walls, task, "oracle", "vlbiman")
 
 
+def section_interference(quick: bool) -> Figures:
+    """Median ms of one injector update before its strike, and of one footprint of reorient's bottle."""
+    from vlbc.compiler.compile import compile_spec
+    from vlbc.compiler.spec_loader import load_spec
+    from vlbc.runtime.evaluation.episode import EpisodeConfig, _setup
+
+    repeats = 50 if quick else 200
+    tree = compile_spec(load_spec(REPO / "specs" / "reorient.yaml"))
+    ep = _setup(tree, EpisodeConfig(seed=101, interference=1), None, ())
+    assert ep.injector is not None
+    updates, footprints = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        ep.injector.update(ep.sim)  # the arm at rest: nothing is due
+        t1 = time.perf_counter()
+        with ep.sim.privileged("interference"):
+            ep.sim.footprint_xy("bottle")
+        footprints.append(1000 * (time.perf_counter() - t1))
+        updates.append(1000 * (t1 - t0))
+    assert not ep.injector.events, "the injector struck at rest"
+    ep.sim.close()
+    return {"injector_update_ms": statistics.median(updates), "footprint_ms": statistics.median(footprints)}
+
+
 RUNNERS: dict[str, Callable[[bool], Figures]] = {
     "skill": section_skill,
     "first_tick": section_first_tick,
@@ -484,6 +512,7 @@ RUNNERS: dict[str, Callable[[bool], Figures]] = {
     "physics": section_physics,
     "eval": section_eval,
     "protocol": section_protocol,
+    "interference": section_interference,
 }
 
 

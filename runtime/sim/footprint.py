@@ -15,6 +15,10 @@ from vlbc.compiler.geometry import Array
 def convex_hull_xy(points_xy: Array) -> Array:
     """The convex hull (k, 2), counter-clockwise, of points (n, 2) (Andrew's monotone chain).
 
+    The chain runs on Python floats (the same IEEE doubles as NumPy's, so the same hull), about
+    five times faster than on NumPy scalars: the interference injector takes a footprint of
+    each object it may strike every control period.
+
     Args:
         points_xy: (n, 2) points, n >= 1.
 
@@ -24,13 +28,14 @@ def convex_hull_xy(points_xy: Array) -> Array:
     pts = np.unique(np.asarray(points_xy, dtype=float), axis=0)  # sorted by x, then y
     if len(pts) <= 2:
         return pts
-    lower = _half_hull(pts)
-    upper = _half_hull(pts[::-1])
+    rows: list[tuple[float, float]] = [(float(x), float(y)) for x, y in pts]
+    lower = _half_hull(rows)
+    upper = _half_hull(rows[::-1])
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _half_hull(pts: Array) -> list[Array]:
-    hull: list[Array] = []
+def _half_hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    hull: list[tuple[float, float]] = []
     for p in pts:
         while len(hull) >= 2 and _cross(hull[-2], hull[-1], p) <= 0.0:
             hull.pop()
@@ -38,8 +43,8 @@ def _half_hull(pts: Array) -> list[Array]:
     return hull
 
 
-def _cross(o: Array, a: Array, b: Array) -> float:
-    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
 def polygon_distance_m(a_xy: Array, b_xy: Array) -> float:
