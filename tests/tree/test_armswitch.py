@@ -222,16 +222,18 @@ def test_without_recovery_the_frozen_right_arm_fails_the_grasp_by_name() -> None
 
 
 @pytest.mark.usefixtures("frozen_right_arm")
-def test_on_reorient_the_left_arm_takes_the_bottle_on_a_branch_its_mirrored_turn_chains_from() -> None:
+def test_on_reorient_the_left_arm_takes_the_bottle_but_its_mirrored_turn_finds_no_path() -> None:
     """Reorient's turn is state-invariant: the other arm carries the bottle to the mirrored demo's
-    turn, 11 cm and more across the plane from seed 105's bottle. From the pre-grasp's natural IK
-    branch that turn meets a joint flip (it failed by name, planning/IK, before the approach
-    chose its branch for the held motion too); from another branch it chains."""
+    turn, 11 cm and more across the plane from seed 105's bottle, and its bridge meets a joint
+    flip (a limit of the mirrored demo here, not of the fallback): it fails by name. (Another IK
+    branch of the left pre-grasp from which the turn chains stood the bottle up at 305acc4; the
+    table check, 5 mm between every link and the table, refuses it since c822b30.)"""
     tree = compile_spec(load_spec(SPECS / "reorient.yaml"))
     result = run_episode(tree, EpisodeConfig(seed=105, options=RunOptions(grasp_retries=1)))
     assert [r.cause for r in result.repair_log][:2] == ["empty grasp", armswitch.OTHER_ARM]
     assert result.arm_choice is not None and result.arm_choice.arm == "left"
-    assert result.success, result.reason
+    assert not result.success and result.failure_class == "planning/IK"
+    assert result.failure is not None and result.failure.startswith("turn_bottle / plan demo replay")
 
 
 def test_a_stage_that_never_fails_is_untouched_by_its_fallback(ctx: RuntimeContext) -> None:
