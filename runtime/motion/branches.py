@@ -64,9 +64,7 @@ def chains(kin: ArmKinematics, q_start: Array, poses: Sequence[Array]) -> bool:
     return True
 
 
-def _kept(
-    kin: ArmKinematics, line: Array, poses: Sequence[Array], keep: Callable[[Array], bool] | None
-) -> bool:
+def _kept(kin: ArmKinematics, line: Array, poses: Sequence[Array], keep: PathCheck | None) -> bool:
     """Whether ``poses`` chain from the end of the joint-space ``line`` (n, 6) without a flip,
     and ``keep`` (where given) keeps the line and the chain."""
     try:
@@ -135,7 +133,8 @@ def approach_for(
             return path
         branches = ik_branches(kin, T_goal, q_start) if branches is None else branches
         for q_goal in branches:
-            if _kept(kin, joint_line(q_start, q_goal, n), poses, keep):
+            to_branch = joint_line(q_start, q_goal, n)  # (n, 6)
+            if _kept(kin, to_branch, poses, keep):
                 log.info("%s arm: pre-grasp on another IK branch, from which %s", kin.arm, what)
-                return joint_line(q_start, q_goal, n)
+                return to_branch
     return path
